@@ -1,0 +1,472 @@
+"""YAML configuration -> validated, frozen dataclasses.
+
+Every key is declared once, below, with its type, default, allowed values and
+meaning; ``docs/config.md`` is generated from these declarations
+(:func:`config_reference`). Unknown keys, wrong types and values out of their domain
+are refused with a :class:`ConfigError` that names the file, the dotted key and
+what is allowed, before anything is solved or written.
+
+All model quantities are non-dimensional (lengths / L0, time / sqrt(L0/g),
+speeds / sqrt(g L0), forces / m g) unless a key name carries a unit
+(``_deg``, ``_m``, ``_mps``, ``_s``).
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+
+import yaml
+
+from . import walking_domain
+
+TABLE2 = "table2"
+COP_SELECTIONS = ("fixed_apex_speed", "apex_speed_fraction", "target_mean_speed",
+                  "min_stiffness")
+
+
+class ConfigError(ValueError):
+    """A config that cannot be used; the message names the source, the key and the rule."""
+
+    def __init__(self, source, key, problem, allowed=None):
+        self.source, self.key, self.problem, self.allowed = str(source), key, problem, allowed
+        msg = f"{source}: key '{key}': {problem}"
+        if allowed:
+            msg += f" (allowed: {allowed})"
+        super().__init__(msg)
+
+
+def _key(default, doc, allowed, check=None, types=(float,)):
+    """Declare a config key (a dataclass field with its rule in the metadata)."""
+    meta = {"doc": doc, "allowed": allowed, "check": check, "types": types}
+    if isinstance(default, (list, dict)):
+        return field(default_factory=lambda: copy.deepcopy(default), metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+def _positive(v):
+    return v > 0
+
+
+def _number_or_table2(v):
+    return v == TABLE2 or isinstance(v, float)
+
+
+@dataclass(frozen=True)
+class ApexConfig:
+    speed: float = _key(0.335, "Forward COM speed at apex, in units of sqrt(g L0).",
+                        "a number > 0", _positive)
+    height: float = _key(0.986, "COM height at apex, in units of L0.",
+                         "a number in (sin(theta0), 1)")
+
+
+@dataclass(frozen=True)
+class WalkingDomainConfig:
+    touchdown_angle_coeffs: list = _key(
+        list(walking_domain.TOUCHDOWN_ANGLE_COEFFS),
+        "Cubic theta0(xd) in radians, highest power first (Table 2).",
+        "a list of numbers", types=(list,))
+    cop_speed_lower_coeffs: list = _key(
+        list(walking_domain.COP_SPEED_LOWER_COEFFS),
+        "Polynomial fd_LB(xd), highest power first (Table 2).", "a list of numbers",
+        types=(list,))
+    cop_speed_upper_coeffs: list = _key(
+        list(walking_domain.COP_SPEED_UPPER_COEFFS),
+        "Polynomial fd_UB(xd), highest power first (Table 2).", "a list of numbers",
+        types=(list,))
+
+
+@dataclass(frozen=True)
+class CopConfig:
+    selection: str = _key(
+        "apex_speed_fraction",
+        "How one member of the SLIP_COP gait family is chosen: fix the apex COP speed "
+        "to `apex_speed`; fix it to `apex_speed_fraction` of the way from the lower to the "
+        "upper bound; or leave it free and minimise (mean COP speed over a stance - "
+        "`target_mean_speed`)^2, or the stiffness. Ignored for SLIP.",
+        " | ".join(COP_SELECTIONS), lambda v: v in COP_SELECTIONS, types=(str,))
+    apex_speed: float | None = _key(
+        None, "Right COP speed at the starting apex (selection fixed_apex_speed).",
+        "null or a number within the COP bounds", types=(float, type(None)))
+    apex_speed_fraction: float = _key(
+        0.1, "Position of the apex COP speed in [lower_bound, upper_bound] (selection "
+        "apex_speed_fraction). The default 0.1 lies near the Table 1 values (0.05-0.09 of "
+        "the interval): the COP is slowest at mid-stance.", "a number in [0, 1]",
+        lambda v: 0 <= v <= 1)
+    target_mean_speed: float | None = _key(
+        None, "Target mean COP speed over one stance (selection target_mean_speed).",
+        "null or a number > 0", types=(float, type(None)))
+    lower_bound: float | str = _key(
+        TABLE2, "Lower bound fd_LB on the apex and touchdown COP speeds.",
+        "'table2' or a number >= 0", _number_or_table2, types=(float, str))
+    upper_bound: float | str = _key(
+        TABLE2, "Upper bound fd_UB on the apex and touchdown COP speeds.",
+        "'table2' or a number > 0", _number_or_table2, types=(float, str))
+    touchdown_speed_guess: float | None = _key(
+        None, "Initial guess of the left COP speed at touchdown; null: from a short "
+        "simulation (the right COP speed at lift-off, which symmetry makes equal).",
+        "null or a number", types=(float, type(None)))
+    apex_speed_guess: float | None = _key(
+        None, "Initial guess of the apex COP speed when it is free (objective selections); "
+        "null: the middle of the bounds' lower quarter.", "null or a number",
+        types=(float, type(None)))
+
+
+@dataclass(frozen=True)
+class StiffnessConfig:
+    lower: float = _key(5.0, "Lower bound on the relative stiffness k L0 / (m g).",
+                        "a number > 0", _positive)
+    upper: float = _key(80.0, "Upper bound on the relative stiffness.", "a number > lower",
+                        _positive)
+    guess: float | None = _key(
+        None, "Stiffness of the gait to look for. Several periodic gaits coexist; the solve "
+        "returns the one this guess leads to (the shipped Table 1 configs use the paper's "
+        "value). null: scan the bounds by simulation and take the lowest-stiffness branch.",
+        "null or a number within [lower, upper]", types=(float, type(None)))
+
+
+@dataclass(frozen=True)
+class TranscriptionConfig:
+    scheme: str = _key("radau", "Collocation points.", "radau | legendre",
+                       lambda v: v in ("radau", "legendre"), types=(str,))
+    degree: int = _key(5, "Polynomial degree per interval.", "an integer in [1, 9]",
+                       lambda v: 1 <= v <= 9, types=(int,))
+    intervals: list = _key([6, 6, 6], "Intervals in single stance 1, double stance, single "
+                           "stance 2 (or one integer for all).",
+                           "an integer >= 1 or a list of three", types=(list, int))
+
+
+@dataclass(frozen=True)
+class SolverConfig:
+    tol: float = _key(1e-10, "IPOPT convergence tolerance.", "a number > 0", _positive)
+    max_iter: int = _key(300, "IPOPT iteration limit.", "an integer >= 1",
+                         lambda v: v >= 1, types=(int,))
+    print_level: int = _key(0, "IPOPT output level (0 silent - 12).", "an integer in [0, 12]",
+                            lambda v: 0 <= v <= 12, types=(int,))
+    ipopt: dict = _key({}, "Further IPOPT options, passed as they are.",
+                       "a mapping of IPOPT option names to values", types=(dict,))
+
+
+@dataclass(frozen=True)
+class VerificationConfig:
+    periodicity_tolerance: float = _key(
+        1e-6, "Largest |component| of the five-component apex error after an independent "
+        "re-simulation of the step for the gait to pass.", "a number > 0", _positive)
+    duration_tolerance: float = _key(
+        1e-5, "Largest difference between collocated and simulated phase durations.",
+        "a number > 0", _positive)
+    rtol: float = _key(1e-10, "Relative tolerance of the re-simulation (DOP853).",
+                       "a number > 0", _positive)
+    atol: float = _key(1e-12, "Absolute tolerance of the re-simulation.", "a number > 0",
+                       _positive)
+
+
+@dataclass(frozen=True)
+class PhysicalConfig:
+    leg_length_m: float = _key(1.0, "Rest leg length L0 used to dimensionalise.",
+                               "a number > 0", _positive)
+    gravity_mps2: float = _key(9.81, "Gravitational acceleration g.", "a number > 0",
+                               _positive)
+    body_height_m: float = _key(1.7, "Body height h (for D_COP = 0.152 h).", "a number > 0",
+                                _positive)
+
+
+@dataclass(frozen=True)
+class OutputConfig:
+    dir: str | None = _key(None, "Output folder; null: runs/<config file name>. The "
+                           "command line's --out wins.", "null or a path",
+                           types=(str, type(None)))
+
+
+@dataclass(frozen=True)
+class Config:
+    """A validated run configuration (see ``docs/config.md``)."""
+
+    model: str = _key("slip_cop", "Model: SLIP (fixed pivot) or SLIP_COP (translating COP).",
+                      "slip | slip_cop", lambda v: v in ("slip", "slip_cop"), types=(str,))
+    mu: int | None = _key(None, "COP mode of SLIP_COP: 0 constant COP speed, 1 COP "
+                          "accelerated by the fore-aft GRF. Must be null for SLIP.",
+                          "0 or 1 (slip_cop); null (slip)", types=(int, type(None)))
+    touchdown_angle_deg: float | str = _key(
+        TABLE2, "Leg angle theta0 at touchdown, degrees, or the Table 2 relation.",
+        "'table2' or a number in (0, 90)", _number_or_table2, types=(float, str))
+    apex: ApexConfig = field(default_factory=ApexConfig)
+    cop: CopConfig = field(default_factory=CopConfig)
+    stiffness: StiffnessConfig = field(default_factory=StiffnessConfig)
+    walking_domain: WalkingDomainConfig = field(default_factory=WalkingDomainConfig)
+    transcription: TranscriptionConfig = field(default_factory=TranscriptionConfig)
+    solver: SolverConfig = field(default_factory=SolverConfig)
+    verification: VerificationConfig = field(default_factory=VerificationConfig)
+    physical: PhysicalConfig = field(default_factory=PhysicalConfig)
+    output: OutputConfig = field(default_factory=OutputConfig)
+    source: str = field(default="<dict>", compare=False, metadata={"internal": True})
+
+    # -- derived quantities, all from one place -------------------------------------
+    @property
+    def touchdown_angle_rad(self) -> float:
+        return touchdown_angle_at(self, self.apex.speed)
+
+    @property
+    def cop_bounds(self) -> tuple:
+        return cop_bounds_at(self, self.apex.speed)
+
+    @property
+    def intervals(self) -> tuple:
+        n = self.transcription.intervals
+        return (n, n, n) if isinstance(n, int) else tuple(n)
+
+    def with_apex(self, speed=None, height=None) -> Config:
+        """A copy at another apex speed and/or height (validated like the file)."""
+        raw = to_dict(self)
+        if speed is not None:
+            raw["apex"]["speed"] = float(speed)
+        if height is not None:
+            raw["apex"]["height"] = float(height)
+        return from_dict(raw, source=self.source)
+
+
+def touchdown_angle_at(config: Config, apex_speed: float) -> float:
+    """theta0 in radians: the configured value or the Table 2 relation at ``apex_speed``."""
+    if config.touchdown_angle_deg == TABLE2:
+        return walking_domain.touchdown_angle_rad(apex_speed,
+                                                  config.walking_domain.touchdown_angle_coeffs)
+    return math.radians(config.touchdown_angle_deg)
+
+
+def cop_bounds_at(config: Config, apex_speed: float) -> tuple:
+    """``(fd_LB, fd_UB)``: configured values or the Table 2 relations at ``apex_speed``."""
+    lo, hi = walking_domain.cop_speed_bounds(apex_speed,
+                                             config.walking_domain.cop_speed_lower_coeffs,
+                                             config.walking_domain.cop_speed_upper_coeffs)
+    c = config.cop
+    return (lo if c.lower_bound == TABLE2 else c.lower_bound,
+            hi if c.upper_bound == TABLE2 else c.upper_bound)
+
+
+# -- parsing ----------------------------------------------------------------------------
+
+def _coerce(value, types, source, key, allowed):
+    if float in types and isinstance(value, int) and not isinstance(value, bool):
+        return float(value)
+    if isinstance(value, bool) or not isinstance(value, types):
+        raise ConfigError(source, key, f"wrong type {type(value).__name__} ({value!r})",
+                          allowed)
+    return value
+
+
+def _build(cls, raw, source, prefix):
+    if raw is None:
+        raw = {}
+    if not isinstance(raw, dict):
+        raise ConfigError(source, prefix.rstrip(".") or "<top>", "expected a mapping",
+                          "a mapping of keys")
+    known = {f.name: f for f in fields(cls) if not f.metadata.get("internal")}
+    for name in raw:
+        if name not in known:
+            raise ConfigError(source, prefix + str(name), "unknown key",
+                              ", ".join(sorted(known)))
+    values = {}
+    for name, f in known.items():
+        key = prefix + name
+        if cls is Config and name in _SECTIONS:
+            values[name] = _build(_SECTIONS[f.name], raw.get(name), source, key + ".")
+            continue
+        if name not in raw:
+            continue
+        meta = f.metadata
+        value = _coerce(raw[name], meta["types"], source, key, meta["allowed"])
+        check = meta["check"]
+        if check is not None and value is not None and not check(value):
+            raise ConfigError(source, key, f"value {value!r} out of its domain",
+                              meta["allowed"])
+        values[name] = value
+    return cls(**values)
+
+
+_SECTIONS = {
+    "apex": ApexConfig, "cop": CopConfig, "stiffness": StiffnessConfig,
+    "walking_domain": WalkingDomainConfig, "transcription": TranscriptionConfig,
+    "solver": SolverConfig, "verification": VerificationConfig, "physical": PhysicalConfig,
+    "output": OutputConfig,
+}
+
+
+def _check_numbers(seq, source, key, length=None):
+    ok = isinstance(seq, list) and all(
+        isinstance(v, (int, float)) and not isinstance(v, bool) for v in seq)
+    if not ok or (length is not None and len(seq) != length) or not seq:
+        want = f"a list of {length} numbers" if length else "a list of numbers"
+        raise ConfigError(source, key, f"got {seq!r}", want)
+
+
+def _validate(cfg: Config) -> None:
+    """Checks that involve several keys (run after every key passed on its own)."""
+    s = cfg.source
+    if cfg.model == "slip_cop" and cfg.mu not in (0, 1):
+        raise ConfigError(s, "mu", f"got {cfg.mu!r}; slip_cop needs its COP mode", "0 or 1")
+    if cfg.model == "slip" and cfg.mu is not None:
+        raise ConfigError(s, "mu", f"got {cfg.mu!r}; SLIP has a fixed pivot",
+                          "null (or omit it) for slip")
+    if cfg.touchdown_angle_deg != TABLE2 and not 0 < cfg.touchdown_angle_deg < 90:
+        raise ConfigError(s, "touchdown_angle_deg", f"value {cfg.touchdown_angle_deg!r}",
+                          "'table2' or a number in (0, 90)")
+    wd = cfg.walking_domain
+    _check_numbers(wd.touchdown_angle_coeffs, s, "walking_domain.touchdown_angle_coeffs")
+    _check_numbers(wd.cop_speed_lower_coeffs, s, "walking_domain.cop_speed_lower_coeffs")
+    _check_numbers(wd.cop_speed_upper_coeffs, s, "walking_domain.cop_speed_upper_coeffs")
+    theta0 = cfg.touchdown_angle_rad
+    if not 0 < theta0 < math.pi / 2:
+        raise ConfigError(s, "touchdown_angle_deg", f"theta0 = {math.degrees(theta0):.3f} deg "
+                          f"at apex speed {cfg.apex.speed}", "a touchdown angle in (0, 90) deg")
+    lo_y = math.sin(theta0)
+    if not lo_y < cfg.apex.height < 1:
+        raise ConfigError(s, "apex.height", f"value {cfg.apex.height!r} with theta0 = "
+                          f"{math.degrees(theta0):.4f} deg",
+                          f"a number in (sin(theta0), 1) = ({lo_y:.6f}, 1)")
+    n = cfg.transcription.intervals
+    if isinstance(n, list):
+        if len(n) != 3 or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 1
+                                  for v in n):
+            raise ConfigError(s, "transcription.intervals", f"got {n!r}",
+                              "an integer >= 1 or a list of three")
+    elif n < 1:
+        raise ConfigError(s, "transcription.intervals", f"got {n!r}",
+                          "an integer >= 1 or a list of three")
+    st = cfg.stiffness
+    if not st.lower < st.upper:
+        raise ConfigError(s, "stiffness.upper", f"{st.upper} <= lower {st.lower}",
+                          "a number > stiffness.lower")
+    if st.guess is not None and not st.lower <= st.guess <= st.upper:
+        raise ConfigError(s, "stiffness.guess", f"value {st.guess}",
+                          f"a number in [{st.lower}, {st.upper}]")
+    if cfg.model == "slip_cop":
+        _validate_cop(cfg)
+
+
+def _validate_cop(cfg: Config) -> None:
+    s, c = cfg.source, cfg.cop
+    lo, hi = cfg.cop_bounds
+    if not 0 <= lo < hi:
+        raise ConfigError(s, "cop.lower_bound", f"bounds ({lo:.6g}, {hi:.6g}) at apex speed "
+                          f"{cfg.apex.speed}", "0 <= lower_bound < upper_bound")
+    if c.selection == "fixed_apex_speed":
+        if c.apex_speed is None:
+            raise ConfigError(s, "cop.apex_speed", "missing; cop.selection is fixed_apex_speed",
+                              f"a number in [{lo:.6g}, {hi:.6g}]")
+        if not lo <= c.apex_speed <= hi:
+            raise ConfigError(s, "cop.apex_speed", f"value {c.apex_speed} outside the COP "
+                              "bounds", f"a number in [{lo:.6g}, {hi:.6g}]")
+    if c.selection == "target_mean_speed" and (c.target_mean_speed is None
+                                                or c.target_mean_speed <= 0):
+        raise ConfigError(s, "cop.target_mean_speed",
+                          f"got {c.target_mean_speed!r}; cop.selection is target_mean_speed",
+                          "a number > 0")
+
+
+def from_dict(raw: dict, source="<dict>") -> Config:
+    """Validate a nested dict (as read from YAML) into a :class:`Config`."""
+    cfg = _build(Config, raw, source, "")
+    cfg = dataclasses.replace(cfg, source=str(source))
+    _validate(cfg)
+    return cfg
+
+
+def to_dict(cfg: Config) -> dict:
+    """The config as plain data (what ``solution.json`` records), without ``source``."""
+    d = dataclasses.asdict(cfg)
+    d.pop("source", None)
+    return d
+
+
+def parse_override(text: str, source="--set") -> tuple:
+    """``"dotted.key=value"`` -> ``(["dotted", "key"], value)``, the value read as YAML."""
+    if "=" not in text:
+        raise ConfigError(source, text, "expected KEY=VALUE", "dotted.key=value")
+    key, value = text.split("=", 1)
+    key = key.strip()
+    if not key:
+        raise ConfigError(source, text, "empty key", "dotted.key=value")
+    try:
+        parsed = yaml.safe_load(value)
+    except yaml.YAMLError as exc:
+        raise ConfigError(source, key, f"value is not valid YAML: {exc}") from None
+    return key.split("."), parsed
+
+
+def apply_overrides(raw: dict, overrides, source) -> dict:
+    """Return a copy of ``raw`` with ``--set`` overrides applied (validated later)."""
+    raw = copy.deepcopy(raw) if raw else {}
+    for text in overrides or ():
+        path, value = parse_override(text, source=f"{source} (--set {text})")
+        node = raw
+        for part in path[:-1]:
+            child = node.get(part)
+            if child is None:
+                child = node[part] = {}
+            if not isinstance(child, dict):
+                raise ConfigError(f"{source} (--set {text})", ".".join(path),
+                                  f"'{part}' is not a section")
+            node = child
+        node[path[-1]] = value
+    return raw
+
+
+def read_yaml(path) -> dict:
+    """Read a YAML file into a dict, with errors that name the file."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ConfigError(path, "<file>", f"cannot read: {exc.strerror}") from None
+    try:
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ConfigError(path, "<file>", f"not valid YAML: {exc}") from None
+    if raw is None:
+        raw = {}
+    if not isinstance(raw, dict):
+        raise ConfigError(path, "<top>", "expected a mapping of keys")
+    return raw
+
+
+def load_config(path, overrides=()) -> Config:
+    """Load and validate a YAML config file, with optional ``--set`` style overrides.
+
+    Parameters
+    ----------
+    path : str or Path
+    overrides : sequence of str
+        ``"dotted.key=value"`` items; values are read as YAML.
+
+    Raises
+    ------
+    ConfigError
+        Unknown key, wrong type, or value out of its domain.
+    """
+    raw = apply_overrides(read_yaml(path), overrides, path)
+    source = str(path)
+    if overrides:
+        source += " (with --set " + ", ".join(overrides) + ")"
+    return from_dict(raw, source=source)
+
+
+def config_reference() -> str:
+    """Markdown reference of every key (the body of ``docs/config.md``)."""
+    lines = ["| key | default | allowed | meaning |", "|---|---|---|---|"]
+
+    def walk(cls, prefix):
+        for f in fields(cls):
+            if f.metadata.get("internal"):
+                continue
+            if cls is Config and f.name in _SECTIONS:
+                walk(_SECTIONS[f.name], prefix + f.name + ".")
+                continue
+            default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+            lines.append(f"| `{prefix}{f.name}` | `{default!r}` | {f.metadata['allowed']} | "
+                         f"{f.metadata['doc']} |".replace("None", "null"))
+
+    walk(Config, "")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,221 @@
+"""The result of one gait: a small class, its JSON schema and its trajectory CSV.
+
+``solution.json`` (schema version 1; fields are only ever added):
+
+============================  ===========================================================
+``schema_version``            1
+``model``                     ``"slip"`` or ``"slip_cop"``
+``mu``                        0 or 1 for SLIP_COP, null for SLIP
+``method``                    ``"collocation"`` or ``"shooting"``
+``status``                    ``"converged"`` or ``"failed"``
+``failure``                   null, or which check failed (solver status / verification)
+``solver_status``             the NLP solver's return status (IPOPT's, or the shooting
+                              solver's)
+``iterations``                solver iterations
+``solve_time_s``              wall time of the solve, seconds
+``apex_speed``                apex speed xd0, units sqrt(g L0)
+``apex_height``               apex height y0, units L0
+``touchdown_angle_rad``       theta0
+``stiffness``                 relative stiffness k L0 / (m g)
+``cop_speed_apex``            right COP speed at the starting apex (0 for SLIP)
+``cop_speed_touchdown``       left COP speed at touchdown (0 for SLIP)
+``cop_bounds``                [fd_LB, fd_UB] used
+``phase_durations``           [single stance 1, double stance, single stance 2], units
+                              sqrt(L0/g)
+``periodicity_error``         [xd - xd0, x - f_l, y - y0, yd, fd_l - fd_r0] of the
+                              method's own solution
+``verification``              independent re-simulation (see :mod:`slipcop_ocp.verify`)
+``floquet_multipliers``       eigenvalues of the linearised apex return map, as
+                              [re, im] pairs (null until computed)
+``stable``                    bool or null
+``metrics``                   gait metrics (null until computed)
+``branch``                    label of the continuation branch (null for single solves)
+``package_version``           slipcop_ocp version
+``library_versions``          {casadi, numpy, scipy, python}
+``config``                    the full validated config the gait was computed with
+============================  ===========================================================
+
+``trajectory.csv`` columns: ``t, phase, x, xd, y, yd, f_r, fd_r, f_l, fd_l, F_r, F_l``
+(time from the starting apex; COP states of a leg in swing are ``nan``; leg force
+magnitudes are 0 for a leg in swing).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .model import STEP_PHASES, leg_forces
+
+SCHEMA_VERSION = 1
+CSV_COLUMNS = ("t", "phase", "x", "xd", "y", "yd", "f_r", "fd_r", "f_l", "fd_l", "F_r", "F_l")
+
+
+def package_version() -> str:
+    from . import __version__
+
+    return __version__
+
+
+def library_versions() -> dict:
+    import casadi
+    import scipy
+
+    return {"casadi": casadi.__version__, "numpy": np.__version__, "scipy": scipy.__version__,
+            "python": platform.python_version()}
+
+
+@dataclass
+class PhaseTrajectory:
+    """States of one phase at increasing times ``t`` (from the starting apex)."""
+
+    name: str
+    t: np.ndarray
+    states: np.ndarray  # (n, n_states) in the phase's state order
+
+    @property
+    def phase(self):
+        return next(p for p in STEP_PHASES if p.name == self.name)
+
+
+@dataclass
+class GaitResult:
+    """One periodic gait (or a failed attempt) with everything needed to check it."""
+
+    model: str
+    mu: int | None
+    method: str
+    status: str
+    solver_status: str
+    iterations: int
+    solve_time_s: float
+    apex_speed: float
+    apex_height: float
+    touchdown_angle_rad: float
+    stiffness: float
+    cop_speed_apex: float
+    cop_speed_touchdown: float
+    phase_durations: list
+    periodicity_error: list
+    cop_bounds: list
+    config: dict
+    failure: str | None = None
+    verification: dict | None = None
+    floquet_multipliers: list | None = None
+    stable: bool | None = None
+    metrics: dict | None = None
+    branch: str | None = None
+    package_version: str = field(default_factory=package_version)
+    library_versions: dict = field(default_factory=library_versions)
+    trajectory: list = field(default_factory=list, repr=False)  # PhaseTrajectory per phase
+    warm_start: dict | None = field(default=None, repr=False)  # solver state, not saved
+
+    @property
+    def converged(self) -> bool:
+        return self.status == "converged"
+
+    # -- JSON -----------------------------------------------------------------------
+    def to_json(self) -> dict:
+        d = {"schema_version": SCHEMA_VERSION}
+        for name in self.__dataclass_fields__:
+            if name not in ("trajectory", "warm_start"):
+                d[name] = _plain(getattr(self, name))
+        return d
+
+    @classmethod
+    def from_json(cls, data: dict, trajectory=None) -> GaitResult:
+        known = {k: v for k, v in data.items() if k in cls.__dataclass_fields__}
+        return cls(**known, trajectory=trajectory or [])
+
+    # -- trajectory -----------------------------------------------------------------
+    def trajectory_table(self) -> np.ndarray:
+        """Rows of :data:`CSV_COLUMNS` (phase as its index 1..3)."""
+        rows = []
+        for ip, pt in enumerate(self.trajectory):
+            ph = pt.phase
+            for t, s in zip(pt.t, pt.states):
+                row = dict(t=t, phase=ip + 1, x=s[0], xd=s[1], y=s[2], yd=s[3], F_r=0.0,
+                           F_l=0.0)
+                forces = leg_forces(ph, s, self.stiffness)
+                for leg in ("r", "l"):
+                    if leg in ph.stance:
+                        row[f"f_{leg}"] = s[ph.index(f"f_{leg}")]
+                        row[f"fd_{leg}"] = s[ph.index(f"fd_{leg}")]
+                        row[f"F_{leg}"] = max(float(forces[leg]), 0.0)
+                    else:
+                        row[f"f_{leg}"] = row[f"fd_{leg}"] = np.nan
+                rows.append([row[c] for c in CSV_COLUMNS])
+        return np.array(rows, float).reshape(-1, len(CSV_COLUMNS))
+
+    def sample(self, column: str) -> tuple:
+        """``(t, values)`` of one trajectory column over the whole step."""
+        table = self.trajectory_table()
+        return table[:, 0], table[:, CSV_COLUMNS.index(column)]
+
+    # -- files ----------------------------------------------------------------------
+    def save(self, directory) -> Path:
+        """Write ``solution.json`` and ``trajectory.csv`` into ``directory`` (atomically)."""
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        table = self.trajectory_table()
+        header = ",".join(CSV_COLUMNS)
+        fmt = ["%.12g", "%d"] + ["%.12g"] * (len(CSV_COLUMNS) - 2)
+        _atomic_write(directory / "trajectory.csv",
+                      lambda fh: np.savetxt(fh, table, delimiter=",", header=header,
+                                            comments="", fmt=fmt))
+        _atomic_write(directory / "solution.json",
+                      lambda fh: fh.write(json.dumps(self.to_json(), indent=2) + "\n"))
+        return directory / "solution.json"
+
+
+def load_result(path) -> GaitResult:
+    """Read a ``solution.json`` (or a folder holding one) and its ``trajectory.csv``."""
+    path = Path(path)
+    if path.is_dir():
+        path = path / "solution.json"
+    data = json.loads(path.read_text())
+    trajectory = []
+    csv = path.parent / "trajectory.csv"
+    if csv.exists():
+        table = np.atleast_2d(np.loadtxt(csv, delimiter=",", skiprows=1))
+        for ip, ph in enumerate(STEP_PHASES):
+            rows = table[table[:, 1] == ip + 1]
+            cols = [CSV_COLUMNS.index(n) for n in ph.state_names]
+            trajectory.append(PhaseTrajectory(ph.name, rows[:, 0], rows[:, cols]))
+    return GaitResult.from_json(data, trajectory)
+
+
+def _plain(value):
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, (np.floating, float)):
+        v = float(value)
+        return v if np.isfinite(v) else None
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def _atomic_write(path: Path, write):
+    """Write through a temporary file and rename, so a file is whole or absent."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as fh:
+            write(fh)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise

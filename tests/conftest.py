@@ -1,0 +1,25 @@
+import os
+import sys
+from pathlib import Path
+
+import pytest
+
+os.environ.setdefault("MPLBACKEND", "Agg")
+TESTS = Path(__file__).parent
+ROOT = TESTS.parent
+CONFIGS = ROOT / "configs"
+sys.path.insert(0, str(TESTS))
+
+TABLE1 = {
+    "slip": CONFIGS / "table1_slip.yaml",
+    "slipcop_mu0": CONFIGS / "table1_slipcop_mu0.yaml",
+    "slipcop_mu1": CONFIGS / "table1_slipcop_mu1.yaml",
+}
+
+
+@pytest.fixture(scope="session")
+def table1_gaits():
+    """The three Table 1 configs, each solved once from its default guess."""
+    from slipcop_ocp import load_config, solve
+
+    return {name: solve(load_config(path)) for name, path in TABLE1.items()}

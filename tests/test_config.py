@@ -1,0 +1,90 @@
+"""Config validation: clear errors naming the file and key, exit code 2, nothing written."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+from conftest import ROOT, TABLE1
+
+from slipcop_ocp.config import ConfigError, config_reference, load_config
+
+BAD = [
+    # (changes to the SLIP_COP mu=1 Table 1 config, key named, words of the allowed domain)
+    ({"colour": "red"}, "colour", "unknown key"),
+    ({"apex": {"speed": 0.335, "height": 0.986, "spead": 1}}, "apex.spead", "unknown key"),
+    ({"apex": {"speed": "fast", "height": 0.986}}, "apex.speed", "wrong type"),
+    ({"apex": {"speed": 0.335, "height": 1.0}}, "apex.height", "(sin(theta0), 1)"),
+    ({"apex": {"speed": 0.335, "height": 0.95}}, "apex.height", "(sin(theta0), 1)"),
+    ({"mu": 2}, "mu", "0 or 1"),
+    ({"model": "slip"}, "mu", "null"),
+    ({"model": "slipp"}, "model", "slip | slip_cop"),
+    ({"touchdown_angle_deg": 95}, "touchdown_angle_deg", "(0, 90)"),
+    ({"transcription": {"scheme": "chebyshev"}}, "transcription.scheme", "radau | legendre"),
+    ({"transcription": {"intervals": [4, 4]}}, "transcription.intervals", "list of three"),
+    ({"cop": {"selection": "fixed_apex_speed", "apex_speed": 0.9}}, "cop.apex_speed",
+     "a number in"),
+    ({"stiffness": {"lower": 50, "upper": 20}}, "stiffness.upper", "stiffness.lower"),
+]
+
+
+def _write(tmp_path, changes):
+    raw = yaml.safe_load(Path(TABLE1["slipcop_mu1"]).read_text())
+    raw.update(changes)
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(raw))
+    return path
+
+
+@pytest.mark.parametrize("changes,key,allowed", BAD, ids=[b[1] for b in BAD])
+def test_bad_config_is_refused_by_the_api(tmp_path, changes, key, allowed):
+    path = _write(tmp_path, changes)
+    with pytest.raises(ConfigError) as err:
+        load_config(path)
+    assert err.value.key == key
+    assert str(path) in str(err.value)
+    assert allowed in str(err.value)
+
+
+def _cli(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "slipcop_ocp", *map(str, args)], cwd=cwd,
+                          capture_output=True, text=True)
+
+
+@pytest.mark.parametrize("changes,key,allowed", BAD[:6], ids=[b[1] for b in BAD[:6]])
+def test_bad_config_on_the_command_line(tmp_path, changes, key, allowed):
+    path = _write(tmp_path, changes)
+    out = tmp_path / "out"
+    r = _cli("solve", path, "--out", out, cwd=tmp_path)
+    assert r.returncode == 2
+    assert f"key '{key}'" in r.stderr and str(path) in r.stderr
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("override,key", [
+    ("apex.height=1.5", "apex.height"),
+    ("mu=0.5", "mu"),
+    ("stiffness.guess=abc", "stiffness.guess"),
+    ("solver.nonsense=1", "solver.nonsense"),
+    ("noequals", "noequals"),
+], ids=["height", "mu", "type", "unknown", "syntax"])
+def test_set_overrides_are_validated_like_the_file(tmp_path, override, key):
+    out = tmp_path / "out"
+    r = _cli("solve", TABLE1["slip"] if key != "mu" else TABLE1["slipcop_mu0"], "--set",
+             override, "--out", out, cwd=tmp_path)
+    assert r.returncode == 2, r.stderr
+    assert f"key '{key}'" in r.stderr
+    assert not out.exists()
+
+
+def test_set_override_changes_the_config():
+    cfg = load_config(TABLE1["slip"], ["apex.height=0.99", "transcription.intervals=[4, 5, 6]"])
+    assert cfg.apex.height == 0.99
+    assert cfg.intervals == (4, 5, 6)
+
+
+def test_docs_list_every_key():
+    doc = (ROOT / "docs" / "config.md").read_text()
+    assert config_reference() in doc, \
+        "docs/config.md is stale: paste slipcop_ocp.config.config_reference() into it"

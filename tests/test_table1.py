@@ -1,0 +1,81 @@
+"""Paper Table 1 reproduced, checked against an independent shooting integration.
+
+Reference values: the issue's independent event-driven shooting code (rtol 1e-10)
+at apex speed 0.335, apex height 0.986, theta0 = 76.33 deg; the paper's own values
+(28.67, 13.39, 11.48) differ by its optimiser's tolerance. The tests' own
+re-implementation (tests/reference_step.py, implicit Radau) re-simulates every
+collocated gait.
+"""
+
+import pytest
+import reference_step
+from conftest import TABLE1
+
+from slipcop_ocp import load_config, solve
+
+# name -> (stiffness, touchdown COP speed or None) of the gait nearest the paper's
+EXPECTED = {
+    "slip": (28.5619, None),
+    "slipcop_mu0": (13.4358, None),
+    "slipcop_mu1": (11.6116, 0.18818),
+}
+
+
+@pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
+def test_table1_gait_is_the_papers(table1_gaits, name):
+    gait = table1_gaits[name]
+    assert gait.status == "converged", gait.failure
+    assert gait.solver_status == "Solve_Succeeded"
+    k, fd_td = EXPECTED[name]
+    assert gait.stiffness == pytest.approx(k, abs=1e-3)
+    if fd_td is not None:
+        assert gait.cop_speed_touchdown == pytest.approx(fd_td, abs=1e-5)
+
+
+@pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
+def test_table1_gait_closes_under_independent_resimulation(table1_gaits, name):
+    g = table1_gaits[name]
+    error, durations, _ = reference_step.step(
+        g.apex_speed, g.apex_height, 76.33, g.stiffness, mu=g.mu or 0.0,
+        fd_apex=g.cop_speed_apex, fd_touchdown=g.cop_speed_touchdown)
+    assert max(abs(error)) < 1e-6, error
+    assert max(abs(durations - g.phase_durations)) < 1e-5
+    # the package's own record of the same check agrees
+    assert g.verification["passed"]
+    assert g.verification["periodicity_residual"] < 1e-6
+
+
+OTHER_GAITS = [
+    # config, overrides, expected k, expected touchdown COP speed, tolerance on k
+    ("slip", ["stiffness.guess=53"], 53.1182, None, 1e-3),
+    ("slipcop_mu0", ["stiffness.guess=55"], 55.8081, None, 1e-3),
+    ("slipcop_mu1", ["stiffness.guess=10", "cop.touchdown_speed_guess=0.42"], 10.1153, 0.42323,
+     1e-3),
+    ("slipcop_mu1", ["stiffness.guess=60", "cop.touchdown_speed_guess=0.17"], 60.887, 0.17675,
+     2e-3),
+    ("slipcop_mu1", ["stiffness.guess=65", "cop.touchdown_speed_guess=0.18"], 64.960, 0.17867,
+     2e-3),
+]
+
+
+@pytest.mark.parametrize("name,overrides,k,fd_td,tol", OTHER_GAITS,
+                         ids=[f"{c[0]}-k{c[2]}" for c in OTHER_GAITS])
+def test_other_coexisting_gaits_are_found_when_asked_for(name, overrides, k, fd_td, tol):
+    gait = solve(load_config(TABLE1[name], overrides))
+    assert gait.status == "converged", gait.failure
+    assert gait.stiffness == pytest.approx(k, abs=tol)
+    if fd_td is not None:
+        assert gait.cop_speed_touchdown == pytest.approx(fd_td, abs=1e-4)
+
+
+def test_default_stiffness_guess_finds_the_low_stiffness_branch():
+    # no stiffness guess: the bounds are scanned by simulation and the lowest branch taken
+    gait = solve(load_config(TABLE1["slip"], ["stiffness.guess=null"]))
+    assert gait.status == "converged"
+    assert gait.stiffness == pytest.approx(28.5619, abs=1e-3)
+
+
+def test_symmetric_gait(table1_gaits):
+    # reversibility: the two single stances of a symmetric gait last equally long
+    for g in table1_gaits.values():
+        assert g.phase_durations[0] == pytest.approx(g.phase_durations[2], abs=1e-6)
