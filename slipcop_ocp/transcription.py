@@ -9,8 +9,9 @@ Decision vector (one layout, :class:`Layout`, used by everyone)::
 
     stiffness k, cop_speed_apex fd_r(0), cop_speed_touchdown fd_l(TD),
     durations [T_1, T_2, T_3],
-    for each phase: ends[n_p, n_x]  (state at the end of each interval)
-                    colloc[n_p, d, n_x]  (state at the collocation points)
+    for each phase: colloc[n_p, d, n_x]  (state at the collocation points)
+                    ends[n_p, n_x]  (state at each interval's end; Legendre only:
+                                     with Radau the last collocation point is the end)
 
 The first state of each phase is not a variable: it is the apex state
 (phase 1) or the touchdown / lift-off reset of the previous phase's last state.
@@ -131,14 +132,17 @@ class StepTranscription:
     def __init__(self, structure: Structure):
         self.structure = s = structure
         self.scheme = collocation_scheme(s.degree, s.scheme)
+        # Radau's last point is the interval end: no separate end states, no continuity rows
+        self.end_is_collocated = bool(abs(self.scheme.points[-1] - 1.0) < 1e-14)
         lay = self.layout = Layout()
         lay.add("stiffness", ())
         lay.add("cop_speed_apex", ())
         lay.add("cop_speed_touchdown", ())
         lay.add("durations", (3,))
         for phase, n in zip(STEP_PHASES, s.intervals):
-            lay.add(f"{phase.name}.ends", (n, phase.n_states))
             lay.add(f"{phase.name}.colloc", (n, s.degree, phase.n_states))
+            if not self.end_is_collocated:
+                lay.add(f"{phase.name}.ends", (n, phase.n_states))
         w = ca.SX.sym("w", lay.size)
         p = ca.SX.sym("p", len(PARAMETERS))
         self._build(w, p)
@@ -169,7 +173,7 @@ class StepTranscription:
             elif phase.name == "single_stance_2":
                 start = gait.liftoff_reset(ends_of_phase[-1])
             self.phase_starts.append(ca.vertcat(*start))
-            ends, colloc = v[f"{phase.name}.ends"], v[f"{phase.name}.colloc"]
+            colloc = v[f"{phase.name}.colloc"]
             h = v["durations"][ip] / n
             x_begin = list(start)
             for i in range(n):
@@ -186,6 +190,10 @@ class StepTranscription:
                             f"{phase.name}[{i}].compressed{j}.{phase.stance[leg_i]}")
                     if phase.name == "single_stance_1":
                         add(xj[2] - sin_td, 0, ca.inf, f"{phase.name}[{i}].above_td{j}")
+                if self.end_is_collocated:
+                    x_begin = points[-1]
+                    continue
+                ends = v[f"{phase.name}.ends"]
                 for m in range(phase.n_states):
                     end = sum(sch.D[r] * points[r][m] for r in range(s.degree + 1))
                     add(ends[i, m] - end, 0, 0, f"{phase.name}[{i}].continuity.{m}")
@@ -248,6 +256,8 @@ class StepTranscription:
                 for leg in phase.stance:
                     m = phase.index(f"fd_{leg}")
                     for block in (f"{phase.name}.ends", f"{phase.name}.colloc"):
+                        if block not in lay.blocks:
+                            continue
                         start, shape = lay.blocks[block]
                         idx = np.arange(int(np.prod(shape))).reshape(shape)[..., m].ravel()
                         lbx[start + idx] = 0.0
@@ -273,8 +283,8 @@ class StepTranscription:
         out = []
         pts = self.scheme.points
         for phase, n, x0 in zip(STEP_PHASES, self.structure.intervals, starts):
-            ends = vals[f"{phase.name}.ends"]
             colloc = vals[f"{phase.name}.colloc"]
+            ends = vals[f"{phase.name}.ends"] if not self.end_is_collocated else colloc[:, -1]
             taus, states = [0.0], [x0]
             for i in range(n):
                 for j in range(self.structure.degree):
@@ -292,9 +302,9 @@ class StepTranscription:
         vals = {"durations": durations, **params}
         pts = self.scheme.points
         for ip, (phase, n) in enumerate(zip(STEP_PHASES, self.structure.intervals)):
-            ends = sample_phase(ip, np.arange(1, n + 1) / n)
             tau = (np.arange(n)[:, None] + pts[None, 1:]) / n
             colloc = sample_phase(ip, tau.ravel()).reshape(n, self.structure.degree, -1)
-            vals[f"{phase.name}.ends"] = ends
             vals[f"{phase.name}.colloc"] = colloc
+            if not self.end_is_collocated:
+                vals[f"{phase.name}.ends"] = sample_phase(ip, np.arange(1, n + 1) / n)
         return vals

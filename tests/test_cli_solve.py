@@ -36,7 +36,8 @@ def test_solve_writes_solution_and_trajectory(tmp_path):
     assert {r["phase"] for r in rows} == {"1", "2", "3"}
     t = [float(r["t"]) for r in rows]
     assert t == sorted(t)
-    assert abs(t[-1] - sum(sol["phase_durations"])) < 1e-12
+    # trajectory.csv keeps 12 significant digits
+    assert abs(t[-1] - sum(sol["phase_durations"])) < 1e-10
     # swing legs carry no force
     assert all(float(r["F_l"]) == 0.0 for r in rows if r["phase"] == "1")
     assert all(float(r["F_r"]) == 0.0 for r in rows if r["phase"] == "3")
