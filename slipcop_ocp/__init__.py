@@ -9,8 +9,10 @@ __version__ = "0.1.0"
 
 from .config import Config, ConfigError, load_config  # noqa: E402
 from .result import GaitResult, load_result  # noqa: E402
+from .shooting import ShootingSolver, shoot  # noqa: E402
 from .solve import GaitSolver, solve  # noqa: E402
+from .sweep import sweep  # noqa: E402
 from .verify import verify  # noqa: E402
 
 __all__ = ["Config", "ConfigError", "GaitResult", "GaitSolver", "load_config", "load_result",
-           "solve", "verify", "__version__"]
+           "solve", "sweep", "verify", "__version__", "ShootingSolver", "shoot"]

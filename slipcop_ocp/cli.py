@@ -59,9 +59,118 @@ def cmd_solve(args) -> int:
     return EXIT_OK if result.converged else EXIT_FAILED
 
 
+def cmd_shoot(args) -> int:
+    from .shooting import shoot
+
+    config = load_config(args.config, args.overrides)
+    out = output_dir(args, config)
+    result = shoot(config)
+    result.save(out)
+    print(gait_summary(result))
+    print(f"wrote {out / 'solution.json'} and {out / 'trajectory.csv'}")
+    return EXIT_OK if result.converged else EXIT_FAILED
+
+
+def _add_verify_args(p):
+    p.add_argument("path", help="a solution.json, a run folder, or a folder of them "
+                                "(searched recursively)")
+
+
+def cmd_verify(args) -> int:
+    from .verify import saved_results, verification_report, verify_saved
+
+    paths = saved_results(args.path)
+    if not paths:
+        raise ConfigError(args.path, "<path>", "no solution.json found",
+                          "a solution.json or a folder holding them")
+    failed = 0
+    for path in paths:
+        result, ver = verify_saved(path)
+        print(f"{path}:")
+        print(verification_report(result, ver))
+        failed += not ver["passed"]
+    if len(paths) > 1:
+        print(f"{len(paths) - failed} of {len(paths)} passed")
+    return EXIT_OK if failed == 0 else EXIT_FAILED
+
+
+def _add_compare_args(p):
+    for name in ("a", "b"):
+        p.add_argument(name, help="a solution.json, a folder of them (recursive), a sweep "
+                                  "table CSV or a minimal shooting CSV (docs/shooting.md)")
+    p.add_argument("--out", default="runs/compare",
+                   help="folder for compare.csv and compare.png (default: runs/compare)")
+    p.add_argument("--decimals", type=int, default=6,
+                   help="match apex speed and height after rounding to this many decimals")
+
+
+def cmd_compare(args) -> int:
+    from .compare import compare, format_table, write_comparison
+
+    comp = compare(args.a, args.b, decimals=args.decimals)
+    print(format_table(comp))
+    table, figure = write_comparison(comp, args.out)
+    print(f"wrote {table}" + (f" and {figure}" if comp.rows else ""))
+    return EXIT_OK if comp.rows else EXIT_FAILED
+
+
+def _add_sweep_args(p):
+    _add_config_args(p)
+    p.add_argument("--jobs", type=int, default=None, metavar="N",
+                   help="worker processes, one continuation line each (default: all cores)")
+    p.add_argument("--resume", action="store_true",
+                   help="continue the sweep in --out: points already in sweep.csv are kept")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run the lines on a Dask distributed scheduler (pip install "
+                        "'slipcop_ocp[dask]')")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def cmd_sweep(args) -> int:
+    from .sweep import sweep
+
+    config = load_config(args.config, args.overrides)
+    out = output_dir(args, config)
+    try:
+        report = sweep(config, out, jobs=args.jobs, resume=args.resume,
+                       scheduler=args.scheduler, progress=not args.no_progress)
+    except KeyboardInterrupt:
+        print(f"slipcop-ocp: interrupted; finished rows are in {out / 'sweep.csv'}; "
+              "continue with --resume", file=sys.stderr)
+        return 130
+    print(report.summary, end="")
+    print(f"wall time {report.wall_time_s:.1f} s; wrote {out / 'sweep.csv'} "
+          f"({len(report.rows)} rows) and {out / 'gaits'}")
+    return EXIT_FAILED if report.errors or not report.converged else EXIT_OK
+
+
+def _add_report_args(p):
+    p.add_argument("sweep_dir", metavar="SWEEP_DIR", help="folder written by slipcop-ocp sweep")
+    p.add_argument("--out", help="folder for report.md and the figures "
+                                 "(default: SWEEP_DIR/report)")
+
+
+def cmd_report(args) -> int:
+    from .report import write_report
+
+    path = write_report(args.sweep_dir, args.out)
+    print(f"wrote {path} and its figures (PNG and PDF) in {path.parent}")
+    return EXIT_OK
+
+
 COMMANDS = {
+    "sweep": (cmd_sweep, "continuation study over walking speeds and apex heights "
+              "(docs/sweep.md)", _add_sweep_args),
     "solve": (cmd_solve, "solve one periodic gait of a config by direct collocation",
               _add_config_args),
+    "shoot": (cmd_shoot, "find one periodic gait of a config by shooting (the baseline)",
+              _add_config_args),
+    "verify": (cmd_verify, "re-simulate saved gaits and check that they are limit cycles",
+               _add_verify_args),
+    "compare": (cmd_compare, "compare two sets of gaits matched by condition",
+                _add_compare_args),
+    "report": (cmd_report, "gait metrics against experiment and the paper's figures "
+               "for a sweep folder (docs/metrics.md)", _add_report_args),
 }
 
 

@@ -132,9 +132,9 @@ class StiffnessConfig:
 class TranscriptionConfig:
     scheme: str = _key("radau", "Collocation points.", "radau | legendre",
                        lambda v: v in ("radau", "legendre"), types=(str,))
-    degree: int = _key(5, "Polynomial degree per interval.", "an integer in [1, 9]",
+    degree: int = _key(7, "Polynomial degree per interval.", "an integer in [1, 9]",
                        lambda v: 1 <= v <= 9, types=(int,))
-    intervals: list = _key([6, 6, 6], "Intervals in single stance 1, double stance, single "
+    intervals: list = _key([2, 4, 2], "Intervals in single stance 1, double stance, single "
                            "stance 2 (or one integer for all).",
                            "an integer >= 1 or a list of three", types=(list, int))
 
@@ -165,6 +165,22 @@ class VerificationConfig:
 
 
 @dataclass(frozen=True)
+class ShootingConfig:
+    tol: float = _key(
+        1e-11, "Newton stops when the imposed apex error is below this and the last Newton "
+        "step is below `step_tol` (relative); shooting method only.", "a number > 0",
+        _positive)
+    step_tol: float = _key(1e-10, "Relative size of the last Newton step at convergence.",
+                           "a number > 0", _positive)
+    max_iter: int = _key(50, "Newton (or SLSQP) iteration limit.", "an integer >= 1",
+                         lambda v: v >= 1, types=(int,))
+    rtol: float = _key(1e-10, "Relative tolerance of the shooting integration (DOP853, "
+                       "with its variational equations).", "a number > 0", _positive)
+    atol: float = _key(1e-12, "Absolute tolerance of the shooting integration.",
+                       "a number > 0", _positive)
+
+
+@dataclass(frozen=True)
 class PhysicalConfig:
     leg_length_m: float = _key(1.0, "Rest leg length L0 used to dimensionalise.",
                                "a number > 0", _positive)
@@ -179,6 +195,71 @@ class OutputConfig:
     dir: str | None = _key(None, "Output folder; null: runs/<config file name>. The "
                            "command line's --out wins.", "null or a path",
                            types=(str, type(None)))
+
+
+SWEEP_METHODS = ("collocation", "shooting")
+SWEEP_MODEL_KEYS = ("model", "mu", "branch", "stiffness_guess", "touchdown_speed_guess", "set")
+SWEEP_HEIGHT_LINE_KEYS = ("apex_speed", "touchdown_angle_deg")
+
+
+def _count_or_fractions(v):
+    if isinstance(v, int):
+        return v >= 1
+    return all(isinstance(f, (int, float)) and not isinstance(f, bool) and 0 < f < 1
+               for f in v) and len(v) >= 1 and list(v) == sorted(set(v))
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    """The study of ``slipcop-ocp sweep`` (see ``docs/sweep.md``); ignored by ``solve``."""
+
+    models: list = _key(
+        [{"model": "slip", "branch": "low_stiffness"},
+         {"model": "slip_cop", "mu": 0, "branch": "low_stiffness"},
+         {"model": "slip_cop", "mu": 1, "branch": "paper", "stiffness_guess": 11.48}],
+        "Models to sweep, one continuation branch each: mappings with `model`, `mu`, "
+        "`branch` (its label in the table), `stiffness_guess` and `touchdown_speed_guess` "
+        "(the seed's default-guess parameters, which select the branch; null: as "
+        "`stiffness.guess` / `cop.touchdown_speed_guess`), and `set` (further config keys "
+        "for this entry, dotted, e.g. {cop.apex_speed_fraction: 0.2}).",
+        "a list of mappings with keys " + ", ".join(SWEEP_MODEL_KEYS), types=(list,))
+    walking_speed_min_mps: float = _key(
+        0.7, "Slowest walking speed of the speed lines (apex speed = v / sqrt(g L0)).",
+        "a number > 0", _positive)
+    walking_speed_max_mps: float = _key(
+        2.19, "Fastest walking speed of the speed lines.", "a number >= walking_speed_min_mps",
+        _positive)
+    walking_speed_points: int = _key(
+        16, "Number of evenly spaced walking speeds (the table's grid).", "an integer >= 1",
+        lambda v: v >= 1, types=(int,))
+    seed_walking_speed_mps: float = _key(
+        1.05, "Walking speed where each speed line is seeded from the default guess (the "
+        "grid point nearest to it); the default is Table 1's apex speed 0.335 at L0 = 1 m.",
+        "a number in [walking_speed_min_mps, walking_speed_max_mps]", _positive)
+    heights: list | int = _key(
+        3, "Apex heights of the speed lines, as fractions of the interval (sin(theta0), 1) "
+        "at each speed (one speed line per fraction), or a count n (fractions i/(n+1)).",
+        "an integer >= 1 or an increasing list of numbers in (0, 1)", _count_or_fractions,
+        types=(list, int))
+    height_lines: list = _key(
+        [{"apex_speed": 0.335, "touchdown_angle_deg": 76.33}],
+        "Continuation lines along the apex height at a fixed apex speed (non-dimensional) "
+        "and touchdown angle (degrees or 'table2'), for every model (the paper's Fig. 5 "
+        "study); [] for none.",
+        "a list of mappings with keys apex_speed, touchdown_angle_deg", types=(list,))
+    height_line_heights: list | int = _key(
+        15, "Apex heights of the height lines: fractions of (sin(theta0), 1) or a count n "
+        "(fractions i/(n+1)).", "an integer >= 1 or an increasing list of numbers in (0, 1)",
+        _count_or_fractions, types=(list, int))
+    seed_height_fraction: float = _key(
+        0.5, "Height fraction where each height line is seeded (the nearest grid point).",
+        "a number in (0, 1)", lambda v: 0 < v < 1)
+    step_halvings: int = _key(
+        2, "Halvings of a failed continuation step before the point is recorded as the end "
+        "(or fold) of the branch and the line re-seeds beyond it.",
+        "an integer in [0, 10]", lambda v: 0 <= v <= 10, types=(int,))
+    method: str = _key("collocation", "Gait solver along the lines.",
+                       " | ".join(SWEEP_METHODS), lambda v: v in SWEEP_METHODS, types=(str,))
 
 
 @dataclass(frozen=True)
@@ -200,8 +281,10 @@ class Config:
     transcription: TranscriptionConfig = field(default_factory=TranscriptionConfig)
     solver: SolverConfig = field(default_factory=SolverConfig)
     verification: VerificationConfig = field(default_factory=VerificationConfig)
+    shooting: ShootingConfig = field(default_factory=ShootingConfig)
     physical: PhysicalConfig = field(default_factory=PhysicalConfig)
     output: OutputConfig = field(default_factory=OutputConfig)
+    sweep: SweepConfig = field(default_factory=SweepConfig)
     source: str = field(default="<dict>", compare=False, metadata={"internal": True})
 
     # -- derived quantities, all from one place -------------------------------------
@@ -289,8 +372,9 @@ def _build(cls, raw, source, prefix):
 _SECTIONS = {
     "apex": ApexConfig, "cop": CopConfig, "stiffness": StiffnessConfig,
     "walking_domain": WalkingDomainConfig, "transcription": TranscriptionConfig,
-    "solver": SolverConfig, "verification": VerificationConfig, "physical": PhysicalConfig,
-    "output": OutputConfig,
+    "solver": SolverConfig, "verification": VerificationConfig, "shooting": ShootingConfig,
+    "physical": PhysicalConfig,
+    "output": OutputConfig, "sweep": SweepConfig,
 }
 
 
@@ -344,6 +428,7 @@ def _validate(cfg: Config) -> None:
                           f"a number in [{st.lower}, {st.upper}]")
     if cfg.model == "slip_cop":
         _validate_cop(cfg)
+    _validate_sweep(cfg)
 
 
 def _validate_cop(cfg: Config) -> None:
@@ -364,6 +449,78 @@ def _validate_cop(cfg: Config) -> None:
         raise ConfigError(s, "cop.target_mean_speed",
                           f"got {c.target_mean_speed!r}; cop.selection is target_mean_speed",
                           "a number > 0")
+
+
+def _validate_sweep(cfg: Config) -> None:
+    """Cross-key checks of the ``sweep`` section (each entry of its lists)."""
+    s, sw = cfg.source, cfg.sweep
+    if sw.walking_speed_max_mps < sw.walking_speed_min_mps:
+        raise ConfigError(s, "sweep.walking_speed_max_mps", f"{sw.walking_speed_max_mps} < "
+                          f"walking_speed_min_mps {sw.walking_speed_min_mps}",
+                          "a number >= sweep.walking_speed_min_mps")
+    if not sw.walking_speed_min_mps <= sw.seed_walking_speed_mps <= sw.walking_speed_max_mps:
+        raise ConfigError(s, "sweep.seed_walking_speed_mps", f"value {sw.seed_walking_speed_mps}",
+                          f"a number in [{sw.walking_speed_min_mps}, {sw.walking_speed_max_mps}]")
+    scale = math.sqrt(cfg.physical.gravity_mps2 * cfg.physical.leg_length_m)
+    for v in (sw.walking_speed_min_mps, sw.walking_speed_max_mps):
+        theta0 = walking_domain.touchdown_angle_rad(v / scale,
+                                                    cfg.walking_domain.touchdown_angle_coeffs)
+        if cfg.touchdown_angle_deg == TABLE2 and not 0 < theta0 < math.pi / 2:
+            raise ConfigError(s, "sweep.walking_speed_min_mps", f"theta0 = "
+                              f"{math.degrees(theta0):.3f} deg at {v} m/s",
+                              "speeds where the touchdown angle is in (0, 90) deg")
+    if not isinstance(sw.models, list) or not sw.models:
+        raise ConfigError(s, "sweep.models", "empty", "at least one model")
+    seen = set()
+    for i, entry in enumerate(sw.models):
+        key = f"sweep.models[{i}]"
+        if not isinstance(entry, dict):
+            raise ConfigError(s, key, f"got {entry!r}", "a mapping")
+        for name in entry:
+            if name not in SWEEP_MODEL_KEYS:
+                raise ConfigError(s, f"{key}.{name}", "unknown key", ", ".join(SWEEP_MODEL_KEYS))
+        model, mu = entry.get("model"), entry.get("mu")
+        if model not in ("slip", "slip_cop"):
+            raise ConfigError(s, f"{key}.model", f"got {model!r}", "slip | slip_cop")
+        if model == "slip_cop" and mu not in (0, 1) or model == "slip" and mu is not None:
+            raise ConfigError(s, f"{key}.mu", f"got {mu!r} for {model}",
+                              "0 or 1 (slip_cop); null (slip)")
+        for name in ("stiffness_guess", "touchdown_speed_guess"):
+            v = entry.get(name)
+            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))):
+                raise ConfigError(s, f"{key}.{name}", f"wrong type ({v!r})", "null or a number")
+        k = entry.get("stiffness_guess")
+        if k is not None and not cfg.stiffness.lower <= k <= cfg.stiffness.upper:
+            raise ConfigError(s, f"{key}.stiffness_guess", f"value {k}",
+                              f"a number in [{cfg.stiffness.lower}, {cfg.stiffness.upper}]")
+        branch = entry.get("branch", "default")
+        if not isinstance(branch, str) or not branch.replace("_", "").replace(
+                "-", "").replace(".", "").isalnum():
+            raise ConfigError(s, f"{key}.branch", f"got {branch!r}",
+                              "a label of letters, digits, '_', '-' and '.'")
+        if not isinstance(entry.get("set", {}), dict):
+            raise ConfigError(s, f"{key}.set", f"got {entry['set']!r}",
+                              "a mapping of dotted config keys to values")
+        ident = (model, mu, branch)
+        if ident in seen:
+            raise ConfigError(s, key, f"model {model} mu {mu} branch {branch!r} twice",
+                              "distinct branch labels for one model")
+        seen.add(ident)
+    for i, entry in enumerate(sw.height_lines):
+        key = f"sweep.height_lines[{i}]"
+        if not isinstance(entry, dict):
+            raise ConfigError(s, key, f"got {entry!r}", "a mapping")
+        for name in entry:
+            if name not in SWEEP_HEIGHT_LINE_KEYS:
+                raise ConfigError(s, f"{key}.{name}", "unknown key",
+                                  ", ".join(SWEEP_HEIGHT_LINE_KEYS))
+        speed, angle = entry.get("apex_speed"), entry.get("touchdown_angle_deg", TABLE2)
+        if isinstance(speed, bool) or not isinstance(speed, (int, float)) or speed <= 0:
+            raise ConfigError(s, f"{key}.apex_speed", f"got {speed!r}", "a number > 0")
+        if angle != TABLE2 and (isinstance(angle, bool) or not isinstance(angle, (int, float))
+                                or not 0 < angle < 90):
+            raise ConfigError(s, f"{key}.touchdown_angle_deg", f"got {angle!r}",
+                              "'table2' or a number in (0, 90)")
 
 
 def from_dict(raw: dict, source="<dict>") -> Config:

@@ -94,6 +94,44 @@ def _phase_events(phase: Phase, sin_td: float):
     ]
 
 
+def integrate_phase(rhs, z0, events, names, n_states, *, method="DOP853", rtol=DEFAULT_RTOL,
+                    atol=DEFAULT_ATOL):
+    """Integrate one phase from ``z0`` until its first terminal event.
+
+    ``z`` may carry more than the ``n_states`` phase states (e.g. sensitivities); the
+    returned ``states`` hold only the phase states. ``events`` are ``solve_ivp`` events,
+    ``names[i]`` names event ``i``; event 0 is the phase's regular end.
+
+    Returns
+    -------
+    status : str
+        ``"ok"`` if event 0 ended the phase, else the name of what ended it.
+    t_end : float
+    z_end : ndarray
+        The full integrated vector at ``t_end``.
+    t_rel, states : ndarray
+        Times (from the phase start) and phase states of the accepted steps, ending at
+        ``t_end``.
+    sol : OdeSolution
+        Dense output of the full vector.
+    """
+    sol = solve_ivp(rhs, (0.0, MAX_PHASE_TIME), z0, method=method, rtol=rtol, atol=atol,
+                    events=list(events), dense_output=True)
+    hit = [i for i, te in enumerate(sol.t_events) if len(te)]
+    if sol.status == 1 and hit:
+        first = min(hit, key=lambda i: sol.t_events[i][0])
+        t_end = float(sol.t_events[first][0])
+        z_end = sol.y_events[first][0]
+        status = "ok" if first == 0 else names[first]
+    else:
+        t_end, z_end = float(sol.t[-1]), sol.y[:, -1]
+        status = f"no_{names[0]}" if sol.status == 0 else f"integrator_failed: {sol.message}"
+    keep = sol.t < t_end
+    t_rel = np.concatenate([sol.t[keep], [t_end]])
+    states = np.vstack([sol.y[:n_states, keep].T, z_end[:n_states]])
+    return status, t_end, z_end, t_rel, states, sol
+
+
 def simulate_step(
     conditions: gait.GaitConditions,
     stiffness: float,
@@ -147,20 +185,8 @@ def simulate_step(
         def rhs(t, s, phase=phase):
             return stance_dynamics(phase, s, stiffness, mu, c.cop_moves)
 
-        sol = solve_ivp(rhs, (0.0, MAX_PHASE_TIME), state, method=method, rtol=rtol,
-                        atol=atol, events=list(events), dense_output=True)
-        hit = [i for i, te in enumerate(sol.t_events) if len(te)]
-        if sol.status == 1 and hit:
-            first = min(hit, key=lambda i: sol.t_events[i][0])
-            t_end = float(sol.t_events[first][0])
-            end_state = sol.y_events[first][0]
-            status = "ok" if first == 0 else names[first]
-        else:
-            t_end, end_state = float(sol.t[-1]), sol.y[:, -1]
-            status = f"no_{names[0]}" if sol.status == 0 else f"integrator_failed: {sol.message}"
-        keep = sol.t < t_end
-        t_rel = np.concatenate([sol.t[keep], [t_end]])
-        states = np.vstack([sol.y[:, keep].T, end_state])
+        status, t_end, end_state, t_rel, states, sol = integrate_phase(
+            rhs, state, events, names, len(state), method=method, rtol=rtol, atol=atol)
         phases.append(PhaseSimulation(phase, t0 + t_rel, states, sol.sol, t0))
         t0 += t_end
         state = end_state

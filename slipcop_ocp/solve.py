@@ -27,8 +27,10 @@ import numpy as np
 from .config import Config, to_dict
 from .gait import GaitConditions
 from .initial_guess import guess_parameters, phase_sampler
+from .metrics import gait_metrics
 from .model import STEP_PHASES
 from .result import GaitResult, PhaseTrajectory
+from .stability import stability
 from .transcription import PARAMETERS, StepTranscription, Structure
 from .verify import verify
 
@@ -208,6 +210,8 @@ def judge(result: GaitResult, success: bool) -> GaitResult:
         result.failure = f"verification: {result.verification['message']}"
     else:
         result.status, result.failure = "converged", None
+        result.floquet_multipliers, result.stable = stability(result)
+        result.metrics = gait_metrics(result) if result.trajectory else None
     return result
 
 

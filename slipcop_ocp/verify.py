@@ -13,14 +13,18 @@ integrator), independently of how the gait was found. Recorded:
 - ``passed``: ``periodicity_residual <= periodicity_tolerance`` and
   ``duration_error <= duration_tolerance`` (``verification.*`` of the config;
   defaults 1e-6 and 1e-5).
+
+:func:`verify_saved` re-runs the check on saved results (``slipcop-ocp verify``).
 """
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
 from .config import VerificationConfig
-from .gait import GaitConditions
+from .gait import PERIODICITY_COMPONENTS, GaitConditions
 from .simulate import simulate_step
 
 
@@ -90,3 +94,56 @@ def _max_state_error(trajectory, sim) -> float | None:
         t_sim = np.clip(ps.t[0] + t_rel, ps.t[0], ps.t[-1])
         worst = max(worst, float(np.max(np.abs(ps.sample(t_sim) - pt.states))))
     return worst
+
+
+def saved_results(path) -> list:
+    """``solution.json`` files at ``path``: the file itself, the one in a run folder, or
+    every one below a folder (recursively, e.g. a sweep's ``gaits/``), sorted."""
+    path = Path(path)
+    if path.is_file():
+        return [path]
+    if (path / "solution.json").is_file():
+        return [path / "solution.json"]
+    return sorted(path.rglob("solution.json")) if path.is_dir() else []
+
+
+def verify_saved(path) -> tuple:
+    """Load a saved result and re-run :func:`verify` on it (its own recorded tolerances).
+
+    Returns
+    -------
+    (GaitResult, dict)
+        The result as saved and the fresh verification.
+    """
+    from .result import load_result
+
+    result = load_result(path)
+    if not all(np.isfinite(np.asarray(result.phase_durations, float))):
+        return result, {"passed": False, "message": "failed: the saved phase durations are "
+                        "not finite (a failed solve)"}
+    return result, verify(result)
+
+
+def verification_report(result, ver: dict) -> str:
+    """The figures of a verification, one per line, for the command line."""
+    mu = "" if result.mu is None else f" mu={result.mu}"
+    lines = [f"{result.method} {result.model}{mu} apex_speed={result.apex_speed:g} "
+             f"apex_height={result.apex_height:g} k={result.stiffness:.10g} "
+             f"fd_apex={result.cop_speed_apex:.10g} "
+             f"fd_touchdown={result.cop_speed_touchdown:.10g} (saved status: {result.status})"]
+
+    def fig(name, value, fmt=".3e"):
+        if value is not None:
+            lines.append(f"  {name:<22s} {value:{fmt}}")
+
+    fig("periodicity residual", ver.get("periodicity_residual"))
+    if ver.get("periodicity_error") is not None:
+        lines.append("  apex error             " + " ".join(
+            f"{n}={v:+.2e}" for n, v in zip(PERIODICITY_COMPONENTS, ver["periodicity_error"])))
+    fig("max state error", ver.get("max_state_error"))
+    fig("duration error", ver.get("duration_error"))
+    if ver.get("phase_durations"):
+        lines.append("  phase durations        " + ", ".join(
+            f"{v:.9f}" for v in ver["phase_durations"]) + " (simulated)")
+    lines.append(f"  {ver['message']}")
+    return "\n".join(lines)

@@ -1,0 +1,317 @@
+"""Compare two sets of gaits (e.g. collocation against shooting), matched by condition.
+
+A source is any of
+
+- a ``solution.json`` (or a run folder holding one);
+- a folder of them, searched recursively (e.g. a sweep's ``gaits/``);
+- a sweep table ``sweep.csv`` (one row per gait with the scalar fields of
+  ``solution.json``, phase durations as ``t_single_1, t_double, t_single_2``, metrics
+  by name);
+- a minimal CSV from other shooting code, with the columns
+  :data:`MINIMAL_COLUMNS` (``model, mu, apex_speed, apex_height, touchdown_angle_deg,
+  stiffness, cop_speed_apex, cop_speed_touchdown``; ``mu`` empty for SLIP; lines
+  starting with ``#`` are comments). Durations, metrics, times may be added as
+  further columns and are then compared too.
+
+Gaits are matched on ``(model, mu, apex_speed, apex_height)`` with speeds and heights
+rounded to ``decimals`` (6). When a condition holds several gaits (coexisting
+branches), each gait of A is paired with the gait of B nearest in stiffness. For every
+pair the table has A's and B's values and the difference ``d_<q> = B - A`` of the
+stiffness, COP speeds, phase durations, touchdown angle and every metric both sides
+have, and solve times and iteration counts side by side.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .config import ConfigError
+from .gait import MODELS
+from .metrics import METRICS
+from .verify import saved_results
+
+MINIMAL_COLUMNS = ("model", "mu", "apex_speed", "apex_height", "touchdown_angle_deg",
+                   "stiffness", "cop_speed_apex", "cop_speed_touchdown")
+DURATIONS = ("t_single_1", "t_double", "t_single_2")
+GAIT_QUANTITIES = ("stiffness", "cop_speed_apex", "cop_speed_touchdown") + DURATIONS
+METRIC_NAMES = tuple(m.name for m in METRICS)
+SIDE_BY_SIDE = ("method", "status", "solve_time_s", "iterations")
+DECIMALS = 6
+SHORT = {"stiffness": "k", "cop_speed_apex": "fd_apex", "cop_speed_touchdown": "fd_td",
+         "t_single_1": "T1", "t_double": "T2", "t_single_2": "T3"}
+
+
+@dataclass
+class Comparison:
+    """Matched pairs of two sources and their differences."""
+
+    source_a: str
+    source_b: str
+    quantities: tuple  # compared, in column order (gait quantities, touchdown angle, metrics)
+    rows: list  # one dict per matched pair (see :meth:`columns`)
+    unmatched_a: list = field(default_factory=list)
+    unmatched_b: list = field(default_factory=list)
+
+    def columns(self) -> list:
+        cols = ["model", "mu", "apex_speed", "apex_height"]
+        cols += [f"{c}_{s}" for c in SIDE_BY_SIDE for s in "ab"]
+        for q in self.quantities:
+            cols += [f"{q}_a", f"{q}_b", f"d_{q}"]
+        return cols
+
+    def max_abs_difference(self, quantity) -> float:
+        vals = [abs(r[f"d_{quantity}"]) for r in self.rows if np.isfinite(r[f"d_{quantity}"])]
+        return max(vals) if vals else math.nan
+
+
+# -- reading ----------------------------------------------------------------------------
+
+def _number(value, source, column, row):
+    if value is None or (isinstance(value, str) and value.strip().lower() in
+                         ("", "nan", "null", "none")):
+        return math.nan
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(source, f"{column} (row {row})", f"not a number: {value!r}",
+                          "a number") from None
+
+
+def _mu(value, model, source, row):
+    m = _number(value, source, "mu", row)
+    if model == "slip":
+        return None
+    if m not in (0.0, 1.0):
+        raise ConfigError(source, f"mu (row {row})", f"got {value!r} for slip_cop", "0 or 1")
+    return int(m)
+
+
+def _from_solution(path: Path) -> dict:
+    d = json.loads(path.read_text())
+    rec = {k: d.get(k) for k in ("model", "mu", "apex_speed", "apex_height", "stiffness",
+                                 "cop_speed_apex", "cop_speed_touchdown") + SIDE_BY_SIDE}
+    rec["touchdown_angle_deg"] = math.degrees(d["touchdown_angle_rad"])
+    for name, v in zip(DURATIONS, d.get("phase_durations") or []):
+        rec[name] = v
+    rec.update({k: v for k, v in (d.get("metrics") or {}).items() if k in METRIC_NAMES})
+    rec["source"] = str(path)
+    return {k: (math.nan if v is None and k not in ("mu", "method", "status") else v)
+            for k, v in rec.items()}
+
+
+def _from_csv(path: Path) -> list:
+    with open(path, newline="") as fh:
+        lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
+    reader = csv.DictReader(lines)
+    header = reader.fieldnames or []
+    for col in ("model", "mu", "apex_speed", "apex_height", "stiffness"):
+        if col not in header:
+            raise ConfigError(path, col, "missing column",
+                              "columns " + ", ".join(MINIMAL_COLUMNS))
+    out = []
+    numeric = [c for c in header if c not in ("model", "mu", "method", "status")]
+    for i, raw in enumerate(reader, start=1):
+        model = (raw["model"] or "").strip().lower()
+        if model not in MODELS:
+            raise ConfigError(path, f"model (row {i})", f"got {raw['model']!r}",
+                              " | ".join(MODELS))
+        rec = {"model": model, "mu": _mu(raw["mu"], model, path, i),
+               "method": (raw.get("method") or "external").strip(),
+               "status": (raw.get("status") or "").strip() or None, "source": f"{path}:{i}"}
+        for c in numeric:
+            name = c[len("metrics."):] if c.startswith("metrics.") else c
+            rec[name] = _number(raw[c], path, c, i)
+        out.append(rec)
+    return out
+
+
+def load_records(path) -> list:
+    """Gaits of one source as flat dicts (see the module docstring for the sources).
+
+    Raises
+    ------
+    ConfigError
+        Path missing, no gaits, or a CSV with missing columns or bad values.
+    """
+    path = Path(path)
+    if not path.exists():
+        raise ConfigError(path, "<path>", "does not exist",
+                          "a solution.json, a folder of them, or a CSV table")
+    if path.is_file() and path.suffix.lower() == ".csv":
+        recs = _from_csv(path)
+    else:
+        recs = [_from_solution(p) for p in saved_results(path)]
+    if not recs:
+        raise ConfigError(path, "<path>", "holds no gaits",
+                          "a solution.json, a folder of them, or a CSV table")
+    return recs
+
+
+# -- matching -----------------------------------------------------------------------------
+
+def condition_key(rec: dict, decimals: int = DECIMALS) -> tuple:
+    """``(model, mu, apex_speed, apex_height)`` rounded to ``decimals``."""
+    return (rec["model"], rec["mu"], round(float(rec["apex_speed"]), decimals),
+            round(float(rec["apex_height"]), decimals))
+
+
+def compare(a, b, decimals: int = DECIMALS) -> Comparison:
+    """Match the gaits of two sources and tabulate their differences (``B - A``).
+
+    Parameters
+    ----------
+    a, b : str or Path
+        Sources (see the module docstring).
+    decimals : int
+        Apex speeds and heights are matched after rounding to this many decimals.
+    """
+    recs_a, recs_b = load_records(a), load_records(b)
+    common = set.intersection(*(set(r) for r in recs_a + recs_b))
+    quantities = [q for q in GAIT_QUANTITIES + ("touchdown_angle_deg",) if q in common]
+    quantities += [m for m in METRIC_NAMES if m in common]
+    by_key = {}
+    for r in recs_b:
+        by_key.setdefault(condition_key(r, decimals), []).append(r)
+    used, rows, unmatched_a = set(), [], []
+    def order(r):
+        return (r["model"], -1 if r["mu"] is None else r["mu"], r["apex_speed"],
+                r["apex_height"], r["stiffness"])
+
+    for ra in sorted(recs_a, key=order):
+        free = [rb for rb in by_key.get(condition_key(ra, decimals), []) if id(rb) not in used]
+        if not free:
+            unmatched_a.append(ra["source"])
+            continue
+        rb = min(free, key=lambda r: abs(r["stiffness"] - ra["stiffness"]))
+        used.add(id(rb))
+        row = {"model": ra["model"], "mu": ra["mu"], "apex_speed": ra["apex_speed"],
+               "apex_height": ra["apex_height"]}
+        for c in SIDE_BY_SIDE:
+            row[f"{c}_a"], row[f"{c}_b"] = ra.get(c), rb.get(c)
+        for q in quantities:
+            va, vb = float(ra[q]), float(rb[q])
+            row[f"{q}_a"], row[f"{q}_b"], row[f"d_{q}"] = va, vb, vb - va
+        rows.append(row)
+    unmatched_b = [r["source"] for r in recs_b if id(r) not in used]
+    return Comparison(str(a), str(b), tuple(quantities), rows, unmatched_a, unmatched_b)
+
+
+# -- output -------------------------------------------------------------------------------
+
+def _fmt(v, spec):
+    if v is None or (isinstance(v, float) and not np.isfinite(v)):
+        return "-"
+    return format(v, spec)
+
+
+def format_table(comp: Comparison) -> str:
+    """The printed comparison: one line per pair, then the largest differences."""
+    gait_q = [q for q in GAIT_QUANTITIES if q in comp.quantities]
+    metric_q = [q for q in comp.quantities if q in METRIC_NAMES]
+    head = ["model", "mu", "apex_speed", "apex_height"] + [f"d_{SHORT[q]}" for q in gait_q]
+    if metric_q:
+        head.append("max|d_metr|")
+    head += ["time_a_s", "time_b_s", "it_a", "it_b"]
+    lines = [f"A = {comp.source_a}", f"B = {comp.source_b}",
+             f"{len(comp.rows)} matched gaits; d_X = X(B) - X(A); k stiffness, fd_apex / "
+             "fd_td COP speed at apex / touchdown, T1 T2 T3 phase durations", "  ".join(
+                 f"{h:>10s}" for h in head)]
+    for r in comp.rows:
+        cells = [r["model"], "-" if r["mu"] is None else str(r["mu"]),
+                 _fmt(r["apex_speed"], ".6g"), _fmt(r["apex_height"], ".6g")]
+        cells += [_fmt(r[f"d_{q}"], "+.3e") for q in gait_q]
+        if metric_q:
+            cells.append(_fmt(max(abs(r[f"d_{q}"]) for q in metric_q), ".3e"))
+        cells += [_fmt(r["solve_time_s_a"], ".4f"), _fmt(r["solve_time_s_b"], ".4f"),
+                  _fmt(r["iterations_a"], ".0f"), _fmt(r["iterations_b"], ".0f")]
+        lines.append("  ".join(f"{c:>10s}" for c in cells))
+    lines.append("largest |B - A|: " + ", ".join(
+        f"{q} {_fmt(comp.max_abs_difference(q), '.2e')}" for q in comp.quantities
+        if q in gait_q or q == "touchdown_angle_deg"))
+    if metric_q:
+        worst = max(metric_q, key=lambda q: np.nan_to_num(comp.max_abs_difference(q)))
+        lines.append(f"largest metric difference: {worst} "
+                     f"{_fmt(comp.max_abs_difference(worst), '.2e')}")
+    angle = comp.max_abs_difference("touchdown_angle_deg") if (
+        "touchdown_angle_deg" in comp.quantities) else math.nan
+    if np.isfinite(angle) and angle > 1e-6:
+        lines.append(f"warning: touchdown angles differ by up to {angle:.3g} deg; the pairs "
+                     "are not the same conditions")
+    for side, missing in (("A", comp.unmatched_a), ("B", comp.unmatched_b)):
+        if missing:
+            lines.append(f"{len(missing)} gait(s) of {side} without a match")
+    return "\n".join(lines)
+
+
+def plot_comparison(comp: Comparison, fig=None):
+    """|B - A| of the compared quantities against apex speed (log scale).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    import matplotlib.pyplot as plt
+
+    groups = [("stiffness", ["stiffness"]),
+              ("COP speeds", ["cop_speed_apex", "cop_speed_touchdown"]),
+              ("phase durations", list(DURATIONS)),
+              ("metrics", [q for q in comp.quantities if q in METRIC_NAMES])]
+    groups = [(t, [q for q in qs if q in comp.quantities]) for t, qs in groups]
+    groups = [(t, qs) for t, qs in groups if qs]
+    fig = fig or plt.figure(figsize=(4.2 * len(groups), 3.6))
+    axes = fig.subplots(1, len(groups), squeeze=False)[0]
+    conditions = sorted({(r["model"], r["mu"]) for r in comp.rows}, key=str)
+    for ax, (title, qs) in zip(axes, groups):
+        for model, mu in conditions:
+            rows = sorted((r for r in comp.rows if (r["model"], r["mu"]) == (model, mu)),
+                          key=lambda r: r["apex_speed"])
+            speed = [r["apex_speed"] for r in rows]
+            label = "SLIP" if model == "slip" else f"SLIP_COP mu={mu}"
+            if title == "metrics":
+                d = [max(abs(r[f"d_{q}"]) / max(abs(r[f"{q}_a"]), 1e-300) for q in qs)
+                     for r in rows]
+                ax.semilogy(speed, np.maximum(d, 1e-16), "o-", label=label)
+                continue
+            for q in qs:
+                d = np.maximum(np.abs([r[f"d_{q}"] for r in rows]), 1e-16)
+                ax.semilogy(speed, d, "o-", label=f"{label}: {q}" if len(qs) > 1 else label)
+        ax.set_title(title if title != "metrics" else "metrics (max relative)")
+        ax.set_xlabel("apex speed (sqrt(g L0))")
+        ax.set_ylabel("|B - A|")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=6)
+    fig.suptitle(f"B - A: {Path(comp.source_b).name} vs {Path(comp.source_a).name}",
+                 fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def write_comparison(comp: Comparison, out_dir) -> tuple:
+    """Write ``compare.csv`` (all columns) and ``compare.png``; return their paths."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    table = out_dir / "compare.csv"
+    cols = comp.columns()
+    with open(table, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(cols)
+        for r in comp.rows:
+            w.writerow(["" if r.get(c) is None else r.get(c) for c in cols])
+    figure = out_dir / "compare.png"
+    if comp.rows:
+        import matplotlib.pyplot as plt
+
+        fig = plot_comparison(comp)
+        fig.savefig(figure, dpi=120)
+        plt.close(fig)
+    return table, figure
+
+
+__all__ = ["Comparison", "MINIMAL_COLUMNS", "compare", "format_table", "load_records",
+           "plot_comparison", "write_comparison"]

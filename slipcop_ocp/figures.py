@@ -1,0 +1,167 @@
+"""The paper's result figures (Figs. 4-6) for this package's gaits.
+
+Each function takes data (gaits, or columns of ``sweep.csv`` as arrays) and returns
+a matplotlib Figure; none calls ``plt.show()``. Model colours are the same in every
+figure. :mod:`slipcop_ocp.report` gathers the data and saves the figures.
+"""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use(matplotlib.get_backend())  # respect MPLBACKEND; never force a GUI
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.lines import Line2D  # noqa: E402
+
+from .metrics import ERROR_METRICS, stride  # noqa: E402
+from .walking_domain import SPEED_CLASSES_MPS  # noqa: E402
+
+MODEL_LABELS = ("SLIP", "SLIP_COP, mu = 0", "SLIP_COP, mu = 1")
+MODEL_COLORS = dict(zip(MODEL_LABELS, ("tab:blue", "tab:orange", "tab:green")))
+MODEL_MARKERS = dict(zip(MODEL_LABELS, ("o", "s", "^")))
+WIDTH_IN = 10.0  # page width at 100 dpi in the report
+
+
+def model_label(model: str, mu) -> str:
+    """``"SLIP"`` or ``"SLIP_COP, mu = <mu>"``."""
+    return "SLIP" if model == "slip" else f"SLIP_COP, mu = {int(mu)}"
+
+
+def _color(label):
+    return MODEL_COLORS.get(label, "0.3")
+
+
+def fig4_gaits(gaits: dict):
+    """Fig. 4 analogue: GRF per leg, COP speed and COM path over one stride.
+
+    Parameters
+    ----------
+    gaits : dict
+        ``{model label: GaitResult}`` (e.g. the Table 1 gaits).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        (a) vertical and (b) fore-aft GRF of each leg, (c) COP speed of each leg,
+        (d) COM path; non-dimensional units. Solid: the leg in stance at the first
+        apex; dashed: the other leg.
+    """
+    fig, axes = plt.subplots(2, 2, figsize=(WIDTH_IN, 7.5), layout="constrained")
+    ax_fy, ax_fx, ax_cop, ax_com = axes.ravel()
+    for label, g in gaits.items():
+        s = stride(g, refine=2)
+        c = _color(label)
+        for leg, ls in (("A", "-"), ("B", "--")):
+            ax_fy.plot(s["t"], s[f"Fy_{leg}"], color=c, ls=ls)
+            ax_fx.plot(s["t"], s[f"Fx_{leg}"], color=c, ls=ls)
+            ax_cop.plot(s["t"], s[f"fd_{leg}"], color=c, ls=ls)
+        ax_com.plot(s["x"], s["y"], color=c, label=f"{label} (k = {g.stiffness:.2f})")
+    ax_fy.set(xlabel="time from apex [sqrt(L0/g)]", ylabel="vertical GRF [body weights]",
+              title="(a) vertical GRF per leg")
+    ax_fx.set(xlabel="time from apex [sqrt(L0/g)]", ylabel="fore-aft GRF [body weights]",
+              title="(b) horizontal GRF per leg")
+    ax_cop.set(xlabel="time from apex [sqrt(L0/g)]", ylabel="COP speed [sqrt(g L0)]",
+               title="(c) COP speed per leg (SLIP: 0)")
+    ax_com.set(xlabel="COM x [L0]", ylabel="COM y [L0]", title="(d) COM path over a stride")
+    ax_fx.axhline(0.0, color="0.6", lw=0.8)
+    for ax in axes.ravel():
+        ax.grid(alpha=0.3)
+    handles, _ = ax_com.get_legend_handles_labels()
+    handles += [Line2D([], [], color="0.3", ls="-", label="leg in stance at the first apex"),
+                Line2D([], [], color="0.3", ls="--", label="other leg")]
+    fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize="small")
+    fig.suptitle("Gaits at the paper's Table 1 parameters (apex speed 0.335, apex height "
+                 "0.986, theta0 = 76.33 deg), one stride")
+    return fig
+
+
+FIG5_PANELS = (
+    ("stiffness", "relative stiffness k [k L0 / (m g)]", "(a) stiffness"),
+    ("com_amplitude_m", "COM amplitude [m]", "(b) vertical COM excursion"),
+    ("step_length_m", "step length [m]", "(c) step length"),
+    ("cadence_spm", "cadence [steps/min]", "(d) cadence"),
+    ("stride_length_m", "stride length [m]", "(e) stride length"),
+    ("swing_stance_ratio", "swing / stance [-]", "(f) swing/stance ratio"),
+)
+
+
+def fig5_apex_height(lines: dict, apex_speed: float, note: str | None = None):
+    """Fig. 5 analogue: gait variables against apex height at one apex speed.
+
+    Parameters
+    ----------
+    lines : dict
+        ``{curve label: {"apex_height": array, <column>: array, ...}}`` with the
+        columns of :data:`FIG5_PANELS` (converged gaits, sorted by apex height).
+    apex_speed : float
+        Non-dimensional apex speed of the lines (for the title).
+    note : str, optional
+        Shown instead of the curves when there is no data.
+    """
+    fig, axes = plt.subplots(2, 3, figsize=(WIDTH_IN, 6.5), layout="constrained")
+    for ax, (col, ylabel, title) in zip(axes.ravel(), FIG5_PANELS):
+        for label, d in lines.items():
+            model = label.split(" [")[0]
+            ax.plot(d["apex_height"], d[col], color=_color(model),
+                    marker=MODEL_MARKERS.get(model, "o"), ms=4, label=label)
+        if col == "swing_stance_ratio":
+            ax.axhline(0.4, color="0.4", ls=":", label="human walking, about 0.4")
+        ax.set(xlabel="apex height y0 [L0]", ylabel=ylabel, title=title)
+        ax.grid(alpha=0.3)
+    if lines:
+        handles, labels = axes.ravel()[-1].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncol=min(4, len(labels)),
+                   fontsize="small")
+    else:
+        for ax in axes.ravel():
+            ax.text(0.5, 0.5, note or "no data", ha="center", va="center",
+                    transform=ax.transAxes, wrap=True)
+    fig.suptitle(f"Gait variables against apex height at apex speed {apex_speed:g}")
+    return fig
+
+
+def shade_speed_classes(ax, classes=SPEED_CLASSES_MPS):
+    """Shade the paper's walking-speed classes (m/s) on an axis with speed on x."""
+    for i, (name, lo, hi) in enumerate(classes):
+        ax.axvspan(lo, hi, color="0.88" if i % 2 == 0 else "0.95", zorder=0, lw=0)
+        ax.text((lo + hi) / 2, 0.98, name, transform=ax.get_xaxis_transform(),
+                ha="center", va="top", fontsize=7, color="0.35")
+
+
+def fig6_errors(means: dict):
+    """Fig. 6 analogue: mean model-experiment error against walking speed.
+
+    Parameters
+    ----------
+    means : dict
+        ``{model label: {"apex_speed_mps": array, <error metric>: array of mean
+        absolute relative errors (fractions), ...}}`` for the metrics of
+        :data:`~slipcop_ocp.metrics.ERROR_METRICS`.
+    """
+    fig, axes = plt.subplots(2, 3, figsize=(WIDTH_IN, 6.8), layout="constrained")
+    lo = min(c[1] for c in SPEED_CLASSES_MPS)
+    hi = max(c[2] for c in SPEED_CLASSES_MPS)
+    for ax, (key, title) in zip(axes.ravel(), ERROR_METRICS):
+        top = 0.0
+        for label, d in means.items():
+            v = 100 * np.asarray(d[key], float)
+            ax.plot(d["apex_speed_mps"], v, color=_color(label),
+                    marker=MODEL_MARKERS.get(label, "o"), ms=4, label=label)
+            if np.isfinite(v).any():
+                top = max(top, float(np.nanmax(v)))
+        ax.set_ylim(0, 1.15 * top if top > 0 else 1.0)  # headroom for the class names
+        shade_speed_classes(ax)
+        ax.set(title=title, ylabel="mean |error| [%]", xlim=(lo - 0.05, hi + 0.05),
+               xlabel="walking speed xd0 sqrt(g L0) [m/s]")
+        ax.grid(alpha=0.3)
+    if means:
+        handles, labels = axes.ravel()[0].get_legend_handles_labels()
+        fig.legend(handles, labels, loc="outside lower center", ncol=len(labels),
+                   fontsize="small")
+    fig.suptitle("Mean error against human walking data (eqs 7-10), per walking speed")
+    return fig
+
+
+__all__ = ["fig4_gaits", "fig5_apex_height", "fig6_errors", "model_label",
+           "shade_speed_classes", "MODEL_LABELS", "MODEL_COLORS", "FIG5_PANELS"]

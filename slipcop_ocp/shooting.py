@@ -1,0 +1,322 @@
+"""The shooting baseline: the same gait found by event-driven integration and a root solve.
+
+This is the paper's approach (Algorithm 1), tuned as a fair peer of the collocation:
+
+- **Step map**: one apex-to-apex step integrated by DOP853 with the touchdown, lift-off
+  and apex events located by the integrator (:mod:`slipcop_ocp.sensitivity`, the same
+  equations and events as :mod:`slipcop_ocp.simulate`), at ``shooting.rtol`` /
+  ``shooting.atol`` (default 1e-10 / 1e-12).
+- **Unknowns and equations**, the same as the collocation NLP (see
+  ``docs/formulation.md``): ``k`` for SLIP; ``k, fd_touchdown`` for SLIP_COP when
+  ``cop.selection`` fixes the apex COP speed (``fixed_apex_speed``,
+  ``apex_speed_fraction``); ``k, fd_apex, fd_touchdown`` when it leaves it free. The
+  equations are the independent subset of the apex error, ``x - f_l = 0`` and (SLIP_COP)
+  ``fd_l(end) - fd_r(0) = 0``; the other components vanish with them on the symmetric
+  gaits and are checked by the verification, like the collocation's.
+- **Solver**: a square system (fixed apex COP speed, SLIP) is solved by Newton's method
+  with an exact Jacobian from the variational equations (one augmented integration per
+  iteration, no finite-difference integrations) and a backtracking line search on the
+  residual norm inside the stiffness / COP-speed bounds. Free apex COP speed
+  (``target_mean_speed``, ``min_stiffness``) is the same objective as the collocation's
+  with the two equations as constraints, solved by SLSQP with exact gradients.
+- **Convergence**: max |equation| <= ``shooting.tol`` (1e-11) and a last Newton step below
+  ``shooting.step_tol`` (1e-10, relative); with quadratic convergence the reported
+  parameters are then accurate to about the integration error.
+- **Guess**: the collocation's default (:mod:`slipcop_ocp.initial_guess`: ``stiffness.guess``,
+  ``cop.touchdown_speed_guess``), so both methods start from the same point and return
+  the same one of the coexisting gaits; or a warm start ``{"x": unknowns}``.
+
+The result is a :class:`~slipcop_ocp.result.GaitResult` with ``method = "shooting"``,
+verified and judged exactly like a collocation result (:func:`slipcop_ocp.solve.judge`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize
+
+from .config import Config, to_dict
+from .initial_guess import guess_parameters
+from .result import GaitResult, PhaseTrajectory
+from .sensitivity import FD_TOUCHDOWN_COLUMN, K_COLUMN, StepSensitivity, simulate_step_sensitivity
+from .solve import conditions_of, cop_apex_bounds, judge, structure_of
+
+SUCCESS = "Converged"
+TRAJECTORY_POINTS = 61  # samples per phase written to trajectory.csv (from dense output)
+LINE_SEARCH_HALVINGS = 10
+# columns of the sensitivity matrix that each unknown moves (q = initial state, k, fd_td)
+_Q_COLUMN = {"stiffness": K_COLUMN, "cop_speed_apex": 5, "cop_speed_touchdown":
+             FD_TOUCHDOWN_COLUMN}
+
+
+def unknown_names(config: Config) -> tuple:
+    """The shooting unknowns of a config, in vector order (the one place they are named)."""
+    if config.model == "slip":
+        return ("stiffness",)
+    lo, hi = cop_apex_bounds(config)
+    if lo == hi:
+        return ("stiffness", "cop_speed_touchdown")
+    return ("stiffness", "cop_speed_apex", "cop_speed_touchdown")
+
+
+@dataclass
+class _Evaluation:
+    """The step map at one vector of unknowns: equations, their Jacobian, the step."""
+
+    x: np.ndarray
+    params: dict
+    step: StepSensitivity
+    residual: np.ndarray | None = None
+    jacobian: np.ndarray | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.step.ok
+
+
+class ShootingSolver:
+    """Shooting for periodic gaits; same interface as :class:`~slipcop_ocp.solve.GaitSolver`.
+
+    Parameters
+    ----------
+    config : Config
+        Fixes the structure (model, mu, selection); later :meth:`solve` calls may pass
+        other configs of that structure (other apex speed, height, angle, bounds).
+    """
+
+    def __init__(self, config: Config):
+        self.structure = structure_of(config)
+        self.names = unknown_names(config)
+        self.build_time_s = 0.0  # nothing to build; kept for the GaitSolver interface
+
+    # -- the unknowns ---------------------------------------------------------------
+    def parameters(self, config: Config, x) -> dict:
+        """``{stiffness, cop_speed_apex, cop_speed_touchdown}`` from unknowns ``x``."""
+        vals = dict(zip(self.names, (float(v) for v in x)))
+        if config.model == "slip":
+            vals.update(cop_speed_apex=0.0, cop_speed_touchdown=0.0)
+        elif "cop_speed_apex" not in vals:
+            vals["cop_speed_apex"] = cop_apex_bounds(config)[0]
+        return vals
+
+    def bounds(self, config: Config) -> tuple:
+        """``(lower, upper)`` of the unknowns: the collocation's bounds."""
+        lo = {"stiffness": config.stiffness.lower}
+        hi = {"stiffness": config.stiffness.upper}
+        if config.model == "slip_cop":
+            for name in ("cop_speed_apex", "cop_speed_touchdown"):
+                lo[name], hi[name] = config.cop_bounds
+        return (np.array([lo[n] for n in self.names]), np.array([hi[n] for n in self.names]))
+
+    def default_guess(self, config: Config) -> np.ndarray:
+        """The collocation's default guess parameters (see :mod:`initial_guess`)."""
+        lo, hi = cop_apex_bounds(config)
+        # the same apex COP speed guess as GaitSolver.default_guess
+        fd_apex = lo if lo == hi else (config.cop.apex_speed_guess
+                                       if config.cop.apex_speed_guess is not None
+                                       else lo + 0.125 * (hi - lo))
+        gp = guess_parameters(conditions_of(config), config.stiffness.guess,
+                              (config.stiffness.lower, config.stiffness.upper), fd_apex,
+                              config.cop.touchdown_speed_guess)
+        vals = {"stiffness": gp.stiffness, "cop_speed_apex": gp.cop_speed_apex,
+                "cop_speed_touchdown": gp.cop_speed_touchdown}
+        return np.array([vals[n] for n in self.names], float)
+
+    # -- the step map ---------------------------------------------------------------
+    def evaluate(self, config: Config, x) -> _Evaluation:
+        """Simulate the step at unknowns ``x``: the imposed equations and their Jacobian.
+
+        Equations: ``x - f_l`` at the next apex and, for SLIP_COP,
+        ``fd_l(end) - fd_r(0)``.
+        """
+        x = np.asarray(x, float)
+        p = self.parameters(config, x)
+        sh = config.shooting
+        step = simulate_step_sensitivity(conditions_of(config), p["stiffness"],
+                                         p["cop_speed_apex"], p["cop_speed_touchdown"],
+                                         rtol=sh.rtol, atol=sh.atol)
+        ev = _Evaluation(x, p, step)
+        if not step.ok:
+            return ev
+        s, J = step.final_state, step.final_jacobian
+        rows = [(s[0] - s[4], J[0] - J[4])]
+        if config.model == "slip_cop":
+            d = J[5].copy()
+            d[5] -= 1.0  # the equation subtracts fd_r(0) itself
+            rows.append((s[5] - p["cop_speed_apex"], d))
+        cols = [_Q_COLUMN[n] for n in self.names]
+        ev.residual = np.array([r for r, _ in rows])
+        ev.jacobian = np.array([g[cols] for _, g in rows])
+        return ev
+
+    # -- solve ----------------------------------------------------------------------
+    def solve(self, config: Config, warm_start: dict | None = None, x0=None) -> GaitResult:
+        """Find the gait of ``config`` by shooting.
+
+        Parameters
+        ----------
+        config : Config
+            Must have this solver's structure.
+        warm_start : dict, optional
+            ``{"x": unknowns}`` of a previous result (``GaitResult.warm_start``), possibly
+            extrapolated by a predictor.
+        x0 : array_like, optional
+            Unknowns to start from (default: :meth:`default_guess`).
+        """
+        if structure_of(config) != self.structure or unknown_names(config) != self.names:
+            raise ValueError("config has another structure; build a new ShootingSolver")
+        lb, ub = self.bounds(config)
+        if warm_start is not None:
+            start = np.asarray(warm_start["x"], float)
+        else:
+            start = self.default_guess(config) if x0 is None else np.asarray(x0, float)
+        if start.shape != lb.shape:
+            raise ValueError(f"start vector has {start.size} entries; the unknowns are "
+                             f"{self.names}")
+        start = np.clip(start, lb, ub)
+        t0 = time.perf_counter()
+        if "cop_speed_apex" not in self.names:  # as many unknowns as equations
+            ev, iterations, status = self._newton(config, start, lb, ub)
+        else:
+            ev, iterations, status = self._optimise(config, start, lb, ub)
+        elapsed = time.perf_counter() - t0
+        return self._result(config, ev, iterations, status, elapsed)
+
+    def _newton(self, config, x, lb, ub):
+        sh = config.shooting
+        ev = self.evaluate(config, x)
+        for it in range(sh.max_iter + 1):
+            if not ev.ok:
+                return ev, it, f"Not_A_Walking_Step: {ev.step.simulation.status}"
+            r = ev.residual
+            try:
+                dx = np.linalg.solve(ev.jacobian, -r)
+            except np.linalg.LinAlgError:
+                return ev, it, "Singular_Jacobian"
+            small_step = np.max(np.abs(dx)) <= sh.step_tol * (1 + np.max(np.abs(ev.x)))
+            if np.max(np.abs(r)) <= sh.tol and small_step:
+                return ev, it, SUCCESS
+            if it == sh.max_iter:
+                break
+            norm0 = np.linalg.norm(r)
+            lam, accepted = 1.0, None
+            for _ in range(LINE_SEARCH_HALVINGS):
+                trial = self.evaluate(config, np.clip(ev.x + lam * dx, lb, ub))
+                if trial.ok and np.linalg.norm(trial.residual) < (1 - 1e-4 * lam) * norm0:
+                    accepted = trial
+                    break
+                lam /= 2
+            if accepted is None:
+                # at the integration noise floor no step decreases the residual further
+                status = SUCCESS if np.max(np.abs(r)) <= sh.tol else "Line_Search_Failed"
+                return ev, it, status
+            ev = accepted
+        return ev, sh.max_iter, "Maximum_Iterations_Exceeded"
+
+    def _optimise(self, config, x, lb, ub):
+        """SLSQP on the collocation's objective with the imposed equations as constraints."""
+        cache = {}
+        target = config.cop.target_mean_speed or 0.0
+        selection = config.cop.selection
+
+        def at(z):
+            key = np.asarray(z, float).tobytes()
+            if key not in cache:
+                cache.clear()  # SLSQP asks for f, g and their gradients at the same point
+                cache[key] = self.evaluate(config, z)
+            return cache[key]
+
+        def objective(z):
+            ev = at(z)
+            if not ev.ok:
+                return np.nan, np.full(len(z), np.nan)
+            if selection == "min_stiffness":
+                grad = np.zeros(len(z))
+                grad[self.names.index("stiffness")] = 1.0
+                return ev.params["stiffness"], grad
+            m, dm = self._mean_cop_speed(config, ev)
+            return (m - target) ** 2, 2 * (m - target) * dm
+
+        def constraint(z):
+            ev = at(z)
+            return ev.residual if ev.ok else np.full(2, np.nan)
+
+        def constraint_jac(z):
+            ev = at(z)
+            return ev.jacobian if ev.ok else np.full((2, len(z)), np.nan)
+
+        sol = minimize(lambda z: objective(z)[0], x, jac=lambda z: objective(z)[1],
+                       method="SLSQP", bounds=list(zip(lb, ub)),
+                       constraints=[{"type": "eq", "fun": constraint, "jac": constraint_jac}],
+                       options={"maxiter": config.shooting.max_iter, "ftol": 1e-14})
+        ev = self.evaluate(config, sol.x)
+        ok = ev.ok and np.max(np.abs(ev.residual)) <= 1e2 * config.shooting.tol
+        if sol.success and ok:
+            status = SUCCESS
+        elif sol.status == 9:
+            status = "Maximum_Iterations_Exceeded"
+        else:
+            status = f"SLSQP: {sol.message}" if not ok or not sol.success else SUCCESS
+        return ev, int(sol.nit), status
+
+    def _mean_cop_speed(self, config, ev) -> tuple:
+        """Mean COP speed over one stance and its gradient (as the NLP's objective)."""
+        st = ev.step
+        cos_td = math.cos(config.touchdown_angle_rad)
+        cols = [_Q_COLUMN[n] for n in self.names]
+        f_l_apex, d_apex = st.end_states[2][4], st.end_jacobians[2][4]
+        f_l_td, d_td = st.end_states[0][0] + cos_td, st.end_jacobians[0][0]
+        f_r_lo, d_lo = st.end_states[1][4], st.end_jacobians[1][4]
+        T = st.simulation.phase_durations
+        dT = st.duration_jacobians
+        travel = f_l_apex - f_l_td + f_r_lo
+        d_travel = d_apex - d_td + d_lo
+        time_ = T[0] + 2 * T[1] + T[2]
+        d_time = dT[0] + 2 * dT[1] + dT[2]
+        grad = (d_travel / time_ - travel * d_time / time_**2)[cols]
+        return travel / time_, grad
+
+    # -- result ---------------------------------------------------------------------
+    def _result(self, config, ev, iterations, status, elapsed) -> GaitResult:
+        sim = ev.step.simulation
+        trajectory = []
+        for ps in sim.phases:
+            t = np.linspace(ps.t[0], ps.t[-1], TRAJECTORY_POINTS)
+            trajectory.append(PhaseTrajectory(ps.phase.name, t, ps.sample(t)))
+        durations = sim.phase_durations + [math.nan] * (3 - len(sim.phases))
+        err = (sim.periodicity_error.tolist() if sim.periodicity_error is not None
+               else [math.nan] * 5)
+        p = ev.params
+        res = GaitResult(
+            model=config.model, mu=config.mu, method="shooting", status="failed",
+            solver_status=status, iterations=int(iterations), solve_time_s=elapsed,
+            apex_speed=config.apex.speed, apex_height=config.apex.height,
+            touchdown_angle_rad=config.touchdown_angle_rad, stiffness=p["stiffness"],
+            cop_speed_apex=p["cop_speed_apex"], cop_speed_touchdown=p["cop_speed_touchdown"],
+            phase_durations=durations, periodicity_error=err,
+            cop_bounds=list(config.cop_bounds) if config.model == "slip_cop" else [0.0, 0.0],
+            config=to_dict(config), trajectory=trajectory if sim.ok else [],
+            warm_start={"x": np.array(ev.x, float)})
+        return judge(res, success=status == SUCCESS)
+
+
+def shoot(config: Config, warm_start: dict | None = None,
+          solver: ShootingSolver | None = None) -> GaitResult:
+    """Find one gait of a config by shooting, then verify it (like :func:`solve`).
+
+    Examples
+    --------
+    >>> from slipcop_ocp import load_config, shoot               # doctest: +SKIP
+    >>> gait = shoot(load_config("configs/table1_slip.yaml"))      # doctest: +SKIP
+    >>> gait.method, gait.status, round(gait.stiffness, 4)       # doctest: +SKIP
+    ('shooting', 'converged', 28.5619)
+    """
+    solver = solver or ShootingSolver(config)
+    return solver.solve(config, warm_start=warm_start)
+
+
+__all__ = ["ShootingSolver", "shoot", "unknown_names"]

@@ -1,0 +1,114 @@
+"""`slipcop-ocp compare`: the shipped external CSV against collocation, sweep tables,
+coexisting gaits at one condition, bad input."""
+
+import csv
+import math
+import subprocess
+import sys
+
+import pytest
+from conftest import ROOT
+
+from slipcop_ocp.compare import MINIMAL_COLUMNS, compare, format_table, load_records
+
+EXAMPLE = ROOT / "examples" / "external_shooting_results.csv"
+
+
+def _cli(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "slipcop_ocp", *map(str, args)], cwd=cwd,
+                          capture_output=True, text=True)
+
+
+@pytest.fixture
+def gaits_dir(tmp_path, table1_gaits):
+    for name, g in table1_gaits.items():
+        g.save(tmp_path / "gaits" / name)
+    return tmp_path / "gaits"
+
+
+def test_example_csv_has_the_documented_columns():
+    with open(EXAMPLE) as fh:
+        header = next(ln for ln in fh if not ln.startswith("#")).strip().split(",")
+    assert tuple(header) == MINIMAL_COLUMNS
+    recs = load_records(EXAMPLE)
+    assert {(r["model"], r["mu"]) for r in recs} == {("slip", None), ("slip_cop", 0),
+                                                     ("slip_cop", 1)}
+
+
+def test_cli_compare_example_csv_against_collocation(gaits_dir, tmp_path):
+    out = tmp_path / "cmp"
+    r = _cli("compare", EXAMPLE, gaits_dir, "--out", out, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "3 matched gaits" in r.stdout
+    assert "6 gait(s) of A without a match" in r.stdout  # the CSV's other apex speeds
+    with open(out / "compare.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 3
+    for row in rows:
+        # the CSV came from the shooting code, the folder from the collocation: the
+        # acceptance tolerance of the two methods, on the CSV's 10 printed decimals
+        for q in ("stiffness", "cop_speed_apex", "cop_speed_touchdown"):
+            assert abs(float(row[f"d_{q}"])) < 1e-6, (q, row)
+        assert row["method_a"] == "external" and row["method_b"] == "collocation"
+        assert row["solve_time_s_a"] == "" and float(row["solve_time_s_b"]) > 0
+    assert (out / "compare.png").stat().st_size > 1000
+
+
+def _write_sweep_csv(path, recs, k_shift=0.0):
+    cols = ["model", "mu", "apex_speed", "apex_height", "touchdown_angle_deg", "stiffness",
+            "cop_speed_apex", "cop_speed_touchdown", "t_single_1", "t_double", "t_single_2",
+            "solve_time_s", "iterations", "step_length_m"]
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(cols)
+        for r in recs:
+            row = dict(r, stiffness=r["stiffness"] + k_shift)
+            w.writerow(["" if row.get(c) is None else row[c] for c in cols])
+
+
+def test_sweep_table_durations_and_metrics_are_compared(gaits_dir, tmp_path):
+    recs = load_records(gaits_dir)
+    assert all("step_length_m" in r for r in recs)  # converged gaits record metrics
+    sweep = tmp_path / "sweep.csv"
+    _write_sweep_csv(sweep, recs, k_shift=1e-3)
+    comp = compare(gaits_dir, sweep)
+    assert len(comp.rows) == 3
+    assert {"t_single_1", "t_double", "t_single_2", "step_length_m"} <= set(comp.quantities)
+    assert comp.max_abs_difference("stiffness") == pytest.approx(1e-3, rel=1e-6)
+    assert comp.max_abs_difference("t_double") == 0.0
+    assert "largest metric difference: " in format_table(comp)
+
+
+def test_coexisting_gaits_pair_by_nearest_stiffness(tmp_path, table1_gaits):
+    from conftest import TABLE1
+
+    from slipcop_ocp import load_config, shoot
+
+    low = table1_gaits["slip"]
+    high = shoot(load_config(TABLE1["slip"], ["stiffness.guess=53"]))
+    assert high.converged and abs(high.stiffness - 53.1182) < 1e-3
+    low.save(tmp_path / "a" / "low")
+    high.save(tmp_path / "a" / "high")
+    ext = tmp_path / "ext.csv"
+    with open(ext, "w") as fh:
+        fh.write(",".join(MINIMAL_COLUMNS) + "\n")
+        for g in (high, low):
+            fh.write(f"slip,,0.3350000001,0.986,{math.degrees(g.touchdown_angle_rad)},"
+                     f"{g.stiffness},0,0\n")
+    comp = compare(tmp_path / "a", ext)
+    assert len(comp.rows) == 2 and not comp.unmatched_a and not comp.unmatched_b
+    assert comp.max_abs_difference("stiffness") == pytest.approx(0.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("content,key", [
+    ("model,mu,apex_speed\nslip,,0.3\n", "apex_height"),
+    ("model,mu,apex_speed,apex_height,stiffness\nslop,,0.3,0.98,20\n", "model (row 1)"),
+    ("model,mu,apex_speed,apex_height,stiffness\nslip_cop,2,0.3,0.98,20\n", "mu (row 1)"),
+], ids=["missing-column", "bad-model", "bad-mu"])
+def test_cli_compare_refuses_bad_tables(tmp_path, content, key):
+    bad = tmp_path / "bad.csv"
+    bad.write_text(content)
+    r = _cli("compare", bad, EXAMPLE, "--out", tmp_path / "out", cwd=tmp_path)
+    assert r.returncode == 2
+    assert key in r.stderr
+    assert not (tmp_path / "out").exists()

@@ -1,0 +1,176 @@
+"""`slipcop-ocp report`: aggregation on a sweep table with known values, the figures, and
+a small real sweep run end to end through the CLI (sweep, then report)."""
+
+import csv
+import math
+import subprocess
+import sys
+
+import matplotlib.figure
+import numpy as np
+import pytest
+from conftest import CONFIGS, ROOT
+
+from slipcop_ocp.figures import fig4_gaits, fig5_apex_height, fig6_errors
+from slipcop_ocp.metrics import ERROR_METRICS, METRIC_NAMES
+from slipcop_ocp.report import (
+    height_lines,
+    mean_errors_by_speed,
+    paper_claims,
+    read_sweep,
+    write_report,
+)
+
+FIELDS = ["row_id", "status", "model", "mu", "apex_speed", "apex_height", "apex_speed_mps",
+          "touchdown_angle_rad", "stiffness", "cop_speed_apex", "direction", "branch",
+          *METRIC_NAMES]
+
+
+def _row(model, mu, speed, height, status="converged", direction="speed", err=0.1, **kw):
+    r = {k: "" for k in FIELDS}
+    r.update(row_id=f"{model}{mu}-{speed}-{height}-{direction}", status=status, model=model,
+             mu="" if mu is None else mu, apex_speed=speed, apex_height=height,
+             apex_speed_mps=speed * math.sqrt(9.81), touchdown_angle_rad=1.33,
+             stiffness=20.0, cop_speed_apex=0.1, direction=direction, branch="b")
+    if status == "converged":
+        for name in METRIC_NAMES:
+            r[name] = 1.0
+        r["walking_speed_mps"] = r["apex_speed_mps"] = speed * math.sqrt(9.81)
+        for key, _ in ERROR_METRICS:
+            r[key] = err
+    r.update(kw)
+    return r
+
+
+def _write(folder, rows):
+    folder.mkdir(parents=True, exist_ok=True)
+    with open(folder / "sweep.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=FIELDS)
+        w.writeheader()
+        w.writerows(rows)
+    return folder
+
+
+@pytest.fixture
+def synthetic(tmp_path):
+    """Two speeds x two heights per model; one failed point; a height line."""
+    rows = [
+        _row("slip", None, 0.3, 0.98, err=0.10), _row("slip", None, 0.3, 0.99, err=-0.30),
+        _row("slip", None, 0.33, 0.98, err=0.50), _row("slip", None, 0.33, 0.99, status="failed"),
+        _row("slip_cop", 1, 0.3, 0.98, err=0.02), _row("slip_cop", 1, 0.3, 0.99, err=0.04),
+        # height line at 0.335 (not part of the Fig. 6 means when speed lines exist)
+        _row("slip", None, 0.335, 0.985, direction="height", err=9.0, stiffness=25.0,
+             swing_stance_ratio=0.3),
+        _row("slip", None, 0.335, 0.975, direction="height", err=9.0, stiffness=23.0,
+             swing_stance_ratio=0.2),
+        _row("slip", None, 0.335, 0.995, direction="height", status="failed"),
+    ]
+    return _write(tmp_path / "sweep", rows)
+
+
+def test_mean_errors_are_means_of_absolute_errors_of_converged_speed_rows(synthetic):
+    means = mean_errors_by_speed(read_sweep(synthetic))
+    slip = means["SLIP"]
+    assert slip["apex_speed_mps"] == pytest.approx([0.3 * math.sqrt(9.81),
+                                                    0.33 * math.sqrt(9.81)])
+    assert list(slip["count"]) == [2, 1]  # the failed point is not averaged
+    for key, _ in ERROR_METRICS:
+        # mean(|0.1|, |-0.3|) = 0.2; the only converged gait at 0.33: 0.5
+        assert slip[key] == pytest.approx([0.2, 0.5])
+    assert means["SLIP_COP, mu = 1"]["cop_distance_rel_error"] == pytest.approx([0.03])
+    assert "SLIP_COP, mu = 0" not in means
+
+
+def test_height_lines_take_converged_rows_at_the_fig5_speed_sorted(synthetic):
+    lines = height_lines(read_sweep(synthetic))
+    assert list(lines) == ["SLIP"]
+    assert lines["SLIP"]["apex_height"] == pytest.approx([0.975, 0.985])
+    assert lines["SLIP"]["stiffness"] == pytest.approx([23.0, 25.0])
+
+
+def test_claims_compare_with_the_papers_numbers(synthetic):
+    claims = {c.statement: c for c in paper_claims(read_sweep(synthetic))}
+    low = claims["SLIP stiffness at the lowest apex height (Fig. 5a)"]
+    assert (low.paper, low.ours) == ("22.75", "23.000")
+    assert low.difference.startswith("+0.250")
+    assert low.agrees  # 1.1 % within the 3 % the row allows
+    high = claims["SLIP stiffness at the highest apex height (Fig. 5a)"]
+    assert not high.agrees and "height grid spans y0 = 0.9750-0.9850" in high.why
+    ratio = next(c for s, c in claims.items() if s.startswith("SLIP swing/stance ratio"))
+    assert ratio.ours == "0.300" and not ratio.agrees
+    d_cop = claims["D_COP error, SLIP_COP mu = 1 at 0.75 m/s (Fig. 6f)"]
+    assert d_cop.agrees is None and "nearest 0.940 m/s" in d_cop.why
+    rng = claims["SLIP: speeds with gaits"]
+    assert "very slow to very slow" in rng.ours and not rng.agrees
+
+
+def test_report_without_height_rows_says_so(tmp_path):
+    folder = _write(tmp_path / "s", [_row("slip", None, 0.3, 0.98)])
+    text = write_report(folder, tmp_path / "r", table1={}).read_text()
+    assert "no converged rows with direction == 'height'" in text
+    for stem in ("fig5_apex_height", "fig6_errors"):
+        assert (tmp_path / "r" / f"{stem}.png").stat().st_size > 0
+        assert (tmp_path / "r" / f"{stem}.pdf").stat().st_size > 0
+
+
+def _labelled(fig):
+    assert isinstance(fig, matplotlib.figure.Figure)
+    for ax in fig.axes:
+        assert ax.get_xlabel() and ax.get_ylabel(), ax.get_title()
+    assert fig.legends or any(ax.get_legend() for ax in fig.axes)
+
+
+def test_figures_have_labelled_axes_and_legends(table1_gaits, synthetic):
+    rows = read_sweep(synthetic)
+    labels = {"slip": "SLIP", "slipcop_mu0": "SLIP_COP, mu = 0",
+              "slipcop_mu1": "SLIP_COP, mu = 1"}
+    _labelled(fig4_gaits({labels[k]: g for k, g in table1_gaits.items()}))
+    _labelled(fig5_apex_height(height_lines(rows), 0.335))
+    _labelled(fig6_errors(mean_errors_by_speed(rows)))
+
+
+def _cli(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "slipcop_ocp", *args], cwd=cwd,
+                          capture_output=True, text=True, timeout=600)
+
+
+def test_report_of_a_missing_folder_is_bad_input(tmp_path):
+    out = tmp_path / "rep"
+    run = _cli("report", str(tmp_path / "nope"), "--out", str(out), cwd=tmp_path)
+    assert run.returncode == 2, run.stderr
+    assert "SWEEP_DIR" in run.stderr
+    assert not out.exists()
+
+
+def test_sweep_then_report_end_to_end(tmp_path):
+    """A small real sweep (2 speeds x 1 height + a 2-point height line, 3 models)."""
+    sweep_dir, rep = tmp_path / "sweep", tmp_path / "rep"
+    run = _cli("sweep", str(CONFIGS / "quick_sweep.yaml"), "--out", str(sweep_dir),
+               "--jobs", "2", "--no-progress", "--set", "sweep.walking_speed_points=2",
+               "--set", "sweep.heights=[0.5]", "--set", "sweep.height_line_heights=[0.45,0.55]",
+               cwd=ROOT)
+    assert run.returncode in (0, 1), run.stderr  # 1: some points of the grid have no gait
+    run = _cli("report", str(sweep_dir), "--out", str(rep), cwd=ROOT)
+    assert run.returncode == 0, run.stderr
+    text = (rep / "report.md").read_text()
+    for stem in ("fig4_table1_gaits", "fig5_apex_height", "fig6_errors"):
+        assert f"]({stem}.png)" in text
+        assert (rep / f"{stem}.png").stat().st_size > 10_000
+        assert (rep / f"{stem}.pdf").stat().st_size > 0
+    for statement in ("SLIP stiffness at the lowest apex height", "Table 1: stiffness of SLIP",
+                      "SLIP_COP mean VPP factor gamma", "D_COP error, SLIP_COP mu = 1",
+                      "SLIP: speeds with gaits"):
+        assert statement in text
+    # the Fig. 6 table of the report against the sweep table read independently
+    with open(sweep_dir / "sweep.csv", newline="") as fh:
+        rows = [r for r in csv.DictReader(fh) if r["status"] == "converged"
+                and r["direction"] == "speed" and r["model"] == "slip_cop" and r["mu"] == "0"]
+    assert rows
+    v = float(rows[0]["apex_speed_mps"])
+    at = [r for r in rows if abs(float(r["apex_speed_mps"]) - v) < 1e-9]
+    mean = np.mean([abs(float(r["cop_distance_rel_error"])) for r in at])
+    line = next(s for s in text.splitlines() if s.startswith(f"| SLIP_COP, mu = 0 | {v:.3f} |"))
+    assert line.split("|")[-2].strip() == f"{100 * mean:.1f} %"
+    # the Table 1 stiffness row: the solved gait, next to the paper's 28.67
+    row = next(s for s in text.splitlines() if s.startswith("| Table 1: stiffness of SLIP |"))
+    assert "| 28.67 | 28.56" in row

@@ -1,0 +1,180 @@
+"""The shooting baseline: its sensitivities, and agreement with the collocation.
+
+Independent sources: CasADi's automatic differentiation (for the hand-written
+variational equations), central finite differences of a different integrator
+(implicit Radau) for the step sensitivities, tests/reference_step.py for the
+gaits, and the collocation (a different method) for the Table 1 acceptance.
+"""
+
+import json
+import math
+import subprocess
+import sys
+
+import casadi as ca
+import numpy as np
+import pytest
+import reference_step
+from conftest import TABLE1
+
+from slipcop_ocp import ShootingSolver, load_config, shoot
+from slipcop_ocp.gait import GaitConditions
+from slipcop_ocp.model import STEP_PHASES, stance_dynamics
+from slipcop_ocp.sensitivity import K_COLUMN, N_Q, simulate_step_sensitivity, variational_rhs
+from slipcop_ocp.simulate import simulate_step
+
+THETA0 = math.radians(76.33)
+# gaits of the Table 1 conditions (tests/test_table1.py), for sensitivities at a gait
+MU1_GAIT = (GaitConditions("slip_cop", 1, 0.335, 0.986, THETA0), 11.6116, 0.087, 0.18818)
+
+
+@pytest.fixture(scope="module")
+def table1_shot():
+    return {name: shoot(load_config(path)) for name, path in TABLE1.items()}
+
+
+CASES = [(ip, mu, moves) for ip in range(3) for mu, moves in ((0.0, False), (0.0, True),
+                                                               (1.0, True))]
+
+
+@pytest.mark.parametrize("ip,mu,cop_moves", CASES,
+                         ids=[f"{STEP_PHASES[c[0]].name}-mu{c[1]:g}-{'cop' if c[2] else 'slip'}"
+                              for c in CASES])
+def test_variational_rhs_is_the_jacobian_of_the_dynamics(ip, mu, cop_moves):
+    phase = STEP_PHASES[ip]
+    n = phase.n_states
+    rng = np.random.default_rng(ip)
+    state = np.array([0.1, 0.3, 0.95, -0.05, 0.0, 0.1, 0.4, 0.2][:n])
+    S = rng.normal(size=(n, N_Q))
+    k = 17.0
+    ds, dS = variational_rhs(phase, state, S, k, mu, cop_moves)
+    s_sym, k_sym = ca.SX.sym("s", n), ca.SX.sym("k")
+    f = ca.vertcat(*stance_dynamics(phase, [s_sym[i] for i in range(n)], k_sym, mu, cop_moves))
+    jac = ca.Function("j", [s_sym, k_sym], [f, ca.jacobian(f, s_sym), ca.jacobian(f, k_sym)])
+    f0, A, b = (np.asarray(v, float) for v in jac(state, k))
+    expected = A @ S
+    expected[:, K_COLUMN] += b.ravel()
+    # both are exact expressions of the same derivative: agreement to rounding
+    np.testing.assert_allclose(ds, f0.ravel(), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(dS, expected, rtol=0, atol=1e-11)
+
+
+def test_step_sensitivities_match_finite_differences_of_another_integrator():
+    cond, k, fd_apex, fd_td = MU1_GAIT
+    sens = simulate_step_sensitivity(cond, k, fd_apex, fd_td)
+    assert sens.ok
+    q0 = np.array([0.0, cond.apex_speed, cond.apex_height, 0.0, 0.0, fd_apex, k, fd_td])
+
+    def final(q):
+        sim = simulate_step(cond, q[6], q[5], q[7], initial_state=q[:6], method="Radau",
+                            rtol=1e-12, atol=1e-14)
+        return sim.final_state, np.array(sim.phase_durations)
+
+    # the parameters k and fd_td; the apex-state columns are checked in test_stability.py
+    for j in (6, 7):
+        h = 1e-5 * max(1.0, abs(q0[j]))
+        qp, qm = q0.copy(), q0.copy()
+        qp[j] += h
+        qm[j] -= h
+        (sp, dp), (sm, dm) = final(qp), final(qm)
+        # central difference: truncation ~h^2 ~ 1e-10, integration noise ~1e-12 / h ~ 1e-7
+        np.testing.assert_allclose(sens.final_jacobian[:, j], (sp - sm) / (2 * h), atol=2e-6,
+                                   err_msg=f"column {j}")
+        np.testing.assert_allclose(sens.duration_jacobians[:, j], (dp - dm) / (2 * h),
+                                   atol=2e-6, err_msg=f"durations, column {j}")
+
+
+@pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
+def test_shoot_and_solve_return_the_same_table1_gait(table1_gaits, table1_shot, name):
+    c, s = table1_gaits[name], table1_shot[name]
+    assert s.method == "shooting" and c.method == "collocation"
+    assert s.status == "converged", s.failure
+    assert c.status == "converged", c.failure
+    assert s.verification["passed"] and c.verification["passed"]
+    # the issue's acceptance tolerances; both methods are ~1e-9 from the exact gait
+    assert abs(s.stiffness - c.stiffness) < 1e-6
+    assert abs(s.cop_speed_apex - c.cop_speed_apex) < 1e-6
+    assert abs(s.cop_speed_touchdown - c.cop_speed_touchdown) < 1e-6
+    assert max(abs(a - b) for a, b in zip(s.phase_durations, c.phase_durations)) < 1e-5
+
+
+@pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
+def test_shooting_gait_closes_under_the_reference_integrator(table1_shot, name):
+    g = table1_shot[name]
+    error, durations, _ = reference_step.step(
+        g.apex_speed, g.apex_height, 76.33, g.stiffness, mu=g.mu or 0.0,
+        fd_apex=g.cop_speed_apex, fd_touchdown=g.cop_speed_touchdown)
+    assert max(abs(error)) < 1e-8, error  # Newton to 1e-11; Radau at rtol 1e-11
+    assert max(abs(durations - g.phase_durations)) < 1e-8
+
+
+def test_shooting_result_has_the_solution_schema(table1_shot):
+    g = table1_shot["slipcop_mu1"]
+    d = g.to_json()
+    assert d["method"] == "shooting" and d["solver_status"] == "Converged"
+    assert d["iterations"] >= 1 and d["solve_time_s"] > 0
+    assert len(d["periodicity_error"]) == 5 and len(d["phase_durations"]) == 3
+    assert [p.name for p in g.trajectory] == [p.name for p in STEP_PHASES]
+    # the trajectory is the simulation: it ends at the apex after the step's duration
+    assert g.trajectory[-1].t[-1] == pytest.approx(sum(g.phase_durations), abs=1e-12)
+    assert g.trajectory[-1].states[-1][3] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_warm_start_from_the_gait_itself_needs_no_iteration(table1_shot):
+    cfg = load_config(TABLE1["slipcop_mu1"])
+    g = table1_shot["slipcop_mu1"]
+    again = ShootingSolver(cfg).solve(cfg, warm_start=g.warm_start)
+    assert again.converged and again.iterations <= 1
+    assert again.stiffness == pytest.approx(g.stiffness, abs=1e-9)
+
+
+def test_warm_start_follows_the_branch_to_a_neighbouring_speed(table1_shot):
+    cfg = load_config(TABLE1["slip"])
+    solver = ShootingSolver(cfg)
+    near = solver.solve(cfg.with_apex(speed=0.34), warm_start=table1_shot["slip"].warm_start)
+    assert near.converged
+    # the low-stiffness branch continued, checked by the independent integrator
+    error, _, _ = reference_step.step(0.34, 0.986, 76.33, near.stiffness)
+    assert max(abs(error)) < 1e-8
+    assert abs(near.stiffness - 28.5619) < 3.0
+
+
+@pytest.mark.parametrize("overrides", [
+    ["cop.selection=target_mean_speed", "cop.target_mean_speed=0.2"],
+    ["cop.selection=min_stiffness"]], ids=["target_mean_speed", "min_stiffness"])
+def test_free_apex_cop_speed_selections_match_the_collocation(overrides):
+    from slipcop_ocp import solve
+
+    cfg = load_config(TABLE1["slipcop_mu1"], overrides)
+    s, c = shoot(cfg), solve(cfg)
+    assert s.converged, s.failure
+    assert c.converged, c.failure
+    # the same optimum of the same objective; IPOPT stops ~1e-8 inside a bound (k >= 5)
+    assert s.stiffness == pytest.approx(c.stiffness, abs=1e-6)
+    assert s.cop_speed_apex == pytest.approx(c.cop_speed_apex, abs=1e-6)
+    assert s.cop_speed_touchdown == pytest.approx(c.cop_speed_touchdown, abs=1e-6)
+
+
+def _cli(*args, cwd):
+    return subprocess.run([sys.executable, "-m", "slipcop_ocp", *map(str, args)], cwd=cwd,
+                          capture_output=True, text=True)
+
+
+def test_cli_shoot_writes_the_same_files(tmp_path):
+    out = tmp_path / "shot"
+    r = _cli("shoot", TABLE1["slip"], "--out", out, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "shooting slip" in r.stdout and "converged" in r.stdout
+    sol = json.loads((out / "solution.json").read_text())
+    assert sol["method"] == "shooting" and sol["status"] == "converged"
+    assert abs(sol["stiffness"] - 28.5619) < 1e-4  # the independent value of the issue
+    header = (out / "trajectory.csv").read_text().splitlines()[0]
+    assert header == "t,phase,x,xd,y,yd,f_r,fd_r,f_l,fd_l,F_r,F_l"
+
+
+def test_cli_shoot_refuses_bad_input_and_writes_nothing(tmp_path):
+    out = tmp_path / "bad"
+    r = _cli("shoot", TABLE1["slip"], "--set", "shooting.rtol=-1", "--out", out, cwd=tmp_path)
+    assert r.returncode == 2
+    assert "shooting.rtol" in r.stderr
+    assert not out.exists()

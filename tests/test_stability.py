@@ -1,0 +1,102 @@
+"""Floquet multipliers of the apex return map.
+
+Checked against (i) a central finite-difference Jacobian of the return map computed
+with a different integrator (implicit Radau through simulate_step) and (ii) analytic
+identities: the conserved quantities of each model are left eigenvectors of the
+Jacobian with eigenvalue 1 (see slipcop_ocp/stability.py).
+"""
+
+import numpy as np
+import pytest
+from conftest import TABLE1
+
+from slipcop_ocp.simulate import simulate_step
+from slipcop_ocp.stability import return_map_jacobian, stability, trivial_multipliers
+from slipcop_ocp.verify import conditions_of
+
+H = 1e-5  # central-difference step: truncation ~H^2 ~ 1e-10, integration noise ~1e-12/H
+
+
+def finite_difference_return_map(g):
+    """dP/dz by central differences of simulate_step (Radau, rtol 1e-12)."""
+    cond = conditions_of(g)
+    z0 = [0.0, g.apex_speed, g.apex_height] + ([g.cop_speed_apex] if g.mu is not None else [])
+
+    def next_apex(z):
+        fd = z[3] if len(z) == 4 else 0.0
+        sim = simulate_step(cond, g.stiffness, fd, g.cop_speed_touchdown, method="Radau",
+                            rtol=1e-12, atol=1e-14,
+                            initial_state=[z[0], z[1], z[2], 0.0, 0.0, fd])
+        x, xd, y, _, f, fdl = sim.final_state
+        return np.array([x - f, xd, y, fdl][:len(z)])
+
+    cols = []
+    for j in range(len(z0)):
+        zp, zm = np.array(z0, float), np.array(z0, float)
+        zp[j] += H
+        zm[j] -= H
+        cols.append((next_apex(zp) - next_apex(zm)) / (2 * H))
+    return np.array(cols).T
+
+
+@pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
+def test_multipliers_match_a_finite_difference_jacobian(table1_gaits, name):
+    g = table1_gaits[name]
+    M = return_map_jacobian(g)
+    M_fd = finite_difference_return_map(g)
+    np.testing.assert_allclose(M, M_fd, atol=1e-6)
+    ours = sorted(np.linalg.eigvals(M), key=lambda e: (-abs(e), e.imag))
+    theirs = sorted(np.linalg.eigvals(M_fd), key=lambda e: (-abs(e), e.imag))
+    # eigenvalues of a well-separated spectrum move like the matrix entries
+    np.testing.assert_allclose(ours, theirs, atol=1e-5)
+    recorded = [complex(re, im) for re, im in g.floquet_multipliers]
+    np.testing.assert_allclose(sorted(recorded, key=lambda e: (-abs(e), e.imag)), ours,
+                               atol=1e-9)
+
+
+def test_slip_has_the_energy_multiplier_one(table1_gaits):
+    g = table1_gaits["slip"]
+    eig = np.linalg.eigvals(return_map_jacobian(g))
+    assert np.min(np.abs(eig - 1.0)) < 1e-6
+
+
+def _invariant_gradient(g):
+    """Gradient on the section (x - f, xd, y[, fd]) of the quantity each model conserves
+    over one step, at the gait's apex (x = f, so L = y)."""
+    k, xd, y = g.stiffness, g.apex_speed, g.apex_height
+    spring = 1 - k * (1 - y)  # d/dy of y + k (1 - L)^2 / 2 at L = y
+    if g.model == "slip":
+        return np.array([0.0, xd, spring])
+    b = g.cop_speed_touchdown
+    if g.mu == 0:
+        return np.array([0.0, xd - b, spring])  # fd column: see the test
+    return np.array([0.0, xd - b, spring, -(g.cop_speed_apex - b)])
+
+
+@pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
+def test_conserved_quantity_is_a_left_eigenvector(table1_gaits, name):
+    g = table1_gaits[name]
+    M = return_map_jacobian(g)
+    w = _invariant_gradient(g)
+    # for mu = 0 only the block of the COM states conserves the co-moving energy
+    lhs = (w @ M[:3, :3]) if (g.model == "slip_cop" and g.mu == 0) else w @ M
+    np.testing.assert_allclose(lhs, w, atol=1e-8)
+
+
+def test_mu0_forgets_the_apex_cop_speed(table1_gaits):
+    # constant COP speed in stance, reset at touchdown: the next apex COP speed is fd_td
+    M = return_map_jacobian(table1_gaits["slipcop_mu0"])
+    np.testing.assert_allclose(M[3], 0.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
+def test_stable_flag_follows_the_non_trivial_multipliers(table1_gaits, name):
+    g = table1_gaits[name]
+    mult, stable = stability(g)
+    assert g.stable == stable and len(mult) == (3 if g.model == "slip" else 4)
+    rest = [complex(*m) for m in mult]
+    for value in trivial_multipliers(g.model, g.mu):
+        nearest = min(rest, key=lambda e: abs(e - value))
+        assert abs(nearest - value) < 1e-6  # the trivial ones are there, to 1e-6
+        rest.remove(nearest)
+    assert stable == all(abs(e) < 1 for e in rest)

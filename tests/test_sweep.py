@@ -1,0 +1,334 @@
+"""The sweep: continuation control, the CLI end to end, resume after a kill, Dask.
+
+Number checks use the independent shooting values of the Table 1 gaits (brief of the
+core issue): SLIP k = 28.5619; SLIP_COP mu = 0 with apex COP speed 0.105, k = 13.4358;
+mu = 1 with 0.087, k = 11.6116. The sweep reaches them by warm continuation along the
+apex height (the Table 1 point is not the seed of its line).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from slipcop_ocp.config import ConfigError, from_dict, load_config, to_dict
+from slipcop_ocp.continuation import ContinuationLine, LineSpec
+from slipcop_ocp.result import load_result
+from slipcop_ocp.sweep import plan_lines, row_id
+
+# the apex height 0.986 of Table 1 as a fraction of (sin(76.33 deg), 1)
+_LOW = math.sin(math.radians(76.33))
+TABLE1_FRACTION = (0.986 - _LOW) / (1 - _LOW)
+# independent shooting values (see the module docstring); 1e-3 as in the core's
+# acceptance (the collocation agrees to ~1e-8, the tolerance leaves room for CasADi)
+TABLE1_STIFFNESS = {"slip": 28.5619, "slip_cop_mu0": 13.4358, "slip_cop_mu1": 11.6116}
+
+
+def small_sweep(walking_speeds=(1.0, 1.1), heights=(0.5,)) -> dict:
+    """All three models with Table 1's COP rule, two speeds, and a height line through
+    the Table 1 point (its second point: reached warm from the seed below it)."""
+    return {
+        "model": "slip",
+        "solver": {"max_iter": 50},
+        "sweep": {
+            "models": [
+                {"model": "slip", "branch": "low_stiffness"},
+                {"model": "slip_cop", "mu": 0, "branch": "low_stiffness",
+                 "set": {"cop.selection": "fixed_apex_speed", "cop.apex_speed": 0.105}},
+                {"model": "slip_cop", "mu": 1, "branch": "paper", "stiffness_guess": 11.48,
+                 "set": {"cop.selection": "fixed_apex_speed", "cop.apex_speed": 0.087}},
+            ],
+            "walking_speed_min_mps": walking_speeds[0],
+            "walking_speed_max_mps": walking_speeds[-1],
+            "walking_speed_points": len(walking_speeds),
+            "seed_walking_speed_mps": walking_speeds[0],
+            "heights": list(heights),
+            "height_lines": [{"apex_speed": 0.335, "touchdown_angle_deg": 76.33}],
+            "height_line_heights": [TABLE1_FRACTION - 0.1, TABLE1_FRACTION],
+            "seed_height_fraction": TABLE1_FRACTION - 0.1,
+        },
+    }
+
+
+def write_config(path: Path, raw: dict) -> Path:
+    path.write_text(yaml.safe_dump(raw))
+    return path
+
+
+def run_cli(*args, **kw):
+    return subprocess.run([sys.executable, "-m", "slipcop_ocp", "sweep", *map(str, args),
+                           "--no-progress"], capture_output=True, text=True, **kw)
+
+
+def read_table(out: Path) -> list:
+    with open(out / "sweep.csv", newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def planned_ids(config) -> set:
+    return {row_id(line, i) for line in plan_lines(config) for i in range(len(line.values))}
+
+
+def check_table(out: Path, config) -> list:
+    """Every planned point exactly once; converged rows have their verified gait files."""
+    rows = read_table(out)
+    ids = [r["row_id"] for r in rows]
+    assert len(ids) == len(set(ids)), "duplicate rows"
+    assert set(ids) == planned_ids(config)
+    for r in rows:
+        assert r["status"] in ("converged", "failed")
+        assert r["direction"] in ("speed", "height") and r["line"] in r["row_id"]
+        if r["status"] == "converged":
+            gait = load_result(out / r["gait_dir"])
+            assert gait.converged and gait.branch == r["branch"]
+            assert float(r["stiffness"]) == pytest.approx(gait.stiffness, rel=1e-9)
+            # re-simulated periodicity (independent integration, verify.py) within the
+            # verification tolerance
+            assert float(r["periodicity_residual"]) <= 1e-6
+            durations = [float(r[c]) for c in ("t_single_1", "t_double", "t_single_2")]
+            assert durations == pytest.approx(gait.phase_durations, rel=1e-9)
+            if r["walking_speed_mps"]:  # metrics present (issue 3)
+                assert float(r["walking_speed_mps"]) > 0
+        else:
+            assert r["failure"] and not r["stiffness"] and not r["gait_dir"]
+        # apex speed in m/s = apex speed * sqrt(g L0), g = 9.81, L0 = 1
+        assert float(r["apex_speed_mps"]) == pytest.approx(float(r["apex_speed"])
+                                                           * math.sqrt(9.81), rel=1e-9)
+    return rows
+
+
+def table1_rows(rows) -> dict:
+    out = {}
+    for r in rows:
+        if r["direction"] == "height" and float(r["height_fraction"]) == pytest.approx(
+                TABLE1_FRACTION, abs=1e-12):
+            label = "slip" if r["model"] == "slip" else f"slip_cop_mu{r['mu']}"
+            out[label] = r
+    return out
+
+
+# -- continuation control, with a solver whose answers are known -------------------------
+
+class LinearGaitSolver:
+    """Pretend solver: the 'gait' at apex height y is x(y) = [y, 2y, 3y]; it exists for
+    y outside (gap_low, gap_high) and is found only from a guess within 0.05 of it (a
+    cold solve always finds it). Records every warm guess."""
+
+    def __init__(self, gap):
+        self.gap, self.guesses = gap, []
+
+    def solve(self, config, warm_start=None):
+        from slipcop_ocp.result import GaitResult
+
+        y = config.apex.height
+        x = np.array([y, 2 * y, 3 * y])
+        exists = not self.gap[0] < y < self.gap[1]
+        close = True
+        if warm_start is not None:
+            self.guesses.append((y, np.array(warm_start["x"])))
+            close = np.max(np.abs(warm_start["x"] - x)) < 0.05
+        ok = exists and close
+        return GaitResult(model="slip", mu=None, method="fake",
+                          status="converged" if ok else "failed",
+                          solver_status="ok" if ok else "no", iterations=1, solve_time_s=0.0,
+                          apex_speed=config.apex.speed, apex_height=y,
+                          touchdown_angle_rad=config.touchdown_angle_rad, stiffness=1.0,
+                          cop_speed_apex=0.0, cop_speed_touchdown=0.0,
+                          phase_durations=[1, 1, 1], periodicity_error=[0] * 5,
+                          cop_bounds=[0, 0], config={}, failure=None if ok else "no gait",
+                          warm_start={"x": x, "lam_x": 0, "lam_g": 0})
+
+
+def height_line(values, seed, halvings=2):
+    cfg = from_dict({"model": "slip", "touchdown_angle_deg": 76.33,
+                     "apex": {"speed": 0.335, "height": 0.986}})
+    return LineSpec("height-test", "height", "slip", "b", to_dict(cfg), tuple(values), 0.335,
+                    seed, halvings)
+
+
+def heights_of(line, fractions):
+    cfg = from_dict(line.base)
+    low = math.sin(cfg.touchdown_angle_rad)
+    return [low + f * (1 - low) for f in fractions]
+
+
+def test_secant_predictor_is_exact_on_a_linear_branch():
+    values = [0.1, 0.2, 0.3, 0.4, 0.5]
+    line = height_line(values, seed=0)
+    solver = LinearGaitSolver(gap=(2, 3))
+    outcomes = []
+    ContinuationLine(line, solver).run(outcomes.append)
+    assert [o.index for o in outcomes] == [0, 1, 2, 3, 4]
+    assert [o.how for o in outcomes] == ["seed"] + ["warm"] * 4
+    # from the third point on the secant through two gaits of a linear branch is exact
+    for y, guess in solver.guesses[1:]:
+        assert guess == pytest.approx([y, 2 * y, 3 * y], abs=1e-12)
+
+
+def test_gap_halves_the_step_records_the_branch_end_and_reseeds_beyond():
+    values = [0.1, 0.3, 0.5, 0.7, 0.9]
+    line = height_line(values, seed=2, halvings=2)
+    ys = heights_of(line, values)
+    # no gait between the heights of fractions 0.6 and 0.8: the point 0.7 has none
+    gap = (ys[2] + 0.5 * (ys[3] - ys[2]), ys[3] + 0.5 * (ys[4] - ys[3]))
+    outcomes = {}
+    n = ContinuationLine(line, LinearGaitSolver(gap)).run(
+        lambda o: outcomes.setdefault(o.index, o))
+    assert n == 5 and sorted(outcomes) == [0, 1, 2, 3, 4]
+    end = outcomes[3]
+    assert not end.converged and end.how == "reseed"
+    # the half step reached 0.6, the edge of the gap: the last gait of the branch
+    assert "branch ends or folds" in end.note and "0.6 (last gait)" in end.note
+    # tries: full step 0.2 (fails), half step (converges at 0.6), the remaining 0.1
+    # (fails), 0.05 (fails), 0.025 is below spacing/4 = 0.05: stop; then one re-seed
+    assert end.attempts == 5
+    beyond = outcomes[4]
+    assert beyond.converged and beyond.how == "reseed"
+    assert outcomes[1].converged and outcomes[0].converged
+
+
+def test_resume_skips_finished_points_and_guesses_from_the_neighbour():
+    values = [0.1, 0.3, 0.5, 0.7]
+    line = height_line(values, seed=1)
+    done = {1: (True, 20.0, None), 2: (False, math.nan, None)}
+    outcomes = []
+    ContinuationLine(line, LinearGaitSolver(gap=(2, 3)), done).run(outcomes.append)
+    assert sorted(o.index for o in outcomes) == [0, 3]
+    how = {o.index: o.how for o in outcomes}
+    assert how == {0: "resume", 3: "reseed"}  # 2 had no gait: nothing to guess from
+    resumed = next(o for o in outcomes if o.index == 0)
+    assert resumed.config.stiffness.guess is None  # the line's own config is untouched
+
+
+# -- the command line, end to end -------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def small_sweep_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("sweep")
+    path = write_config(tmp / "small_sweep.yaml", small_sweep())
+    out = tmp / "out"
+    proc = run_cli(path, "--out", out, "--jobs", "2")
+    return path, out, proc
+
+
+def test_cli_sweep_writes_a_complete_table(small_sweep_run):
+    path, out, proc = small_sweep_run
+    assert proc.returncode == 0, proc.stderr
+    config = load_config(path)
+    rows = check_table(out, config)
+    assert len(rows) == 3 * (2 + 2)  # models x (speeds + heights of the height line)
+    for name in ("sweep_config.yaml", "sweep_meta.json", "summary.txt"):
+        assert (out / name).exists()
+    assert to_dict(from_dict(yaml.safe_load((out / "sweep_config.yaml").read_text()))) \
+        == to_dict(config)
+    assert "very slow" in proc.stdout and "gaits converged" in proc.stdout
+    t1 = table1_rows(rows)
+    assert set(t1) == set(TABLE1_STIFFNESS)
+    for label, k in TABLE1_STIFFNESS.items():
+        assert t1[label]["status"] == "converged"
+        assert t1[label]["continuation"] == "warm"
+        assert float(t1[label]["stiffness"]) == pytest.approx(k, abs=1e-3), label
+
+
+def test_cli_sweep_refuses_to_overwrite_and_bad_keys(small_sweep_run, tmp_path):
+    path, out, _ = small_sweep_run
+    before = (out / "sweep.csv").read_text()
+    proc = run_cli(path, "--out", out)
+    assert proc.returncode == 2 and "--resume" in proc.stderr
+    assert (out / "sweep.csv").read_text() == before
+    bad = small_sweep()
+    bad["sweep"]["models"][0]["stifness_guess"] = 20
+    proc = run_cli(write_config(tmp_path / "bad.yaml", bad), "--out", tmp_path / "o")
+    assert proc.returncode == 2
+    assert "sweep.models[0].stifness_guess" in proc.stderr and "unknown key" in proc.stderr
+    assert not (tmp_path / "o").exists()
+
+
+def test_resume_after_kill_keeps_rows_and_completes(tmp_path):
+    raw = small_sweep(walking_speeds=(0.9, 1.0, 1.1, 1.2), heights=(0.4, 0.6))
+    raw["sweep"]["models"] = raw["sweep"]["models"][:2]  # SLIP and SLIP_COP mu = 0
+    path = write_config(tmp_path / "sweep.yaml", raw)
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "slipcop_ocp", "sweep", str(path), "--out",
+                             str(out), "--jobs", "2", "--no-progress"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    table = out / "sweep.csv"
+    deadline = time.time() + 120
+    try:
+        while time.time() < deadline:
+            if table.exists() and len(table.read_text().splitlines()) >= 1 + 4:
+                break
+            time.sleep(0.05)
+        else:
+            pytest.fail("no rows appeared")
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL)  # the CLI and its workers, without warning
+        proc.wait()
+    before = {r["row_id"]: r for r in read_table(out)}
+    config = load_config(path)
+    assert 4 <= len(before) < len(planned_ids(config)), "kill came too late to test resume"
+    done = run_cli(path, "--out", out, "--resume", "--jobs", "2")
+    assert done.returncode == 0, done.stderr
+    rows = check_table(out, config)  # complete, no duplicates
+    after = {r["row_id"]: r for r in rows}
+    for rid, r in before.items():
+        assert after[rid] == r  # kept as they were: not solved again
+    assert any(r["continuation"] == "resume" for r in rows)
+
+
+def test_dask_local_cluster(tmp_path):
+    distributed = pytest.importorskip("distributed")
+    raw = small_sweep(walking_speeds=(1.0, 1.1), heights=(0.4, 0.6))
+    raw["sweep"]["height_lines"] = []
+    raw["sweep"]["models"] = raw["sweep"]["models"][1:2]  # SLIP_COP mu = 0: 2 lines
+    path = write_config(tmp_path / "sweep.yaml", raw)
+    out = tmp_path / "out"
+    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
+                                  dashboard_address=None) as cluster:
+        proc = run_cli(path, "--out", out, "--scheduler", cluster.scheduler_address)
+    assert proc.returncode == 0, proc.stderr
+    rows = check_table(out, load_config(path))
+    # both lines lie in mu = 0's existence range at this COP speed (0.7-1.6 m/s)
+    assert len(rows) == 2 * 2 and all(r["status"] == "converged" for r in rows)
+    meta = yaml.safe_load((out / "sweep_meta.json").read_text())
+    assert meta["runs"][-1]["scheduler"] == cluster.scheduler_address
+
+
+def test_missing_dask_is_a_clear_error(tmp_path, monkeypatch):
+    from slipcop_ocp.sweep import sweep
+
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import fails
+    config = from_dict(small_sweep(), source="small")
+    with pytest.raises(ConfigError, match=r"pip install 'slipcop_ocp\[dask\]'"):
+        sweep(config, tmp_path / "out", scheduler="tcp://127.0.0.1:1")
+    assert not (tmp_path / "out").exists()
+
+
+def test_shooting_continuation_agrees_with_collocation(small_sweep_run, tmp_path):
+    pytest.importorskip("slipcop_ocp.shooting")
+    path, out, _ = small_sweep_run
+    raw = small_sweep()
+    raw["sweep"]["method"] = "shooting"
+    raw["sweep"]["models"] = raw["sweep"]["models"][1:2]  # SLIP_COP mu = 0
+    shoot_path = write_config(tmp_path / "shoot.yaml", raw)
+    proc = run_cli(shoot_path, "--out", tmp_path / "s", "--jobs", "1")
+    assert proc.returncode == 0, proc.stderr
+    shot = {r["row_id"]: r for r in read_table(tmp_path / "s")}
+    colloc = {r["row_id"]: r for r in read_table(out)}
+    assert shot and all(r["method"] == "shooting" for r in shot.values())
+    for rid, r in shot.items():
+        assert r["status"] == colloc[rid]["status"] == "converged"
+        # two independent methods on the same gait: collocation error ~1e-8 in k
+        assert float(r["stiffness"]) == pytest.approx(float(colloc[rid]["stiffness"]),
+                                                      abs=1e-5)
