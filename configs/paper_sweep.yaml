@@ -41,6 +41,16 @@ sweep:
     # at 0.092), so this line keeps the fraction at 0.05
     - {model: slip_cop, mu: 1, branch: paper, stiffness_guess: 11.48,
        set: {cop.apex_speed_fraction: 0.05}}
+    # With a fixed fraction each SLIP_COP branch exists over a band of speeds that moves up
+    # with the fraction (docs/sweep.md): the fractions of Table 1 reach up to ~1.7 m/s, so
+    # a second branch per COP mode, at 0.3 of the bounds, covers the fast and very fast
+    # classes (the paper's Algorithm 1 leaves fd_r free in the bounds; Fig. 6 averages all
+    # gaits of a speed, so both branches count there). These branches are seeded at 1.9 m/s,
+    # inside their band, and skip the Fig. 5 height line (Table 1 conditions).
+    - {model: slip_cop, mu: 0, branch: fraction_0.3, set: {cop.apex_speed_fraction: 0.3},
+       seed_walking_speed_mps: 1.9, height_lines: false}
+    - {model: slip_cop, mu: 1, branch: fraction_0.3, set: {cop.apex_speed_fraction: 0.3},
+       seed_walking_speed_mps: 1.9, height_lines: false}
   # Fig. 6: walking speeds 0.7-2.19 m/s (the paper's five speed classes), every
   # 0.1 m/s: 5 very slow, 2 slow, 2 normal, 2 fast, 5 very fast grid points
   walking_speed_min_mps: 0.7

@@ -115,8 +115,15 @@ def _from_csv(path: Path) -> list:
             raise ConfigError(path, col, "missing column",
                               "columns " + ", ".join(MINIMAL_COLUMNS))
     out = []
-    numeric = [c for c in header if c not in ("model", "mu", "method", "status")]
+    # A sweep table also has text columns (row_id, line, branch, failure, ...): only the
+    # quantities compare knows are read as numbers; rows without a gait are skipped.
+    known = set(MINIMAL_COLUMNS) | set(DURATIONS) | set(METRIC_NAMES) | {
+        "touchdown_angle_rad", "solve_time_s", "iterations"}
+    numeric = [c for c in header if c not in ("model", "mu", "method", "status")
+               and (c in known or c.removeprefix("metrics.") in known)]
     for i, raw in enumerate(reader, start=1):
+        if (raw.get("status") or "converged").strip() != "converged":
+            continue
         model = (raw["model"] or "").strip().lower()
         if model not in MODELS:
             raise ConfigError(path, f"model (row {i})", f"got {raw['model']!r}",
@@ -127,6 +134,8 @@ def _from_csv(path: Path) -> list:
         for c in numeric:
             name = c[len("metrics."):] if c.startswith("metrics.") else c
             rec[name] = _number(raw[c], path, c, i)
+        if "touchdown_angle_deg" not in rec and "touchdown_angle_rad" in rec:
+            rec["touchdown_angle_deg"] = math.degrees(rec.pop("touchdown_angle_rad"))
         out.append(rec)
     return out
 

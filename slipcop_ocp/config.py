@@ -198,7 +198,8 @@ class OutputConfig:
 
 
 SWEEP_METHODS = ("collocation", "shooting")
-SWEEP_MODEL_KEYS = ("model", "mu", "branch", "stiffness_guess", "touchdown_speed_guess", "set")
+SWEEP_MODEL_KEYS = ("model", "mu", "branch", "stiffness_guess", "touchdown_speed_guess", "set",
+                    "seed_walking_speed_mps", "height_lines")
 SWEEP_HEIGHT_LINE_KEYS = ("apex_speed", "touchdown_angle_deg")
 
 
@@ -220,8 +221,10 @@ class SweepConfig:
         "Models to sweep, one continuation branch each: mappings with `model`, `mu`, "
         "`branch` (its label in the table), `stiffness_guess` and `touchdown_speed_guess` "
         "(the seed's default-guess parameters, which select the branch; null: as "
-        "`stiffness.guess` / `cop.touchdown_speed_guess`), and `set` (further config keys "
-        "for this entry, dotted, e.g. {cop.apex_speed_fraction: 0.2}).",
+        "`stiffness.guess` / `cop.touchdown_speed_guess`), `set` (further config keys "
+        "for this entry, dotted, e.g. {cop.apex_speed_fraction: 0.2}), "
+        "`seed_walking_speed_mps` (this entry's seed speed; default the sweep's) and "
+        "`height_lines` (false: no height lines for this entry; default true).",
         "a list of mappings with keys " + ", ".join(SWEEP_MODEL_KEYS), types=(list,))
     walking_speed_min_mps: float = _key(
         0.7, "Slowest walking speed of the speed lines (apex speed = v / sqrt(g L0)).",
@@ -485,6 +488,16 @@ def _validate_sweep(cfg: Config) -> None:
         if model == "slip_cop" and mu not in (0, 1) or model == "slip" and mu is not None:
             raise ConfigError(s, f"{key}.mu", f"got {mu!r} for {model}",
                               "0 or 1 (slip_cop); null (slip)")
+        seed = entry.get("seed_walking_speed_mps")
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, float))
+                                 or not sw.walking_speed_min_mps <= seed
+                                 <= sw.walking_speed_max_mps):
+            raise ConfigError(s, f"{key}.seed_walking_speed_mps", f"got {seed!r}",
+                              f"a number in [{sw.walking_speed_min_mps}, "
+                              f"{sw.walking_speed_max_mps}]")
+        if not isinstance(entry.get("height_lines", True), bool):
+            raise ConfigError(s, f"{key}.height_lines", f"got {entry['height_lines']!r}",
+                              "true or false")
         for name in ("stiffness_guess", "touchdown_speed_guess"):
             v = entry.get(name)
             if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))):

@@ -143,11 +143,13 @@ class _Track:
     and warm start), or a finished neighbour to guess from after a resume."""
 
     history: list = field(default_factory=list)  # [(value, warm_start)], at most two
-    anchor: tuple | None = None  # (stiffness, cop_speed_touchdown) of a finished gait
+    anchor: tuple | None = None  # (stiffness, cop_speed_touchdown) of the last gait
+    resumed: bool = False  # the anchor is a finished gait of an interrupted run
 
-    def push(self, value, warm_start):
-        self.history = (self.history + [(value, warm_start)])[-2:]
-        self.anchor = None
+    def push(self, value, result):
+        self.history = (self.history + [(value, result.warm_start)])[-2:]
+        self.anchor = (float(result.stiffness), float(result.cop_speed_touchdown))
+        self.resumed = False
 
     def predict(self, value) -> dict:
         """Warm start at ``value``: the last warm start with its primal vector replaced
@@ -220,7 +222,7 @@ class ContinuationLine:
             result = (self._solve(config, track.predict(trial), outcome)
                       if config is not None else None)
             if result is not None and result.converged:
-                track.push(trial, result.warm_start)
+                track.push(trial, result)
                 if trial == target:
                     return result
                 current = trial
@@ -239,13 +241,16 @@ class ContinuationLine:
         return None
 
     def _cold(self, track: _Track, config: Config, outcome: PointOutcome, how: str):
+        # Beyond a gap the line re-seeds from the default guess aimed at its last gait
+        # (stiffness, touchdown COP speed): that keeps to the branch, and skips the
+        # stiffness scan of a guess without a stiffness.
         if track.anchor is not None:
             config = with_guesses(config, *track.anchor)
-            how = "resume"
+            how = "resume" if track.resumed else how
         outcome.how = how
         result = self._solve(config, None, outcome)
         if result is not None and result.converged:
-            track.push(outcome.value, result.warm_start)
+            track.push(outcome.value, result)
         return result
 
     def _point(self, index: int, track: _Track, how_cold: str) -> PointOutcome:
@@ -295,7 +300,7 @@ class ContinuationLine:
             emit(outcome)
             emitted += 1
         for indices in (range(seed + 1, n), range(seed - 1, -1, -1)):
-            track = _Track(list(seed_track.history), seed_track.anchor)
+            track = _Track(list(seed_track.history), seed_track.anchor, seed_track.resumed)
             for i in indices:
                 if i in self.done:
                     self._restore(track, i)
@@ -308,6 +313,7 @@ class ContinuationLine:
         converged, stiffness, cop_td = self.done[index]
         track.history = []
         track.anchor = (stiffness, cop_td) if converged and np.isfinite(stiffness) else None
+        track.resumed = track.anchor is not None
 
 
 __all__ = ["LineSpec", "PointOutcome", "ContinuationLine", "config_at", "height_from_fraction",

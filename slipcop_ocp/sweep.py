@@ -122,11 +122,13 @@ def plan_lines(config: Config) -> list:
         base = entry_config(config, i)
         label = model_label(base.model, base.mu)
         branch = entry.get("branch", "default")
+        seed_mps = entry.get("seed_walking_speed_mps")
+        seed = speed_seed if seed_mps is None else _nearest(speeds, seed_mps / scale)
         for f in _fractions(sw.heights):
             lines.append(LineSpec(f"speed-{label}-{branch}-h{f:.3f}", "speed", label, branch,
-                                  to_dict(base), speeds, f, speed_seed, sw.step_halvings,
+                                  to_dict(base), speeds, f, seed, sw.step_halvings,
                                   sw.method))
-        for hl in sw.height_lines:
+        for hl in sw.height_lines if entry.get("height_lines", True) else ():
             angle = hl.get("touchdown_angle_deg", TABLE2)
             raw = to_dict(base)
             raw["touchdown_angle_deg"] = angle if angle == TABLE2 else float(angle)

@@ -332,3 +332,21 @@ def test_shooting_continuation_agrees_with_collocation(small_sweep_run, tmp_path
         # two independent methods on the same gait: collocation error ~1e-8 in k
         assert float(r["stiffness"]) == pytest.approx(float(colloc[rid]["stiffness"]),
                                                       abs=1e-5)
+
+
+def test_compare_reads_a_sweep_table_against_its_gait_files(small_sweep_run, tmp_path):
+    # the table and the saved solution.json files are two records of the same gaits: every
+    # converged row is matched, and they differ only by the table's number formatting
+    _, out, _ = small_sweep_run
+    proc = subprocess.run([sys.executable, "-m", "slipcop_ocp", "compare", out / "sweep.csv",
+                           out / "gaits", "--out", tmp_path / "cmp"], capture_output=True,
+                          text=True)
+    assert proc.returncode == 0, proc.stderr
+    with open(out / "sweep.csv") as fh:
+        converged = [r for r in csv.DictReader(fh) if r["status"] == "converged"]
+    with open(tmp_path / "cmp" / "compare.csv") as fh:
+        pairs = list(csv.DictReader(fh))
+    assert len(pairs) == len(converged) > 0
+    for p in pairs:
+        assert abs(float(p["d_stiffness"])) < 1e-8
+        assert abs(float(p["d_t_double"])) < 1e-8
