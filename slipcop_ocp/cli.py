@@ -47,28 +47,26 @@ def gait_summary(result) -> str:
     return line
 
 
-def cmd_solve(args) -> int:
-    from .solve import solve
-
+def _solve_and_save(args, solve_one) -> int:
     config = load_config(args.config, args.overrides)
     out = output_dir(args, config)
-    result = solve(config)
+    result = solve_one(config)
     result.save(out)
     print(gait_summary(result))
     print(f"wrote {out / 'solution.json'} and {out / 'trajectory.csv'}")
     return EXIT_OK if result.converged else EXIT_FAILED
+
+
+def cmd_solve(args) -> int:
+    from .solve import solve
+
+    return _solve_and_save(args, solve)
 
 
 def cmd_shoot(args) -> int:
     from .shooting import shoot
 
-    config = load_config(args.config, args.overrides)
-    out = output_dir(args, config)
-    result = shoot(config)
-    result.save(out)
-    print(gait_summary(result))
-    print(f"wrote {out / 'solution.json'} and {out / 'trajectory.csv'}")
-    return EXIT_OK if result.converged else EXIT_FAILED
+    return _solve_and_save(args, shoot)
 
 
 def _add_verify_args(p):

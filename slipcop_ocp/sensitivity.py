@@ -36,6 +36,7 @@ from .simulate import (
     StepSimulation,
     _phase_events,
     integrate_phase,
+    step_start,
 )
 
 SENSITIVITY_COLUMNS = ("x0", "xd0", "y0", "yd0", "f_r0", "fd_r0", "k", "fd_touchdown")
@@ -180,14 +181,10 @@ def simulate_step_sensitivity(
         lists hold only the phases simulated.
     """
     c = conditions
-    if not c.cop_moves:
-        cop_speed_apex = cop_speed_touchdown = 0.0
+    state, cop_speed_apex, cop_speed_touchdown = step_start(
+        c, cop_speed_apex, cop_speed_touchdown, initial_state)
     sin_td, cos_td = gait.touchdown_trig(c.touchdown_angle_rad)
     mu = c.mu_value
-    if initial_state is None:
-        state = np.array(gait.apex_state(c.apex_speed, c.apex_height, cop_speed_apex), float)
-    else:
-        state = np.asarray(initial_state, float)
     S = np.zeros((6, N_Q))
     S[:, :6] = np.eye(6)
     phases, end_states, end_jacs, dur_jacs = [], [], [], []

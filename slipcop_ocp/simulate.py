@@ -132,6 +132,18 @@ def integrate_phase(rhs, z0, events, names, n_states, *, method="DOP853", rtol=D
     return status, t_end, z_end, t_rel, states, sol
 
 
+def step_start(conditions, cop_speed_apex, cop_speed_touchdown, initial_state=None):
+    """``(phase-1 state, fd_apex, fd_touchdown)`` of a step; COP speeds are 0 for SLIP."""
+    c = conditions
+    if not c.cop_moves:
+        cop_speed_apex = cop_speed_touchdown = 0.0
+    if initial_state is None:
+        state = np.array(gait.apex_state(c.apex_speed, c.apex_height, cop_speed_apex), float)
+    else:
+        state = np.asarray(initial_state, float)
+    return state, cop_speed_apex, cop_speed_touchdown
+
+
 def simulate_step(
     conditions: gait.GaitConditions,
     stiffness: float,
@@ -165,14 +177,10 @@ def simulate_step(
     StepSimulation
     """
     c = conditions
-    if not c.cop_moves:
-        cop_speed_apex = cop_speed_touchdown = 0.0
+    state, cop_speed_apex, cop_speed_touchdown = step_start(
+        c, cop_speed_apex, cop_speed_touchdown, initial_state)
     sin_td, cos_td = gait.touchdown_trig(c.touchdown_angle_rad)
     mu = c.mu_value
-    if initial_state is None:
-        state = np.array(gait.apex_state(c.apex_speed, c.apex_height, cop_speed_apex), float)
-    else:
-        state = np.asarray(initial_state, float)
     phases = []
     t0 = 0.0
     for phase in STEP_PHASES:

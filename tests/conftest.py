@@ -1,4 +1,5 @@
 import os
+import subprocess
 import sys
 from pathlib import Path
 
@@ -23,3 +24,9 @@ def table1_gaits():
     from slipcop_ocp import load_config, solve
 
     return {name: solve(load_config(path)) for name, path in TABLE1.items()}
+
+
+def run_cli(*args, cwd=None, timeout=600):
+    """Run ``slipcop-ocp`` (as ``python -m slipcop_ocp``) and capture its output."""
+    return subprocess.run([sys.executable, "-m", "slipcop_ocp", *map(str, args)], cwd=cwd,
+                          capture_output=True, text=True, timeout=timeout)

@@ -2,10 +2,8 @@
 
 import csv
 import json
-import subprocess
-import sys
 
-from conftest import TABLE1
+from conftest import TABLE1, run_cli
 
 REQUIRED = ["model", "mu", "method", "status", "solver_status", "iterations", "solve_time_s",
             "apex_speed", "apex_height", "touchdown_angle_rad", "stiffness", "cop_speed_apex",
@@ -13,14 +11,11 @@ REQUIRED = ["model", "mu", "method", "status", "solver_status", "iterations", "s
             "config", "verification"]
 
 
-def _cli(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "slipcop_ocp", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True)
 
 
 def test_solve_writes_solution_and_trajectory(tmp_path):
     out = tmp_path / "t1"
-    r = _cli("solve", TABLE1["slipcop_mu1"], "--out", out, cwd=tmp_path)
+    r = run_cli("solve", TABLE1["slipcop_mu1"], "--out", out, cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert "converged" in r.stdout and "k=11.61" in r.stdout
     sol = json.loads((out / "solution.json").read_text())
@@ -45,7 +40,7 @@ def test_solve_writes_solution_and_trajectory(tmp_path):
 
 def test_failed_solve_is_written_and_exits_1(tmp_path):
     out = tmp_path / "fail"
-    r = _cli("solve", TABLE1["slip"], "--set", "solver.max_iter=1", "--out", out, cwd=tmp_path)
+    r = run_cli("solve", TABLE1["slip"], "--set", "solver.max_iter=1", "--out", out, cwd=tmp_path)
     assert r.returncode == 1
     sol = json.loads((out / "solution.json").read_text())
     assert sol["status"] == "failed"

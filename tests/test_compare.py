@@ -3,20 +3,15 @@ coexisting gaits at one condition, bad input."""
 
 import csv
 import math
-import subprocess
-import sys
 
 import pytest
-from conftest import ROOT
+from conftest import ROOT, run_cli
 
 from slipcop_ocp.compare import MINIMAL_COLUMNS, compare, format_table, load_records
 
 EXAMPLE = ROOT / "examples" / "external_shooting_results.csv"
 
 
-def _cli(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "slipcop_ocp", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True)
 
 
 @pytest.fixture
@@ -37,7 +32,7 @@ def test_example_csv_has_the_documented_columns():
 
 def test_cli_compare_example_csv_against_collocation(gaits_dir, tmp_path):
     out = tmp_path / "cmp"
-    r = _cli("compare", EXAMPLE, gaits_dir, "--out", out, cwd=tmp_path)
+    r = run_cli("compare", EXAMPLE, gaits_dir, "--out", out, cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert "3 matched gaits" in r.stdout
     assert "6 gait(s) of A without a match" in r.stdout  # the CSV's other apex speeds
@@ -108,7 +103,7 @@ def test_coexisting_gaits_pair_by_nearest_stiffness(tmp_path, table1_gaits):
 def test_cli_compare_refuses_bad_tables(tmp_path, content, key):
     bad = tmp_path / "bad.csv"
     bad.write_text(content)
-    r = _cli("compare", bad, EXAMPLE, "--out", tmp_path / "out", cwd=tmp_path)
+    r = run_cli("compare", bad, EXAMPLE, "--out", tmp_path / "out", cwd=tmp_path)
     assert r.returncode == 2
     assert key in r.stderr
     assert not (tmp_path / "out").exists()

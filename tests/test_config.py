@@ -1,12 +1,10 @@
 """Config validation: clear errors naming the file and key, exit code 2, nothing written."""
 
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 import yaml
-from conftest import ROOT, TABLE1
+from conftest import ROOT, TABLE1, run_cli
 
 from slipcop_ocp.config import ConfigError, config_reference, load_config
 
@@ -47,16 +45,13 @@ def test_bad_config_is_refused_by_the_api(tmp_path, changes, key, allowed):
     assert allowed in str(err.value)
 
 
-def _cli(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "slipcop_ocp", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True)
 
 
 @pytest.mark.parametrize("changes,key,allowed", BAD[:6], ids=[b[1] for b in BAD[:6]])
 def test_bad_config_on_the_command_line(tmp_path, changes, key, allowed):
     path = _write(tmp_path, changes)
     out = tmp_path / "out"
-    r = _cli("solve", path, "--out", out, cwd=tmp_path)
+    r = run_cli("solve", path, "--out", out, cwd=tmp_path)
     assert r.returncode == 2
     assert f"key '{key}'" in r.stderr and str(path) in r.stderr
     assert not out.exists()
@@ -71,7 +66,7 @@ def test_bad_config_on_the_command_line(tmp_path, changes, key, allowed):
 ], ids=["height", "mu", "type", "unknown", "syntax"])
 def test_set_overrides_are_validated_like_the_file(tmp_path, override, key):
     out = tmp_path / "out"
-    r = _cli("solve", TABLE1["slip"] if key != "mu" else TABLE1["slipcop_mu0"], "--set",
+    r = run_cli("solve", TABLE1["slip"] if key != "mu" else TABLE1["slipcop_mu0"], "--set",
              override, "--out", out, cwd=tmp_path)
     assert r.returncode == 2, r.stderr
     assert f"key '{key}'" in r.stderr

@@ -3,13 +3,11 @@ a small real sweep run end to end through the CLI (sweep, then report)."""
 
 import csv
 import math
-import subprocess
-import sys
 
 import matplotlib.figure
 import numpy as np
 import pytest
-from conftest import CONFIGS, ROOT
+from conftest import CONFIGS, ROOT, run_cli
 
 from slipcop_ocp.figures import fig4_gaits, fig5_apex_height, fig6_errors
 from slipcop_ocp.metrics import ERROR_METRICS, METRIC_NAMES
@@ -129,14 +127,11 @@ def test_figures_have_labelled_axes_and_legends(table1_gaits, synthetic):
     _labelled(fig6_errors(mean_errors_by_speed(rows)))
 
 
-def _cli(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "slipcop_ocp", *args], cwd=cwd,
-                          capture_output=True, text=True, timeout=600)
 
 
 def test_report_of_a_missing_folder_is_bad_input(tmp_path):
     out = tmp_path / "rep"
-    run = _cli("report", str(tmp_path / "nope"), "--out", str(out), cwd=tmp_path)
+    run = run_cli("report", str(tmp_path / "nope"), "--out", str(out), cwd=tmp_path)
     assert run.returncode == 2, run.stderr
     assert "SWEEP_DIR" in run.stderr
     assert not out.exists()
@@ -145,12 +140,12 @@ def test_report_of_a_missing_folder_is_bad_input(tmp_path):
 def test_sweep_then_report_end_to_end(tmp_path):
     """A small real sweep (2 speeds x 1 height + a 2-point height line, 3 models)."""
     sweep_dir, rep = tmp_path / "sweep", tmp_path / "rep"
-    run = _cli("sweep", str(CONFIGS / "quick_sweep.yaml"), "--out", str(sweep_dir),
+    run = run_cli("sweep", str(CONFIGS / "quick_sweep.yaml"), "--out", str(sweep_dir),
                "--jobs", "2", "--no-progress", "--set", "sweep.walking_speed_points=2",
                "--set", "sweep.heights=[0.5]", "--set", "sweep.height_line_heights=[0.45,0.55]",
                cwd=ROOT)
     assert run.returncode in (0, 1), run.stderr  # 1: some points of the grid have no gait
-    run = _cli("report", str(sweep_dir), "--out", str(rep), cwd=ROOT)
+    run = run_cli("report", str(sweep_dir), "--out", str(rep), cwd=ROOT)
     assert run.returncode == 0, run.stderr
     text = (rep / "report.md").read_text()
     for stem in ("fig4_table1_gaits", "fig5_apex_height", "fig6_errors"):

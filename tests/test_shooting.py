@@ -8,14 +8,12 @@ gaits, and the collocation (a different method) for the Table 1 acceptance.
 
 import json
 import math
-import subprocess
-import sys
 
 import casadi as ca
 import numpy as np
 import pytest
 import reference_step
-from conftest import TABLE1
+from conftest import TABLE1, run_cli
 
 from slipcop_ocp import ShootingSolver, load_config, shoot
 from slipcop_ocp.gait import GaitConditions
@@ -155,14 +153,11 @@ def test_free_apex_cop_speed_selections_match_the_collocation(overrides):
     assert s.cop_speed_touchdown == pytest.approx(c.cop_speed_touchdown, abs=1e-6)
 
 
-def _cli(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "slipcop_ocp", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True)
 
 
 def test_cli_shoot_writes_the_same_files(tmp_path):
     out = tmp_path / "shot"
-    r = _cli("shoot", TABLE1["slip"], "--out", out, cwd=tmp_path)
+    r = run_cli("shoot", TABLE1["slip"], "--out", out, cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert "shooting slip" in r.stdout and "converged" in r.stdout
     sol = json.loads((out / "solution.json").read_text())
@@ -174,7 +169,7 @@ def test_cli_shoot_writes_the_same_files(tmp_path):
 
 def test_cli_shoot_refuses_bad_input_and_writes_nothing(tmp_path):
     out = tmp_path / "bad"
-    r = _cli("shoot", TABLE1["slip"], "--set", "shooting.rtol=-1", "--out", out, cwd=tmp_path)
+    r = run_cli("shoot", TABLE1["slip"], "--set", "shooting.rtol=-1", "--out", out, cwd=tmp_path)
     assert r.returncode == 2
     assert "shooting.rtol" in r.stderr
     assert not out.exists()

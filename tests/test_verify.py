@@ -1,17 +1,11 @@
 """`slipcop-ocp verify` on saved results (collocation and shooting), and wrong ones."""
 
 import json
-import subprocess
-import sys
 
 import pytest
+from conftest import run_cli
 
 from slipcop_ocp.verify import verify_saved
-
-
-def _cli(*args, cwd):
-    return subprocess.run([sys.executable, "-m", "slipcop_ocp", *map(str, args)], cwd=cwd,
-                          capture_output=True, text=True)
 
 
 @pytest.fixture
@@ -35,7 +29,7 @@ def _tamper(path, factor):
 
 def test_cli_verify_passes_saved_collocation_and_shooting_results(saved, tmp_path):
     for key in ("collocation-slipcop_mu1", "shooting-slip"):
-        r = _cli("verify", saved[key].parent, cwd=tmp_path)
+        r = run_cli("verify", saved[key].parent, cwd=tmp_path)
         assert r.returncode == 0, r.stdout + r.stderr
         assert "passed: periodicity residual" in r.stdout
         assert "max state error" in r.stdout and "phase durations" in r.stdout
@@ -44,7 +38,7 @@ def test_cli_verify_passes_saved_collocation_and_shooting_results(saved, tmp_pat
 def test_stiffness_changed_by_one_percent_fails_with_a_clear_message(saved, tmp_path):
     path = saved["collocation-slip"]
     _tamper(path, 1.01)
-    r = _cli("verify", path, cwd=tmp_path)
+    r = run_cli("verify", path, cwd=tmp_path)
     assert r.returncode == 1
     assert "failed: periodicity residual" in r.stdout
     assert "does not return to its apex" in r.stdout
@@ -55,12 +49,12 @@ def test_stiffness_changed_by_one_percent_fails_with_a_clear_message(saved, tmp_
 
 def test_verify_a_folder_reports_each_result(saved, tmp_path):
     _tamper(saved["shooting-slip"], 0.99)
-    r = _cli("verify", tmp_path, cwd=tmp_path)
+    r = run_cli("verify", tmp_path, cwd=tmp_path)
     assert r.returncode == 1
     assert "2 of 3 passed" in r.stdout
 
 
 def test_verify_missing_path_is_bad_input(tmp_path):
-    r = _cli("verify", tmp_path / "nothing", cwd=tmp_path)
+    r = run_cli("verify", tmp_path / "nothing", cwd=tmp_path)
     assert r.returncode == 2
     assert "no solution.json" in r.stderr
