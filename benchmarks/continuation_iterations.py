@@ -72,25 +72,39 @@ def warm_vs_cold(config):
     return rows
 
 
+def summarise(rows) -> dict:
+    """Per model (and ``all``): gaits, mean warm / cold iterations and ms, cold failures
+    and cold solves that land on another gait (``|dk| > 1e-6``), as plain data."""
+    mean = statistics.mean
+    out = {}
+    for model in sorted({r["model"] for r in rows}) + ["all"]:
+        sel = [r for r in rows if model in ("all", r["model"])]
+        fixed = [r for r in sel if "fixed_it" in r]
+        out[model] = {
+            "gaits": len(sel), "warm_it": mean(r["warm_it"] for r in sel),
+            "warm_ms": mean(r["warm_ms"] for r in sel),
+            "cold_it": mean(r["default_it"] for r in sel),
+            "cold_ms": mean(r["default_ms"] for r in sel),
+            "cold_all_ms": mean(r["default_all_ms"] for r in sel),
+            "cold_fail": sum(not r["default_ok"] for r in sel),
+            "cold_other": sum(r["default_ok"] and not r["default_same"] for r in sel),
+            "fixed_it": mean(r["fixed_it"] for r in fixed) if fixed else float("nan"),
+            "fixed_fail": sum(not r["fixed_ok"] for r in fixed),
+            "fixed_other": sum(r["fixed_ok"] and not r["fixed_same"] for r in fixed)}
+    return out
+
+
 def print_comparison(rows):
     head = (f"{'model':14s} {'gaits':>5s} | {'warm it':>7s} {'ms':>5s} | "
             f"{'cold it':>7s} {'ratio':>5s} {'ms':>5s} {'all ms':>6s} {'fail':>4s} "
             f"{'other':>5s} | {'fixed-k it':>10s} {'ratio':>5s} {'fail':>4s} {'other':>5s}")
     print(head)
-    mean = statistics.mean
-    for model in sorted({r["model"] for r in rows}) + ["all"]:
-        sel = [r for r in rows if model in ("all", r["model"])]
-        w = mean(r["warm_it"] for r in sel)
-        c = mean(r["default_it"] for r in sel)
-        fixed = [r for r in sel if "fixed_it" in r]
-        f = mean(r["fixed_it"] for r in fixed) if fixed else float("nan")
-        print(f"{model:14s} {len(sel):5d} | {w:7.2f} {mean(r['warm_ms'] for r in sel):5.1f} | "
-              f"{c:7.2f} {c / w:5.2f} {mean(r['default_ms'] for r in sel):5.1f} "
-              f"{mean(r['default_all_ms'] for r in sel):6.1f} "
-              f"{sum(not r['default_ok'] for r in sel):4d} "
-              f"{sum(r['default_ok'] and not r['default_same'] for r in sel):5d} | "
-              f"{f:10.2f} {f / w:5.2f} {sum(not r['fixed_ok'] for r in fixed):4d} "
-              f"{sum(r['fixed_ok'] and not r['fixed_same'] for r in fixed):5d}")
+    for model, s in summarise(rows).items():
+        w, c, f = s["warm_it"], s["cold_it"], s["fixed_it"]
+        print(f"{model:14s} {s['gaits']:5d} | {w:7.2f} {s['warm_ms']:5.1f} | "
+              f"{c:7.2f} {c / w:5.2f} {s['cold_ms']:5.1f} {s['cold_all_ms']:6.1f} "
+              f"{s['cold_fail']:4d} {s['cold_other']:5d} | "
+              f"{f:10.2f} {f / w:5.2f} {s['fixed_fail']:4d} {s['fixed_other']:5d}")
     print("warm: IPOPT iterations / ms the continuation spent per gait (sub-steps and failed "
           "tries included); cold: one solve from the default guess (ms: IPOPT, all ms: with "
           "the guess's simulation scan and the verification); fixed-k: cold from a guess with "

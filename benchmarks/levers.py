@@ -27,11 +27,10 @@ import time
 
 import casadi as ca
 import numpy as np
+from gait_timing import collocation_timings, residual, spread, warm_series
 
 from slipcop_ocp.config import Config, load_config
 from slipcop_ocp.solve import WARM_START_OPTIONS, GaitSolver
-
-from gait_timing import collocation_timings, residual, spread, warm_series
 
 #: (label, config overrides) of the transcriptions compared; the first is the default
 TRANSCRIPTIONS = (
@@ -47,17 +46,20 @@ IPOPT_VARIANTS = (
     ("linear_solver spral", ["solver.ipopt={linear_solver: spral}"], None),
     ("mumps_pivot_order 0 (AMD)", ["solver.ipopt={mumps_pivot_order: 0}"], None),
     ("mumps_pivot_order 2 (AMF)", ["solver.ipopt={mumps_pivot_order: 2}"], None),
-    ("mumps_pivot_order 4 (PORD)", ["solver.ipopt={mumps_pivot_order: 4}"], None),
     ("mumps_pivot_order 6 (QAMD)", ["solver.ipopt={mumps_pivot_order: 6}"], None),
+    ("mumps_permuting_scaling 0", ["solver.ipopt={mumps_permuting_scaling: 0}"], None),
+    ("mumps_scaling 0", ["solver.ipopt={mumps_scaling: 0}"], None),
+    ("mumps_permuting_scaling 0 + mumps_scaling 0",
+     ["solver.ipopt={mumps_permuting_scaling: 0, mumps_scaling: 0}"], None),
     ("warm mu_init 1e-4", [], {**WARM_START_OPTIONS, "mu_init": 1e-4}),
     ("warm mu_init 1e-8", [], {**WARM_START_OPTIONS, "mu_init": 1e-8}),
     ("warm pushes 1e-6", [], {**WARM_START_OPTIONS, **{
         k: 1e-6 for k in WARM_START_OPTIONS if k.endswith(("_push", "_frac"))}}),
     ("no warm-start options (primal-dual x0 only)", [], {}),
 )
-QUICK_IPOPT_VARIANTS = (IPOPT_VARIANTS[0], IPOPT_VARIANTS[6])
+QUICK_IPOPT_VARIANTS = (IPOPT_VARIANTS[0], IPOPT_VARIANTS[7])
 JIT_OPTIONS = {"jit": True, "compiler": "shell", "jit_cleanup": True,
-               "jit_options": {"flags": ["-O0"], "verbose": False}}
+               "jit_options": {"flags": ["-O1"], "verbose": False}}
 PROFILE_MAX_ITER = (0, 1, 2)
 
 
@@ -159,7 +161,33 @@ def jit_lever(path, reference_stiffness, warm: int) -> dict:
             "plain_warm_nlp_functions_s": plain["warm"]["nlp_functions_s"]}
 
 
-_TIMING_LINE = re.compile(r"^\s*(\w+)\.*:\s*([\d.]+) \(sys:\s*([\d.]+) wall:\s*([\d.]+)\)")
+#: the MUMPS options compared pairwise with the defaults (:func:`paired_comparison`)
+PAIRED_OVERRIDES = ["solver.ipopt={mumps_permuting_scaling: 0, mumps_scaling: 0}"]
+
+
+def paired_comparison(path, overrides, repeats: int) -> dict:
+    """Warm solves of the default solver and of one with ``overrides``, interleaved
+    (A B A B ...) so that both see the same machine load: medians and their ratio."""
+    base, other = load_config(path), load_config(path, overrides)
+    solvers = (GaitSolver(base), GaitSolver(other))
+    lasts = [s.solve(c) for s, c in zip(solvers, (base, other))]
+    neighbours = [(c.with_apex(speed=c.apex.speed + 0.005), c) for c in (base, other)]
+    times, iterations = ([], []), ([], [])
+    for i in range(repeats + 1):
+        for j, solver in enumerate(solvers):
+            res = solver.solve(neighbours[j][i % 2], warm_start=lasts[j].warm_start)
+            lasts[j] = res if res.converged else lasts[j]
+            if i:  # the first round creates the warm nlpsol instances: not timed
+                times[j].append(res.solve_time_s)
+                iterations[j].append(res.iterations)
+    a, b = (float(np.median(t)) for t in times)
+    return {"overrides": list(overrides), "default_warm_solver_s": spread(times[0]),
+            "variant_warm_solver_s": spread(times[1]), "ratio": b / a,
+            "iterations": [float(np.median(x)) for x in iterations],
+            "stiffness_difference": abs(lasts[0].stiffness - lasts[1].stiffness)}
+
+
+_TIMING_LINE = re.compile(r"^\s*(\w[\w ]*?)\.+:\s*([\d.]+) \(sys:\s*([\d.]+) wall:\s*([\d.]+)\)")
 
 
 def ipopt_timing_statistics(path, repeats: int) -> dict:
@@ -211,5 +239,5 @@ def iteration_cost(path, repeats: int) -> dict:
             "residual": residual(base["result"])}
 
 
-__all__ = ["VariantSolver", "transcription_lever", "ipopt_lever", "jit_lever",
+__all__ = ["VariantSolver", "paired_comparison", "transcription_lever", "ipopt_lever", "jit_lever",
            "ipopt_timing_statistics", "iteration_cost", "TRANSCRIPTIONS", "IPOPT_VARIANTS"]

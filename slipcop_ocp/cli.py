@@ -157,8 +157,6 @@ def cmd_report(args) -> int:
 
 
 COMMANDS = {
-    "sweep": (cmd_sweep, "continuation study over walking speeds and apex heights "
-              "(docs/sweep.md)", _add_sweep_args),
     "solve": (cmd_solve, "solve one periodic gait of a config by direct collocation",
               _add_config_args),
     "shoot": (cmd_shoot, "find one periodic gait of a config by shooting (the baseline)",
@@ -167,6 +165,8 @@ COMMANDS = {
                _add_verify_args),
     "compare": (cmd_compare, "compare two sets of gaits matched by condition",
                 _add_compare_args),
+    "sweep": (cmd_sweep, "continuation study over walking speeds and apex heights "
+              "(docs/sweep.md)", _add_sweep_args),
     "report": (cmd_report, "gait metrics against experiment and the paper's figures "
                "for a sweep folder (docs/metrics.md)", _add_report_args),
 }

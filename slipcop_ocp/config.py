@@ -146,7 +146,8 @@ class SolverConfig:
                          lambda v: v >= 1, types=(int,))
     print_level: int = _key(0, "IPOPT output level (0 silent - 12).", "an integer in [0, 12]",
                             lambda v: 0 <= v <= 12, types=(int,))
-    ipopt: dict = _key({}, "Further IPOPT options, passed as they are.",
+    ipopt: dict = _key({}, "Further IPOPT options, passed as they are (they override the "
+                       "package's mumps_permuting_scaling: 0, mumps_scaling: 0).",
                        "a mapping of IPOPT option names to values", types=(dict,))
 
 

@@ -36,6 +36,11 @@ from .verify import verify
 
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 
+# MUMPS's matrix permutation and scaling cost more than they give on these small, well
+# scaled KKT systems: without them a warm re-solve takes about 0.65x the time with the same
+# iterations and the same gait (benchmarks/results.md, "levers"). solver.ipopt overrides.
+LINEAR_SOLVER_OPTIONS = {"mumps_permuting_scaling": 0, "mumps_scaling": 0}
+
 WARM_START_OPTIONS = {
     "warm_start_init_point": "yes",
     "warm_start_bound_push": 1e-9,
@@ -93,6 +98,7 @@ class GaitSolver:
         opts = {"ipopt.tol": config.solver.tol, "ipopt.max_iter": config.solver.max_iter,
                 "ipopt.print_level": config.solver.print_level, "ipopt.sb": "yes",
                 "print_time": False}
+        opts.update({f"ipopt.{k}": v for k, v in LINEAR_SOLVER_OPTIONS.items()})
         opts.update({f"ipopt.{k}": v for k, v in config.solver.ipopt.items()})
         self._options = opts
         self._solvers = {}
