@@ -42,15 +42,15 @@ TRANSCRIPTIONS = (
 
 #: (label, config overrides, warm-start options replacing WARM_START_OPTIONS or None)
 IPOPT_VARIANTS = (
-    ("MUMPS, default warm-start options", [], None),
+    ("package default (MUMPS without permutation and scaling)", [], None),
     ("linear_solver spral", ["solver.ipopt={linear_solver: spral}"], None),
     ("mumps_pivot_order 0 (AMD)", ["solver.ipopt={mumps_pivot_order: 0}"], None),
     ("mumps_pivot_order 2 (AMF)", ["solver.ipopt={mumps_pivot_order: 2}"], None),
     ("mumps_pivot_order 6 (QAMD)", ["solver.ipopt={mumps_pivot_order: 6}"], None),
-    ("mumps_permuting_scaling 0", ["solver.ipopt={mumps_permuting_scaling: 0}"], None),
-    ("mumps_scaling 0", ["solver.ipopt={mumps_scaling: 0}"], None),
-    ("mumps_permuting_scaling 0 + mumps_scaling 0",
-     ["solver.ipopt={mumps_permuting_scaling: 0, mumps_scaling: 0}"], None),
+    ("IPOPT's mumps_permuting_scaling 7", ["solver.ipopt={mumps_permuting_scaling: 7}"], None),
+    ("IPOPT's mumps_scaling 77", ["solver.ipopt={mumps_scaling: 77}"], None),
+    ("IPOPT's MUMPS defaults (permuting scaling 7, scaling 77)",
+     ["solver.ipopt={mumps_permuting_scaling: 7, mumps_scaling: 77}"], None),
     ("warm mu_init 1e-4", [], {**WARM_START_OPTIONS, "mu_init": 1e-4}),
     ("warm mu_init 1e-8", [], {**WARM_START_OPTIONS, "mu_init": 1e-8}),
     ("warm pushes 1e-6", [], {**WARM_START_OPTIONS, **{
@@ -161,8 +161,10 @@ def jit_lever(path, reference_stiffness, warm: int) -> dict:
             "plain_warm_nlp_functions_s": plain["warm"]["nlp_functions_s"]}
 
 
-#: the MUMPS options compared pairwise with the defaults (:func:`paired_comparison`)
-PAIRED_OVERRIDES = ["solver.ipopt={mumps_permuting_scaling: 0, mumps_scaling: 0}"]
+#: the package turns MUMPS's permutation and scaling off (slipcop_ocp.solve.
+#: LINEAR_SOLVER_OPTIONS); this pairs it with IPOPT's own MUMPS defaults
+#: (:func:`paired_comparison`)
+PAIRED_OVERRIDES = ["solver.ipopt={mumps_permuting_scaling: 7, mumps_scaling: 77}"]
 
 
 def paired_comparison(path, overrides, repeats: int) -> dict:

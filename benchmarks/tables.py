@@ -387,7 +387,8 @@ def _profile_md(results) -> list:
             for m, c in (p.get("paired_mumps_options") or {}).items()]
     if rows:
         over = next(iter(p["paired_mumps_options"].values()))["overrides"]
-        lines += [f"Paired A/B of warm solves, default vs `{' '.join(over)}` (interleaved, so "
+        lines += [f"Paired A/B of warm solves, package default vs `{' '.join(over)}` (IPOPT's "
+                  "own MUMPS defaults; interleaved, so "
                   "both see the same load; the fastest rows of the lever tables are the "
                   "minimum of noisy medians, this is the check):", ""]
         lines += _table(("model", "default ms", "variant ms", "ratio", "it", "|dk|"), rows)
