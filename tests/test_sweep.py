@@ -288,7 +288,7 @@ def test_resume_after_kill_keeps_rows_and_completes(tmp_path):
 
 
 def test_dask_local_cluster(tmp_path):
-    distributed = pytest.importorskip("distributed")
+    import distributed  # in the test extra: the Dask path is always tested
     raw = small_sweep(walking_speeds=(1.0, 1.1), heights=(0.4, 0.6))
     raw["sweep"]["height_lines"] = []
     raw["sweep"]["models"] = raw["sweep"]["models"][1:2]  # SLIP_COP mu = 0: 2 lines
@@ -316,7 +316,6 @@ def test_missing_dask_is_a_clear_error(tmp_path, monkeypatch):
 
 
 def test_shooting_continuation_agrees_with_collocation(small_sweep_run, tmp_path):
-    pytest.importorskip("slipcop_ocp.shooting")
     path, out, _ = small_sweep_run
     raw = small_sweep()
     raw["sweep"]["method"] = "shooting"
