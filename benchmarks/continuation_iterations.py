@@ -32,7 +32,7 @@ sys.path.insert(0, str(ROOT))
 
 from slipcop_ocp.config import from_dict, load_config  # noqa: E402
 from slipcop_ocp.continuation import ContinuationLine, with_guesses  # noqa: E402
-from slipcop_ocp.solve import GaitSolver  # noqa: E402
+from slipcop_ocp.solver import GaitSolver  # noqa: E402
 from slipcop_ocp.sweep import plan_lines, sweep  # noqa: E402
 
 

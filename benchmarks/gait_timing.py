@@ -9,7 +9,7 @@ Times:
   call of the collocation, the Newton loop of the shooting);
 - ``wall``: the whole ``solve()`` call, i.e. the default guess (cold solves: a
   simulation of the step), the solver, and the judge: independent re-simulation,
-  Floquet multipliers and gait metrics (:func:`slipcop_ocp.solve.judge`).
+  Floquet multipliers and gait metrics (:func:`slipcop_ocp.solver.judge`).
 
 Warm solves alternate between the config's apex speed and a neighbour
 (``+ WARM_SPEED_STEP``), each from the previous gait's ``warm_start``, as a
@@ -25,7 +25,7 @@ import numpy as np
 from slipcop_ocp.config import Config
 from slipcop_ocp.metrics import gait_metrics
 from slipcop_ocp.shooting import ShootingSolver
-from slipcop_ocp.solve import GaitSolver
+from slipcop_ocp.solver import GaitSolver
 from slipcop_ocp.stability import stability
 from slipcop_ocp.verify import verify
 
@@ -86,7 +86,7 @@ def warm_series(solver, config: Config, first, repeats: int, ipopt_stats=None) -
 
 
 def judge_breakdown(result, repeats: int) -> dict:
-    """Times of the three parts of :func:`slipcop_ocp.solve.judge` on a converged gait."""
+    """Times of the three parts of :func:`slipcop_ocp.solver.judge` on a converged gait."""
     parts = {"verify_s": lambda: verify(result), "floquet_s": lambda: stability(result),
              "metrics_s": lambda: gait_metrics(result)}
     out = {}

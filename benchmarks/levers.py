@@ -7,7 +7,7 @@ Part of ``benchmarks/run.py`` (issue 6). Levers measured:
   make a smaller NLP), with the accuracy each reaches (periodicity residual of the
   independent re-simulation, stiffness against the shooting baseline's);
 - **IPOPT options**: the linear solver and MUMPS's ordering through ``solver.ipopt``,
-  and variants of the warm-start options (:data:`slipcop_ocp.solve.WARM_START_OPTIONS`),
+  and variants of the warm-start options (:data:`slipcop_ocp.solver.WARM_START_OPTIONS`),
   which the config cannot change (the solver applies them over ``solver.ipopt``), so
   :class:`VariantSolver` replaces them here, in the benchmark only;
 - **JIT**: the NLP functions compiled to C (nlpsol ``jit``, ``compiler: shell``), again in
@@ -30,7 +30,7 @@ import numpy as np
 from gait_timing import collocation_timings, residual, spread, warm_series
 
 from slipcop_ocp.config import Config, load_config
-from slipcop_ocp.solve import WARM_START_OPTIONS, GaitSolver
+from slipcop_ocp.solver import WARM_START_OPTIONS, GaitSolver
 
 #: (label, config overrides) of the transcriptions compared; the first is the default
 TRANSCRIPTIONS = (
@@ -161,7 +161,7 @@ def jit_lever(path, reference_stiffness, warm: int) -> dict:
             "plain_warm_nlp_functions_s": plain["warm"]["nlp_functions_s"]}
 
 
-#: the package turns MUMPS's permutation and scaling off (slipcop_ocp.solve.
+#: the package turns MUMPS's permutation and scaling off (slipcop_ocp.solver.
 #: LINEAR_SOLVER_OPTIONS); this pairs it with IPOPT's own MUMPS defaults
 #: (:func:`paired_comparison`)
 PAIRED_OVERRIDES = ["solver.ipopt={mumps_permuting_scaling: 7, mumps_scaling: 77}"]

@@ -10,7 +10,7 @@ __version__ = "0.1.0"
 from .config import Config, ConfigError, load_config  # noqa: E402
 from .result import GaitResult, load_result  # noqa: E402
 from .shooting import ShootingSolver, shoot  # noqa: E402
-from .solve import GaitSolver, solve  # noqa: E402
+from .solver import GaitSolver, solve  # noqa: E402
 from .sweep import sweep  # noqa: E402
 from .verify import verify  # noqa: E402
 

@@ -58,7 +58,7 @@ def _solve_and_save(args, solve_one) -> int:
 
 
 def cmd_solve(args) -> int:
-    from .solve import solve
+    from .solver import solve
 
     return _solve_and_save(args, solve)
 

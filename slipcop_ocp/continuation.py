@@ -22,7 +22,7 @@ speed and touchdown angle, the paper's Fig. 5 study). The line
 Every grid point yields exactly one :class:`PointOutcome`, converged or not; no
 exception of a solve escapes (it becomes the point's failure text).
 
-The solver can be the collocation :class:`~slipcop_ocp.solve.GaitSolver` or any
+The solver can be the collocation :class:`~slipcop_ocp.solver.GaitSolver` or any
 object with the same ``solve(config, warm_start=None)`` method whose results carry
 ``warm_start = {"x": ...}`` (e.g. :class:`slipcop_ocp.shooting.ShootingSolver`).
 """

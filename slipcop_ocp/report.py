@@ -367,7 +367,7 @@ def table1_configs_dir() -> Path:
 
 def solve_table1(configs_dir=None) -> dict:
     """The three Table 1 gaits, solved from the shipped configs."""
-    from .solve import solve
+    from .solver import solve
 
     folder = Path(configs_dir) if configs_dir else table1_configs_dir()
     return {label: solve(load_config(folder / name)) for label, name in TABLE1_CONFIGS.items()

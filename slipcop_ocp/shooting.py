@@ -27,7 +27,7 @@ This is the paper's approach (Algorithm 1), tuned as a fair peer of the collocat
   the same one of the coexisting gaits; or a warm start ``{"x": unknowns}``.
 
 The result is a :class:`~slipcop_ocp.result.GaitResult` with ``method = "shooting"``,
-verified and judged exactly like a collocation result (:func:`slipcop_ocp.solve.judge`).
+verified and judged exactly like a collocation result (:func:`slipcop_ocp.solver.judge`).
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ from .config import Config, to_dict
 from .initial_guess import guess_parameters
 from .result import GaitResult, PhaseTrajectory
 from .sensitivity import FD_TOUCHDOWN_COLUMN, K_COLUMN, StepSensitivity, simulate_step_sensitivity
-from .solve import conditions_of, cop_apex_bounds, judge, structure_of
+from .solver import conditions_of, cop_apex_bounds, judge, structure_of
 
 SUCCESS = "Converged"
 TRAJECTORY_POINTS = 61  # samples per phase written to trajectory.csv (from dense output)
@@ -79,7 +79,7 @@ class _Evaluation:
 
 
 class ShootingSolver:
-    """Shooting for periodic gaits; same interface as :class:`~slipcop_ocp.solve.GaitSolver`.
+    """Shooting for periodic gaits; same interface as :class:`~slipcop_ocp.solver.GaitSolver`.
 
     Parameters
     ----------

@@ -222,7 +222,7 @@ _SOLVERS = {}  # one solver per structure and process: the NLP is built once, re
 
 
 def _solver_for(line: LineSpec, config: Config):
-    from .solve import structure_of
+    from .solver import structure_of
 
     raw = to_dict(config)
     options = {k: raw.get(k) for k in ("solver", "shooting")}
@@ -234,7 +234,7 @@ def _solver_for(line: LineSpec, config: Config):
 
             _SOLVERS[key] = ShootingSolver(config)
         else:
-            from .solve import GaitSolver
+            from .solver import GaitSolver
 
             _SOLVERS[key] = GaitSolver(config)
     return _SOLVERS[key]
