@@ -455,6 +455,15 @@ def _validate_cop(cfg: Config) -> None:
                           "a number > 0")
 
 
+def _check_entry_keys(source, key, entry, allowed) -> None:
+    """An entry of a list in the sweep section: a mapping with only ``allowed`` keys."""
+    if not isinstance(entry, dict):
+        raise ConfigError(source, key, f"got {entry!r}", "a mapping")
+    for name in entry:
+        if name not in allowed:
+            raise ConfigError(source, f"{key}.{name}", "unknown key", ", ".join(allowed))
+
+
 def _validate_sweep(cfg: Config) -> None:
     """Cross-key checks of the ``sweep`` section (each entry of its lists)."""
     s, sw = cfg.source, cfg.sweep
@@ -478,11 +487,7 @@ def _validate_sweep(cfg: Config) -> None:
     seen = set()
     for i, entry in enumerate(sw.models):
         key = f"sweep.models[{i}]"
-        if not isinstance(entry, dict):
-            raise ConfigError(s, key, f"got {entry!r}", "a mapping")
-        for name in entry:
-            if name not in SWEEP_MODEL_KEYS:
-                raise ConfigError(s, f"{key}.{name}", "unknown key", ", ".join(SWEEP_MODEL_KEYS))
+        _check_entry_keys(s, key, entry, SWEEP_MODEL_KEYS)
         model, mu = entry.get("model"), entry.get("mu")
         if model not in ("slip", "slip_cop"):
             raise ConfigError(s, f"{key}.model", f"got {model!r}", "slip | slip_cop")
@@ -522,12 +527,7 @@ def _validate_sweep(cfg: Config) -> None:
         seen.add(ident)
     for i, entry in enumerate(sw.height_lines):
         key = f"sweep.height_lines[{i}]"
-        if not isinstance(entry, dict):
-            raise ConfigError(s, key, f"got {entry!r}", "a mapping")
-        for name in entry:
-            if name not in SWEEP_HEIGHT_LINE_KEYS:
-                raise ConfigError(s, f"{key}.{name}", "unknown key",
-                                  ", ".join(SWEEP_HEIGHT_LINE_KEYS))
+        _check_entry_keys(s, key, entry, SWEEP_HEIGHT_LINE_KEYS)
         speed, angle = entry.get("apex_speed"), entry.get("touchdown_angle_deg", TABLE2)
         if isinstance(speed, bool) or not isinstance(speed, (int, float)) or speed <= 0:
             raise ConfigError(s, f"{key}.apex_speed", f"got {speed!r}", "a number > 0")

@@ -63,3 +63,12 @@ def step(apex_speed, apex_height, theta0_deg, k, mu=0.0, fd_apex=0.0, fd_touchdo
     x, xd, y, yd, f, fd = r.y_events[0][0]
     error = np.array([xd - apex_speed, x - f, y - apex_height, yd, fd - fd_apex])
     return error, np.array(durations), r.y_events[0][0]
+
+
+def resimulate(gait, **tolerances):
+    """Re-simulate a ``GaitResult`` from its apex: ``(apex error, phase durations)``."""
+    error, durations, _ = step(gait.apex_speed, gait.apex_height,
+                               math.degrees(gait.touchdown_angle_rad), gait.stiffness,
+                               mu=gait.mu or 0.0, fd_apex=gait.cop_speed_apex,
+                               fd_touchdown=gait.cop_speed_touchdown, **tolerances)
+    return error, durations

@@ -99,9 +99,7 @@ def test_shoot_and_solve_return_the_same_table1_gait(table1_gaits, table1_shot, 
 @pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
 def test_shooting_gait_closes_under_the_reference_integrator(table1_shot, name):
     g = table1_shot[name]
-    error, durations, _ = reference_step.step(
-        g.apex_speed, g.apex_height, 76.33, g.stiffness, mu=g.mu or 0.0,
-        fd_apex=g.cop_speed_apex, fd_touchdown=g.cop_speed_touchdown)
+    error, durations = reference_step.resimulate(g)
     assert max(abs(error)) < 1e-8, error  # Newton to 1e-11; Radau at rtol 1e-11
     assert max(abs(durations - g.phase_durations)) < 1e-8
 

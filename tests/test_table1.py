@@ -35,9 +35,7 @@ def test_table1_gait_is_the_papers(table1_gaits, name):
 @pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
 def test_table1_gait_closes_under_independent_resimulation(table1_gaits, name):
     g = table1_gaits[name]
-    error, durations, _ = reference_step.step(
-        g.apex_speed, g.apex_height, 76.33, g.stiffness, mu=g.mu or 0.0,
-        fd_apex=g.cop_speed_apex, fd_touchdown=g.cop_speed_touchdown)
+    error, durations = reference_step.resimulate(g)
     assert max(abs(error)) < 1e-6, error
     assert max(abs(durations - g.phase_durations)) < 1e-5
     # the package's own record of the same check agrees
