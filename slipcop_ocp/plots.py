@@ -51,10 +51,12 @@ def plot_gait(result, fig=None):
                       f"({result.status})")
     feet = [(0.0, "right COP at apex")]
     feet += [(float(np.nanmin(table[phase >= 2, cols["f_l"]])), "left COP at touchdown")]
+    # the COP markers sit on the lower edge of the COM path's range (the ground, y = 0,
+    # is far below it), all at one height
+    y_marker = ax_path.get_ylim()[0]
     for xf, lab in feet:
-        ax_path.plot([xf], [0.0 + ax_path.get_ylim()[0]], marker="^", ls="none", ms=9,
-                     label=lab)
-    ax_path.legend(loc="upper center", ncol=5, fontsize="small")
+        ax_path.plot([xf], [y_marker], marker="^", ls="none", ms=9, label=lab)
+    ax_path.legend(loc="lower center", ncol=5, fontsize="small", bbox_to_anchor=(0.5, 1.12))
     ax_force.set(xlabel="time [sqrt(L0/g)]", ylabel="leg force [mg]")
     ax_force.legend(fontsize="small")
     ax_cop.set(xlabel="time [sqrt(L0/g)]", ylabel="COP speed [sqrt(g L0)]")
