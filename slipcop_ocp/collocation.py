@@ -52,12 +52,13 @@ class CollocationScheme:
     C: np.ndarray  # (d + 1, d)
     D: np.ndarray  # (d + 1,)
     B: np.ndarray  # (d,)
+    coefficients: np.ndarray  # (d + 1, d + 1): power-series coefficients of each basis
 
     def basis(self, tau) -> np.ndarray:
         """Values ``l_r(tau)`` of the Lagrange basis, shape ``(len(tau), d + 1)``."""
         tau = np.atleast_1d(np.asarray(tau, float))
-        return np.stack([nppoly.polyval(tau, c) for c in _basis_coefficients(self.points)],
-                        axis=-1)
+        powers = tau[:, None] ** np.arange(self.degree + 1)[None, :]
+        return powers @ self.coefficients.T
 
 
 def _basis_coefficients(points):
@@ -79,4 +80,5 @@ def collocation_scheme(degree: int, scheme: str) -> CollocationScheme:
     D = np.array([nppoly.polyval(1.0, c) for c in coeffs])
     # Quadrature on the collocation points alone (interpolatory, Gauss/Radau weights).
     B = np.array([nppoly.polyval(1.0, nppoly.polyint(c)) for c in _basis_coefficients(tau[1:])])
-    return CollocationScheme(scheme, degree, tau, C, D, B)
+    coefficients = np.array([np.pad(c, (0, degree + 1 - len(c))) for c in coeffs])
+    return CollocationScheme(scheme, degree, tau, C, D, B, coefficients)

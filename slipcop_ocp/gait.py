@@ -19,6 +19,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from .model import STEP_PHASES, leg_length
 
 MODELS = ("slip", "slip_cop")
@@ -109,6 +111,44 @@ def touchdown_trig(theta0_rad: float):
     return math.sin(theta0_rad), math.cos(theta0_rad)
 
 
+SYMMETRY_CONDITIONS = ("yd", "x_centred", "fd")
+
+
+def symmetric_point_conditions(state, cop_moves: bool):
+    """Conditions for a double-stance state to be its own mirror image (mid double stance).
+
+    The equations are reversible: ``t -> -t`` with the mirror ``x -> 2c - x`` about a
+    point ``c`` and the legs swapped maps solutions to solutions (``xd`` and ``fd`` keep
+    their sign, ``yd`` changes it). A double-stance state is fixed by that map when
+    ``yd = 0``, the COM is midway between the COPs (``2 x - f_r - f_l = 0``, then
+    ``c = x``) and, for SLIP_COP, both COPs move at one speed (``fd_r - fd_l = 0``).
+    """
+    x, yd, f_r, fd_r, f_l, fd_l = state[0], state[3], state[4], state[5], state[6], state[7]
+    out = [yd, 2 * x - f_r - f_l]
+    if cop_moves:
+        out.append(fd_r - fd_l)
+    return out
+
+
+def mirror_states(states, centre: float) -> np.ndarray:
+    """The mirror image about ``x = centre`` of phase states (rows), legs swapped.
+
+    A single-stance state ``(x, xd, y, yd, f, fd)`` of one leg maps to the same layout of
+    the other leg; a double-stance state ``(..., f_r, fd_r, f_l, fd_l)`` maps to one with
+    the two legs' COP states exchanged. Time reversal is the caller's (reverse the rows).
+    """
+    s = np.atleast_2d(np.asarray(states, float))
+    out = np.empty_like(s)
+    out[:, 0] = 2 * centre - s[:, 0]
+    out[:, 1] = s[:, 1]
+    out[:, 2] = s[:, 2]
+    out[:, 3] = -s[:, 3]
+    cop = s[:, 4:].reshape(len(s), -1, 2)[:, ::-1]  # legs swapped
+    out[:, 4::2] = 2 * centre - cop[:, :, 0]
+    out[:, 5::2] = cop[:, :, 1]
+    return out
+
+
 __all__ = [
     "GaitConditions",
     "MODELS",
@@ -117,6 +157,8 @@ __all__ = [
     "apex_event",
     "apex_state",
     "liftoff_event",
+    "mirror_states",
+    "symmetric_point_conditions",
     "liftoff_reset",
     "periodicity_error",
     "touchdown_event",

@@ -30,6 +30,8 @@
 ``stable``                    bool or null
 ``metrics``                   gait metrics (null until computed)
 ``branch``                    label of the continuation branch (null for single solves)
+``judge_time_s``              wall time of the judge (apex-error check, re-simulation,
+                              Floquet multipliers, metrics), seconds
 ``package_version``           slipcop_ocp version
 ``library_versions``          {casadi, numpy, scipy, python}
 ``config``                    the full validated config the gait was computed with
@@ -111,6 +113,7 @@ class GaitResult:
     stable: bool | None = None
     metrics: dict | None = None
     branch: str | None = None
+    judge_time_s: float | None = None
     package_version: str = field(default_factory=package_version)
     library_versions: dict = field(default_factory=library_versions)
     trajectory: list = field(default_factory=list, repr=False)  # PhaseTrajectory per phase

@@ -39,11 +39,18 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize
 
-from .config import Config, to_dict
+from .config import Config
 from .initial_guess import guess_parameters
+from .judge import gait_result, judge
+from .problem import (
+    apex_cop_speed_guess,
+    conditions_of,
+    cop_apex_bounds,
+    structure_of,
+    unknown_names,
+)
 from .result import GaitResult, PhaseTrajectory
 from .sensitivity import FD_TOUCHDOWN_COLUMN, K_COLUMN, StepSensitivity, simulate_step_sensitivity
-from .solver import conditions_of, cop_apex_bounds, judge, structure_of
 
 SUCCESS = "Converged"
 TRAJECTORY_POINTS = 61  # samples per phase written to trajectory.csv (from dense output)
@@ -51,16 +58,6 @@ LINE_SEARCH_HALVINGS = 10
 # columns of the sensitivity matrix that each unknown moves (q = initial state, k, fd_td)
 _Q_COLUMN = {"stiffness": K_COLUMN, "cop_speed_apex": 5, "cop_speed_touchdown":
              FD_TOUCHDOWN_COLUMN}
-
-
-def unknown_names(config: Config) -> tuple:
-    """The shooting unknowns of a config, in vector order (the one place they are named)."""
-    if config.model == "slip":
-        return ("stiffness",)
-    lo, hi = cop_apex_bounds(config)
-    if lo == hi:
-        return ("stiffness", "cop_speed_touchdown")
-    return ("stiffness", "cop_speed_apex", "cop_speed_touchdown")
 
 
 @dataclass
@@ -114,14 +111,9 @@ class ShootingSolver:
 
     def default_guess(self, config: Config) -> np.ndarray:
         """The collocation's default guess parameters (see :mod:`initial_guess`)."""
-        lo, hi = cop_apex_bounds(config)
-        # the same apex COP speed guess as GaitSolver.default_guess
-        fd_apex = lo if lo == hi else (config.cop.apex_speed_guess
-                                       if config.cop.apex_speed_guess is not None
-                                       else lo + 0.125 * (hi - lo))
         gp = guess_parameters(conditions_of(config), config.stiffness.guess,
-                              (config.stiffness.lower, config.stiffness.upper), fd_apex,
-                              config.cop.touchdown_speed_guess)
+                              (config.stiffness.lower, config.stiffness.upper),
+                              apex_cop_speed_guess(config), config.cop.touchdown_speed_guess)
         vals = {"stiffness": gp.stiffness, "cop_speed_apex": gp.cop_speed_apex,
                 "cop_speed_touchdown": gp.cop_speed_touchdown}
         return np.array([vals[n] for n in self.names], float)
@@ -291,15 +283,11 @@ class ShootingSolver:
         err = (sim.periodicity_error.tolist() if sim.periodicity_error is not None
                else [math.nan] * 5)
         p = ev.params
-        res = GaitResult(
-            model=config.model, mu=config.mu, method="shooting", status="failed",
-            solver_status=status, iterations=int(iterations), solve_time_s=elapsed,
-            apex_speed=config.apex.speed, apex_height=config.apex.height,
-            touchdown_angle_rad=config.touchdown_angle_rad, stiffness=p["stiffness"],
-            cop_speed_apex=p["cop_speed_apex"], cop_speed_touchdown=p["cop_speed_touchdown"],
-            phase_durations=durations, periodicity_error=err,
-            cop_bounds=list(config.cop_bounds) if config.model == "slip_cop" else [0.0, 0.0],
-            config=to_dict(config), trajectory=trajectory if sim.ok else [],
+        res = gait_result(
+            config, "shooting", stiffness=p["stiffness"], cop_speed_apex=p["cop_speed_apex"],
+            cop_speed_touchdown=p["cop_speed_touchdown"], phase_durations=durations,
+            periodicity_error=err, trajectory=trajectory if sim.ok else [],
+            solver_status=status, iterations=iterations, solve_time_s=elapsed,
             warm_start={"x": np.array(ev.x, float)})
         return judge(res, success=status == SUCCESS)
 

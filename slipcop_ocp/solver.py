@@ -1,44 +1,66 @@
-"""Solve the collocation NLP of a gait with IPOPT; warm starts; status -> result.
+"""The collocation method: the gait system solved by Newton (warm) or IPOPT (cold).
 
-:class:`GaitSolver` builds the NLP once for a config's structure (model, mu,
-transcription, objective) and re-solves it for any apex speed, apex height,
-touchdown angle and bounds. :func:`solve` is the one-call API.
+:class:`GaitSolver` builds the gait system (:class:`~slipcop_ocp.transcription.
+GaitTranscription`, the symmetric half step) once for a config's structure, and re-solves
+it for any apex speed, apex height, touchdown angle and bounds:
 
-How one gait is selected (``cop.selection``, SLIP_COP only):
+- a **warm** step (a previous or predicted solution) with the apex COP speed fixed is
+  corrected by Newton's method on the square equality system
+  (:mod:`slipcop_ocp.corrector`), then every inequality and bound is checked; if Newton
+  fails or a check fails, IPOPT is started from the same point;
+- a **cold** start (the default guess, a simulation of the step) and the objective
+  selections (``min_stiffness``, ``target_mean_speed``) go to IPOPT.
 
-- ``fixed_apex_speed``: the apex COP speed is fixed to ``cop.apex_speed``;
-- ``apex_speed_fraction`` (default): fixed to ``fd_LB + fraction (fd_UB - fd_LB)``;
-- ``target_mean_speed``: free in the bounds; minimise (mean COP speed over a
-  stance - ``cop.target_mean_speed``)^2;
-- ``min_stiffness``: free in the bounds; minimise the stiffness.
-
-With the apex COP speed fixed, several gaits still coexist; which one is returned
-is set by ``stiffness.guess`` (and ``cop.touchdown_speed_guess``) through the
-initial guess, or narrowed by the stiffness bounds.
+Every solution is then completed to a collocated full step (the step map,
+:class:`~slipcop_ocp.transcription.StepMapTranscription`, corrected by Newton from the
+half step and its mirror image), whose five-component apex error and return-map Jacobian
+(by the implicit function theorem on its Jacobian) the judge uses
+(:mod:`slipcop_ocp.judge`). :func:`solve` is the one-call API.
 """
 
 from __future__ import annotations
 
 import time
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
-from .config import Config, to_dict
-from .gait import GaitConditions
+from .config import Config
+from .corrector import SparseSystem
 from .initial_guess import guess_parameters, phase_sampler
-from .metrics import gait_metrics
+from .judge import gait_result, judge
 from .model import STEP_PHASES
+from .problem import (
+    apex_cop_speed_guess,
+    conditions_of,
+    cop_apex_bounds,
+    cop_touchdown_bounds,
+    structure_of,
+)
 from .result import GaitResult, PhaseTrajectory
-from .stability import stability
-from .transcription import PARAMETERS, StepTranscription, Structure
-from .verify import verify
+from .stability import section_jacobian
+from .transcription import PARAMETERS, GaitTranscription, StepMapTranscription, Structure
 
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+NEWTON_SUCCESS = "Newton_Converged"
+NEWTON_MAX_ITER = 20
+# max |equation| of a Newton root: the rows are O(1) sums of a few O(10) terms, so their
+# rounding floor is about 1e-14; 1e-12 costs at most one more step than 1e-10
+NEWTON_TOLERANCE = 1e-12
+REFINEMENT_STEPS = 2
+# Largest violation of a bound or inequality row accepted after Newton or IPOPT (the
+# inequalities are not part of the Newton system, so they are checked on their own):
+# IPOPT's own relaxation of bounds (bound_relax_factor 1e-8, relative to max(1, |bound|))
+# plus an absolute 1e-9.
+BOUND_RELAX_FACTOR = 1e-8
+FEASIBILITY_TOLERANCE = 1e-9
+# Largest |equation| of a solution IPOPT calls successful: its tol (1e-10) bounds a
+# scaled error, so the raw rows are checked too before anything else is done.
+EQUATION_TOLERANCE = 1e-8
 
 # MUMPS's matrix permutation and scaling cost more than they give on these small, well
-# scaled KKT systems: without them a warm re-solve takes about 0.65x the time with the same
-# iterations and the same gait (benchmarks/results.md, "levers"). solver.ipopt overrides.
+# scaled KKT systems (benchmarks/results.md, "levers"). solver.ipopt overrides.
 LINEAR_SOLVER_OPTIONS = {"mumps_permuting_scaling": 0, "mumps_scaling": 0}
 
 WARM_START_OPTIONS = {
@@ -52,49 +74,30 @@ WARM_START_OPTIONS = {
 }
 
 
-def structure_of(config: Config) -> Structure:
-    sel = config.cop.selection
-    objective = "none"
-    if config.model == "slip_cop" and sel in ("target_mean_speed", "min_stiffness"):
-        objective = sel
-    return Structure(config.model, config.mu, config.transcription.scheme,
-                     config.transcription.degree, config.intervals, objective)
-
-
-def conditions_of(config: Config) -> GaitConditions:
-    return GaitConditions(config.model, config.mu, config.apex.speed, config.apex.height,
-                          config.touchdown_angle_rad)
-
-
-def cop_apex_bounds(config: Config) -> tuple:
-    """Bounds of the apex COP speed that implement ``cop.selection`` (equal = fixed)."""
-    if config.model == "slip":
-        return (0.0, 0.0)
-    lo, hi = config.cop_bounds
-    sel = config.cop.selection
-    if sel == "fixed_apex_speed":
-        return (config.cop.apex_speed, config.cop.apex_speed)
-    if sel == "apex_speed_fraction":
-        v = lo + config.cop.apex_speed_fraction * (hi - lo)
-        return (v, v)
-    return (lo, hi)
+def transcription_structure(config: Config) -> Structure:
+    """The collocation's structure: the gait problem's and the transcription's."""
+    ps = structure_of(config)
+    t = config.transcription
+    return Structure(ps.model, ps.mu, t.scheme, t.degree, config.intervals, ps.objective)
 
 
 class GaitSolver:
-    """A collocation NLP built once, re-solved for new conditions.
+    """The collocation gait system built once, re-solved for new conditions.
 
     Parameters
     ----------
     config : Config
-        Fixes the structure (model, mu, transcription, objective) and the IPOPT
-        options. Later :meth:`solve` calls may pass other configs of the same
-        structure (other apex speed, height, angle, bounds, guesses).
+        Fixes the structure (model, mu, transcription, objective) and the IPOPT options.
+        Later :meth:`solve` calls may pass other configs of the same structure (other
+        apex speed, height, angle, bounds, guesses).
     """
 
+    method = "collocation"
+
     def __init__(self, config: Config):
-        self.structure = structure_of(config)
+        self.structure = transcription_structure(config)
         t0 = time.perf_counter()
-        self.transcription = StepTranscription(self.structure)
+        self.transcription = GaitTranscription(self.structure)
         opts = {"ipopt.tol": config.solver.tol, "ipopt.max_iter": config.solver.max_iter,
                 "ipopt.print_level": config.solver.print_level, "ipopt.sb": "yes",
                 "print_time": False}
@@ -110,8 +113,32 @@ class GaitSolver:
             opts = dict(self._options)
             if warm:
                 opts.update({f"ipopt.{k}": v for k, v in WARM_START_OPTIONS.items()})
-            self._solvers[warm] = ca.nlpsol("gait_step", "ipopt", self.transcription.nlp, opts)
+            self._solvers[warm] = ca.nlpsol("gait_half_step", "ipopt", self.transcription.nlp,
+                                            opts)
         return self._solvers[warm]
+
+    @cached_property
+    def newton_system(self) -> SparseSystem | None:
+        """The square equality system ``(u, c, p) -> (G, dG/du)``; None if not square."""
+        if not self.structure.objective == "none":
+            return None
+        sq = self.transcription.square
+        u = ca.SX.sym("u", sq.size1_in(0))
+        c = ca.SX.sym("c", sq.size1_in(1))
+        p = ca.SX.sym("p", sq.size1_in(2))
+        G, J = sq(u, c, p)[:2]
+        return SparseSystem(ca.Function("gait_newton", [u, c, p], [G, J]))
+
+    @cached_property
+    def step_map(self):
+        """The collocated full step and its Newton system (built on first use)."""
+        sm = StepMapTranscription(self.structure)
+        W = ca.SX.sym("W", sm.n)
+        q = ca.SX.sym("q", sm.system.size1_in(1))
+        out = sm.system(W, q)
+        system = SparseSystem(ca.Function("step_newton", [W, q], [out[0], out[1]]))
+        sensitivities = ca.Function("step_sens", [W, q], [out[2], out[3], out[4], out[5]])
+        return sm, system, sensitivities
 
     # -- inputs ---------------------------------------------------------------------
     def parameters(self, config: Config) -> np.ndarray:
@@ -123,108 +150,187 @@ class GaitSolver:
 
     def bounds(self, config: Config):
         st = config.stiffness
-        fd_td = (0.0, 0.0) if config.model == "slip" else config.cop_bounds
         return self.transcription.variable_bounds((st.lower, st.upper), cop_apex_bounds(config),
-                                                  fd_td)
+                                                  cop_touchdown_bounds(config))
 
     def default_guess(self, config: Config) -> np.ndarray:
         """Decision vector from a simulation of the step (see :mod:`initial_guess`)."""
         cond = conditions_of(config)
-        lo, hi = cop_apex_bounds(config)
-        fd_apex = lo if lo == hi else (config.cop.apex_speed_guess
-                                       if config.cop.apex_speed_guess is not None
-                                       else lo + 0.125 * (hi - lo))
         gp = guess_parameters(cond, config.stiffness.guess,
-                              (config.stiffness.lower, config.stiffness.upper), fd_apex,
-                              config.cop.touchdown_speed_guess)
+                              (config.stiffness.lower, config.stiffness.upper),
+                              apex_cop_speed_guess(config), config.cop.touchdown_speed_guess)
         sample, durations = phase_sampler(gp.simulation, cond, gp.cop_speed_touchdown)
+
+        def half(ip, tau):  # the half step covers the first half of double stance
+            return sample(ip, np.asarray(tau) if ip == 0 else np.asarray(tau) / 2)
+
         vals = self.transcription.guess_from_states(
-            sample, durations, {"stiffness": gp.stiffness, "cop_speed_apex": gp.cop_speed_apex,
-                                "cop_speed_touchdown": gp.cop_speed_touchdown})
+            half, [durations[0], durations[1] / 2],
+            {"stiffness": gp.stiffness, "cop_speed_apex": gp.cop_speed_apex,
+             "cop_speed_touchdown": gp.cop_speed_touchdown})
         return self.transcription.layout.pack(vals)
 
     # -- solve ----------------------------------------------------------------------
     def solve(self, config: Config, warm_start: dict | None = None, x0=None) -> GaitResult:
-        """Solve for the gait of ``config``.
+        """Solve for the gait of ``config``, then judge it.
 
         Parameters
         ----------
         config : Config
             Must have this solver's structure.
         warm_start : dict, optional
-            ``{"x", "lam_x", "lam_g"}`` of a previous solve (``GaitResult.warm_start``),
-            possibly with a predicted ``x``; IPOPT's warm-start options are then used.
+            ``{"x", ...}`` of a previous solve (``GaitResult.warm_start``), possibly with a
+            predicted ``x``: corrected by Newton when the system is square, else by IPOPT
+            with its warm-start options (``lam_x``, ``lam_g`` if present).
         x0 : array_like, optional
             Primal guess for a cold solve (default: :meth:`default_guess`).
         """
-        if structure_of(config) != self.structure:
-            raise ValueError("config has another NLP structure; build a new GaitSolver")
+        if transcription_structure(config) != self.structure:
+            raise ValueError("config has another structure; build a new GaitSolver")
         p = self.parameters(config)
         lbx, ubx = self.bounds(config)
+        t0 = time.perf_counter()
+        w = status = None
+        if warm_start is not None and self.newton_system is not None:
+            w, status, iterations = self._newton(warm_start["x"], p, lbx, ubx, config)
+        if status != NEWTON_SUCCESS:
+            w, status, iterations, warm = self._ipopt(config, p, lbx, ubx, warm_start, x0)
+            success = status in SUCCESS_STATUSES
+            if success and self.newton_system is not None:
+                # IPOPT's tol bounds a scaled error (k to about 1e-8); Newton polishes the
+                # root of the square system to the NEWTON_TOLERANCE in a step or two
+                polished, _, _ = self._newton(w, p, lbx, ubx, config)
+                if polished is not None:
+                    w = warm["x"] = polished
+            if success:
+                problem = self._infeasibility(w, p, lbx, ubx)
+                if problem:
+                    success, status = False, f"{status} ({problem})"
+        else:
+            success = True
+            warm = {"x": w}
+        elapsed = time.perf_counter() - t0
+        return self._judged(config, w, p, status, iterations, elapsed, warm, success)
+
+    def _newton(self, w0, p, lbx, ubx, config):
+        tr = self.transcription
+        w = np.clip(np.asarray(w0, float), lbx, ubx)
+        c = lbx[tr.fixed_index]
+        res = self.newton_system.newton(w[tr.free_index], c, p, tol=NEWTON_TOLERANCE,
+                                        max_iter=NEWTON_MAX_ITER)
+        if not res.converged:
+            return None, f"Newton: {res.status}", res.iterations
+        w[tr.free_index] = res.u
+        if self._infeasibility(w, p, lbx, ubx):
+            return None, "Newton: outside the walking domain", res.iterations
+        return w, NEWTON_SUCCESS, res.iterations
+
+    def _ipopt(self, config, p, lbx, ubx, warm_start, x0):
         tr = self.transcription
         args = dict(p=p, lbx=lbx, ubx=ubx, lbg=tr.lbg, ubg=tr.ubg)
+        warm = warm_start is not None and "lam_g" in warm_start
         if warm_start is not None:
-            args.update(x0=np.clip(warm_start["x"], lbx, ubx), lam_x0=warm_start["lam_x"],
-                        lam_g0=warm_start["lam_g"])
-            solver = self._solver(warm=True)
+            args["x0"] = np.clip(warm_start["x"], lbx, ubx)
+            if warm:
+                args.update(lam_x0=warm_start["lam_x"], lam_g0=warm_start["lam_g"])
         else:
             args["x0"] = np.clip(self.default_guess(config) if x0 is None else x0, lbx, ubx)
-            solver = self._solver(warm=False)
-        t0 = time.perf_counter()
+        solver = self._solver(warm=warm)
         sol = solver(**args)
-        elapsed = time.perf_counter() - t0
         stats = solver.stats()
         w = np.asarray(sol["x"]).ravel()
-        return self._result(config, w, p, stats, elapsed,
-                            {"x": w, "lam_x": np.asarray(sol["lam_x"]).ravel(),
-                             "lam_g": np.asarray(sol["lam_g"]).ravel()})
+        return (w, stats.get("return_status", "unknown"), int(stats.get("iter_count", -1)),
+                {"x": w, "lam_x": np.asarray(sol["lam_x"]).ravel(),
+                 "lam_g": np.asarray(sol["lam_g"]).ravel()})
 
-    def _result(self, config, w, p, stats, elapsed, warm) -> GaitResult:
+    def _infeasibility(self, w, p, lbx, ubx) -> str | None:
+        """Which bound, inequality or equation a solution violates, or None."""
         tr = self.transcription
-        vals = tr.layout.unpack(w)
-        durations = [float(v) for v in vals["durations"]]
-        trajectory = []
-        t_start = 0.0
-        for (tau, states), phase, T in zip(tr.trajectory(w, p), STEP_PHASES, durations):
-            trajectory.append(PhaseTrajectory(phase.name, t_start + tau * T, states))
-            t_start += T
-        solver_status = stats.get("return_status", "unknown")
-        res = GaitResult(
-            model=config.model, mu=config.mu, method="collocation", status="failed",
-            solver_status=solver_status, iterations=int(stats.get("iter_count", -1)),
-            solve_time_s=elapsed, apex_speed=config.apex.speed, apex_height=config.apex.height,
-            touchdown_angle_rad=config.touchdown_angle_rad, stiffness=vals["stiffness"],
-            cop_speed_apex=vals["cop_speed_apex"],
-            cop_speed_touchdown=vals["cop_speed_touchdown"], phase_durations=durations,
-            periodicity_error=np.asarray(tr.periodicity(w, p)).ravel().tolist(),
-            cop_bounds=list(config.cop_bounds) if config.model == "slip_cop" else [0.0, 0.0],
-            config=to_dict(config), trajectory=trajectory, warm_start=warm)
-        return judge(res, success=solver_status in SUCCESS_STATUSES)
+        g = np.asarray(tr.constraints(w, p)).ravel()
+        eq = tr.equality
+        if not np.all(np.isfinite(g)):
+            return "constraints not finite"
+        if np.max(np.abs(g[eq] - tr.lbg[eq])) > EQUATION_TOLERANCE:
+            return f"equations violated by {np.max(np.abs(g[eq] - tr.lbg[eq])):.1e}"
+        viol = _excess(g, tr.lbg, tr.ubg)
+        if viol.max() > 0:
+            return f"inequality {tr.constraint_names[int(np.argmax(viol))]} violated"
+        viol_x = _excess(w, lbx, ubx)
+        if viol_x.max() > 0:
+            return f"bound of variable {int(np.argmax(viol_x))} violated"
+        return None
+
+    # -- the full step and the judge ------------------------------------------------
+    def _judged(self, config, w, p, status, iterations, elapsed, warm, success) -> GaitResult:
+        vals = self.transcription.layout.unpack(w)
+        k, fd_apex, fd_td = (vals[n] for n in ("stiffness", "cop_speed_apex",
+                                                "cop_speed_touchdown"))
+        full = self._full_step(w, p, k, fd_apex, fd_td, config) if success else None
+        if full is None:
+            T1, Th = vals["durations"]
+            durations, error, trajectory, return_map = [T1, 2 * Th, T1], [np.nan] * 5, [], None
+            if success:
+                success, status = False, f"{status} (the full step did not close)"
+        else:
+            durations, error, trajectory, return_map = full
+        result = gait_result(config, self.method, stiffness=k, cop_speed_apex=fd_apex,
+                             cop_speed_touchdown=fd_td, phase_durations=durations,
+                             periodicity_error=error, trajectory=trajectory,
+                             solver_status=status, iterations=iterations,
+                             solve_time_s=elapsed, warm_start=warm)
+        return judge(result, success=success, return_map=return_map)
+
+    def _full_step(self, w, p, k, fd_apex, fd_td, config):
+        """The collocated full step from the half step: ``(durations, apex error,
+        trajectory, return_map)``, or None if the step map's Newton fails."""
+        sm, system, sensitivities = self.step_map
+        sample, durations = self.transcription.full_step_sampler(w, p)
+        W0 = sm.guess_from_states(sample, durations)
+        q = sm.inputs(config.apex.speed, config.apex.height, fd_apex, k, fd_td,
+                      config.touchdown_angle_rad)
+        system.lu = None  # the guess is accurate: factorise at it, not at another gait
+        res = system.newton(W0, q, tol=NEWTON_TOLERANCE, max_iter=NEWTON_MAX_ITER)
+        if not res.converged:
+            return None
+        W = res.u
+        system.evaluate(W, q)
+        J_W = system.jacobian()
+        G_q, E, E_W, E_q = (np.asarray(o) for o in sensitivities(W, q))
+        # the factorisation at the guess is within the discretisation error of J_W at W:
+        # iterative refinement with J_W makes dW/dq exact without a new factorisation
+        lu = system.lu if system.lu is not None else system.factorize()
+
+        def return_map():
+            dW = -lu.solve(G_q)
+            for _ in range(REFINEMENT_STEPS):
+                dW -= lu.solve(J_W @ dW + G_q)
+            return section_jacobian(E_q + E_W @ dW, config.model)
+
+        end = E.ravel()
+        error = [end[1] - config.apex.speed, end[0] - end[4], end[2] - config.apex.height,
+                 end[3], end[5] - fd_apex]
+        trajectory, t_start = [], 0.0
+        T = sm.layout.unpack(W)["durations"]
+        for (tau, states), phase, Tp in zip(sm.trajectory(W, q), STEP_PHASES, T):
+            trajectory.append(PhaseTrajectory(phase.name, t_start + tau * Tp, states))
+            t_start += Tp
+        return [float(v) for v in T], error, trajectory, return_map
 
 
-def judge(result: GaitResult, success: bool) -> GaitResult:
-    """Verify a result and set its status: converged only if the solver succeeded
-    and the independent re-simulation passed."""
-    if not all(np.isfinite(result.phase_durations)) or not np.isfinite(result.stiffness):
-        result.verification = {"passed": False, "message": "solution is not finite"}
-    else:
-        result.verification = verify(result)
-    if not success:
-        result.status, result.failure = "failed", f"solver: {result.solver_status}"
-    elif not result.verification["passed"]:
-        result.status = "failed"
-        result.failure = f"verification: {result.verification['message']}"
-    else:
-        result.status, result.failure = "converged", None
-        result.floquet_multipliers, result.stable = stability(result)
-        result.metrics = gait_metrics(result) if result.trajectory else None
-    return result
+def _excess(values, lower, upper) -> np.ndarray:
+    """How far ``values`` lie outside ``[lower, upper]`` beyond the accepted relaxation."""
+    with np.errstate(invalid="ignore"):
+        slack_lo = BOUND_RELAX_FACTOR * np.maximum(1.0, np.abs(lower)) + FEASIBILITY_TOLERANCE
+        slack_hi = BOUND_RELAX_FACTOR * np.maximum(1.0, np.abs(upper)) + FEASIBILITY_TOLERANCE
+        below = np.where(np.isfinite(lower), lower - slack_lo - values, -np.inf)
+        above = np.where(np.isfinite(upper), values - upper - slack_hi, -np.inf)
+    return np.maximum(below, above)
 
 
 def solve(config: Config, warm_start: dict | None = None,
           solver: GaitSolver | None = None) -> GaitResult:
-    """Solve one gait of a config: build the NLP (unless ``solver`` is given), solve,
-    verify.
+    """Solve one gait of a config: build the gait system (unless ``solver`` is given),
+    solve, judge.
 
     Examples
     --------
@@ -237,4 +343,4 @@ def solve(config: Config, warm_start: dict | None = None,
     return solver.solve(config, warm_start=warm_start)
 
 
-__all__ = ["GaitSolver", "solve", "judge", "cop_apex_bounds", "structure_of"]
+__all__ = ["GaitSolver", "solve", "transcription_structure"]

@@ -45,8 +45,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .problem import conditions_of
 from .sensitivity import simulate_step_sensitivity
-from .verify import conditions_of, tolerances_of
+from .verify import tolerances_of
 
 # section coordinates z -> columns of the sensitivity matrix (initial x, xd, y, fd_r)
 _SECTION_COLUMNS = {"slip": (0, 1, 2), "slip_cop": (0, 1, 2, 5)}
@@ -82,23 +83,38 @@ def return_map_jacobian(result, rtol=None, atol=None) -> np.ndarray:
     return np.array([r[cols] for r in rows[:len(cols)]])
 
 
-def stability(result) -> tuple:
-    """``(multipliers, stable)`` of a gait.
+def floquet(M, model: str, mu) -> tuple:
+    """``(multipliers, stable)`` from a return-map Jacobian ``M`` (any method's).
 
     Returns
     -------
     multipliers : list of [re, im]
-        Eigenvalues of :func:`return_map_jacobian`, by decreasing modulus.
+        Eigenvalues of ``M``, by decreasing modulus.
     stable : bool
         All non-trivial multipliers strictly inside the unit circle.
     """
-    eig = np.linalg.eigvals(return_map_jacobian(result))
+    eig = np.linalg.eigvals(np.asarray(M, float))
     eig = eig[np.argsort(-np.abs(eig), kind="stable")]
     rest = list(eig)
-    for value in trivial_multipliers(result.model, result.mu):
+    for value in trivial_multipliers(model, mu):
         rest.pop(int(np.argmin([abs(e - value) for e in rest])))
     stable = bool(all(abs(e) < 1.0 for e in rest))
     return [[float(e.real), float(e.imag)] for e in eig], stable
 
 
-__all__ = ["return_map_jacobian", "stability", "trivial_multipliers"]
+def stability(result) -> tuple:
+    """``(multipliers, stable)`` of a gait from the variational equations (see
+    :func:`floquet`)."""
+    return floquet(return_map_jacobian(result), result.model, result.mu)
+
+
+def section_jacobian(J_end: np.ndarray, model: str) -> np.ndarray:
+    """``M`` from the Jacobian of the next apex state ``(x, xd, y, yd, f_l, fd_l)`` with
+    respect to the starting apex ``(x0, xd0, y0, fd_r0)`` (both on the section)."""
+    rows = [J_end[0] - J_end[4], J_end[1], J_end[2], J_end[5]]
+    n = len(_SECTION_COLUMNS[model])
+    return np.array([r[:n] for r in rows[:n]])
+
+
+__all__ = ["floquet", "return_map_jacobian", "section_jacobian", "stability",
+           "trivial_multipliers"]

@@ -222,7 +222,7 @@ _SOLVERS = {}  # one solver per structure and process: the NLP is built once, re
 
 
 def _solver_for(line: LineSpec, config: Config):
-    from .solver import structure_of
+    from .solver import transcription_structure as structure_of
 
     raw = to_dict(config)
     options = {k: raw.get(k) for k in ("solver", "shooting")}

@@ -1,49 +1,52 @@
-"""Multiphase direct collocation of one apex-to-apex step -> a parametrised NLP.
+"""Direct collocation of the gait: the half-step gait system and the full-step map.
 
-The step is ``single_stance_1 -> double_stance -> single_stance_2`` (see
-:mod:`slipcop_ocp.gait`). Each phase ``p`` runs on normalised time ``tau in [0, 1]``
-with ``dx/dtau = T_p f(x)`` and is split into ``n_p`` equal intervals, each carrying
-a Lagrange polynomial of degree ``d`` (Radau IIA or Gauss-Legendre points).
+Two transcriptions of the same phases (:mod:`slipcop_ocp.gait`), each built once per
+structure and re-evaluated with new parameters (CasADi SX):
 
-Decision vector (one layout, :class:`Layout`, used by everyone)::
+:class:`GaitTranscription` -- the **gait system**. The symmetric half step: from the apex
+(``single_stance_1`` on the right leg) through touchdown into ``double_stance`` up to its
+symmetric point, where the reversibility conditions are imposed::
+
+    touchdown      y = sin(theta0)                 (end of single stance 1)
+    symmetric      yd = 0,  2 x - f_r - f_l = 0,  [SLIP_COP] fd_r - fd_l = 0
+
+Every root of these equations is a periodic gait (its mirror image completes the step
+back to an apex above the new stance COP), and every periodic gait from an apex above its
+COP has such a symmetric point: the argument and the count of equations against unknowns
+are in ``docs/formulation.md``. With the apex COP speed fixed, the equality system is
+square; the NLP (with its inequalities and an optional objective) goes to IPOPT, the
+square system to Newton (:mod:`slipcop_ocp.corrector`).
+
+:class:`StepMapTranscription` -- the **step map**. The full step ``single_stance_1 ->
+double_stance -> single_stance_2`` from a given apex state to the next apex (events
+``y = sin theta0``, ``L_r = 1``, ``yd = 0``), with nothing periodic imposed. Its equations
+are square in the states and durations, so a gait of the gait system is completed here to
+a collocated full step (its five-component apex error is then a real check), and the
+implicit function theorem on its Jacobian gives the Jacobian of the apex return map
+(Floquet multipliers) at no further cost.
+
+Each phase ``p`` runs on normalised time ``tau in [0, 1]`` with ``dx/dtau = T_p f(x)``,
+split into ``n_p`` equal intervals, each carrying a Lagrange polynomial of degree ``d``
+(Radau IIA or Gauss-Legendre points). The first state of each phase is an expression, not
+a variable: the apex state, or the touchdown / lift-off reset of the previous phase's end.
+
+Decision vector of the gait system (:class:`Layout`, the one place it is sliced)::
 
     stiffness k, cop_speed_apex fd_r(0), cop_speed_touchdown fd_l(TD),
-    durations [T_1, T_2, T_3],
-    for each phase: colloc[n_p, d, n_x]  (state at the collocation points)
-                    ends[n_p, n_x]  (state at each interval's end; Legendre only:
-                                     with Radau the last collocation point is the end)
+    durations [T_1, T_2/2],
+    per phase: colloc[n_p, d, n_x]  (states at the collocation points)
+               ends[n_p, n_x]       (interval ends; Legendre only)
 
-The first state of each phase is not a variable: it is the apex state
-(phase 1) or the touchdown / lift-off reset of the previous phase's last state.
-
-Constraints: collocation and continuity equations; the events as boundary
-conditions (touchdown ``y = sin theta0``, lift-off ``L_r = 1``, apex ``yd = 0``); an
-independent subset of the periodicity conditions (below); walking-domain path
-constraints (stance legs compressed, ``L <= 1``; no touchdown before the event,
-``y >= sin theta0`` in ``single_stance_1``; COP moving forward, ``fd >= 0``, as
-variable bounds).
-
-Which periodicity conditions are imposed. Of the five-component apex error
-``[xd - xd0, x - f_l, y - y0, yd, fd_l - fd_r0]`` the apex event makes ``yd = 0``.
-SLIP has one free parameter (k) and isolated gaits, so only one more condition is
-independent: energy is conserved (``xd`` follows from ``y`` and ``x - f_l``) and the
-system is reversible (``t -> -t, x -> -x``), and a symmetric gait is fixed by
-``x = f_l`` at the next apex. SLIP_COP has two free parameters once the apex COP speed
-is selected (k, fd_l) and loses energy conservation but keeps reversibility: two
-conditions are independent. The NLP therefore imposes ``x - f_l = 0`` and, for
-SLIP_COP, ``fd_l(end) - fd_r(0) = 0``; the remaining components then vanish for the
-symmetric gaits (to the discretisation error). Imposing all of them would make the
-constraint Jacobian rank deficient. Every solution is re-simulated and all five
-components are checked (:mod:`slipcop_ocp.verify`); a solution of the imposed subset
-that is not a one-step cycle (e.g. a two-step cycle) fails that check.
-
-NLP parameters (changed without rebuilding): apex speed, apex height, theta0,
-target mean COP speed. Bounds (stiffness, COP speeds) are solver inputs too.
+Inequalities: stance legs compressed (``L^2 <= 1``) and no touchdown before the event
+(``y >= sin theta0`` in single stance 1, at every collocation point but the touchdown
+itself, where the event equation holds); COP moving forward (``fd >= 0``, bounds).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
@@ -51,10 +54,19 @@ import numpy as np
 from . import gait
 from .collocation import collocation_scheme
 from .model import STEP_PHASES, stance_dynamics
+from .problem import OBJECTIVES
 
 PARAMETERS = ("apex_speed", "apex_height", "touchdown_angle_rad", "target_mean_cop_speed")
-OBJECTIVES = ("none", "target_mean_speed", "min_stiffness")
 DURATION_BOUNDS = (1e-3, 5.0)
+GAIT_SCALARS = ("stiffness", "cop_speed_apex", "cop_speed_touchdown")
+# inputs of the step map besides its states: the apex state on the section yd = 0 (with
+# the stance COP at the origin), the gait's parameters, and theta0
+STEP_MAP_INPUTS = ("x0", "xd0", "y0", "fd_r0", "stiffness", "cop_speed_touchdown",
+                   "touchdown_angle_rad")
+HALF_PHASES = STEP_PHASES[:2]
+
+__all__ = ["DURATION_BOUNDS", "GaitTranscription", "Layout", "OBJECTIVES", "PARAMETERS",
+           "StepMapTranscription", "Structure", "half_step_intervals"]
 
 
 class Layout:
@@ -71,8 +83,13 @@ class Layout:
         self.size += n
         return name
 
+    def indices(self, name) -> np.ndarray:
+        start, shape = self.blocks[name]
+        n = int(np.prod(shape)) if shape else 1
+        return np.arange(start, start + n).reshape(shape) if shape else np.array(start)
+
     def symbols(self, vector):
-        """``{name: SX matrix or list}`` views of a symbolic vector."""
+        """``{name: array of symbols}`` views of a symbolic vector."""
         out = {}
         for name, (start, shape) in self.blocks.items():
             n = int(np.prod(shape)) if shape else 1
@@ -100,211 +117,376 @@ class Layout:
 
 @dataclass(frozen=True)
 class Structure:
-    """What fixes the NLP's shape; anything else is a parameter or a bound."""
+    """What fixes a transcription's shape: the gait problem's and the collocation's."""
 
     model: str
     mu: int | None
     scheme: str
     degree: int
-    intervals: tuple
+    intervals: tuple  # of the full step: single stance 1, double stance, single stance 2
     objective: str  # one of OBJECTIVES
 
     @property
     def cop_moves(self) -> bool:
         return self.model == "slip_cop"
 
+    @property
+    def mu_value(self) -> float:
+        return float(self.mu) if self.cop_moves else 0.0
 
-class StepTranscription:
-    """The collocation NLP of one step, built once for a :class:`Structure`.
 
-    Attributes
-    ----------
-    layout : Layout
-        Decision-vector layout.
-    nlp : dict
-        ``{"x", "p", "f", "g"}`` symbolic NLP for ``casadi.nlpsol``.
-    lbg, ubg : ndarray
-        Constraint bounds (fixed by the structure).
-    constraint_names : list of str
-        One name per constraint row, for diagnostics.
-    """
+def half_step_intervals(intervals) -> tuple:
+    """Intervals of the half step: single stance 1 as in the step, half of double stance."""
+    return (int(intervals[0]), max(1, math.ceil(intervals[1] / 2)))
 
-    def __init__(self, structure: Structure):
-        self.structure = s = structure
-        self.scheme = collocation_scheme(s.degree, s.scheme)
+
+class _Rows:
+    """Constraint rows with bounds and names, in the order they are added."""
+
+    def __init__(self):
+        self.g, self.lbg, self.ubg, self.names = [], [], [], []
+
+    def add(self, expr, lo, hi, name):
+        self.g.append(expr)
+        self.lbg.append(lo)
+        self.ubg.append(hi)
+        self.names.append(name)
+
+    def equal(self, expr, name):
+        self.add(expr, 0.0, 0.0, name)
+
+
+class _Collocation:
+    """Collocation of consecutive phases: the shared machinery of both transcriptions."""
+
+    def __init__(self, structure: Structure, phases, intervals):
+        self.structure = structure
+        self.phases = tuple(phases)
+        self.intervals = tuple(intervals)
+        self.scheme = collocation_scheme(structure.degree, structure.scheme)
         # Radau's last point is the interval end: no separate end states, no continuity rows
         self.end_is_collocated = bool(abs(self.scheme.points[-1] - 1.0) < 1e-14)
-        lay = self.layout = Layout()
-        lay.add("stiffness", ())
-        lay.add("cop_speed_apex", ())
-        lay.add("cop_speed_touchdown", ())
-        lay.add("durations", (3,))
-        for phase, n in zip(STEP_PHASES, s.intervals):
-            lay.add(f"{phase.name}.colloc", (n, s.degree, phase.n_states))
+
+    def add_blocks(self, layout: Layout):
+        d = self.structure.degree
+        for phase, n in zip(self.phases, self.intervals):
+            layout.add(f"{phase.name}.colloc", (n, d, phase.n_states))
             if not self.end_is_collocated:
-                lay.add(f"{phase.name}.ends", (n, phase.n_states))
-        w = ca.SX.sym("w", lay.size)
-        p = ca.SX.sym("p", len(PARAMETERS))
-        self._build(w, p)
+                layout.add(f"{phase.name}.ends", (n, phase.n_states))
 
-    # -- building -------------------------------------------------------------------
-    def _build(self, w, p):
+    def phase(self, ip, v, start, duration, k, rows: _Rows, path):
+        """Collocation rows of phase ``ip`` from ``start``; returns its end state.
+
+        ``path(rows, name, interval, j, state)`` adds the path constraints at one
+        collocation point.
+        """
         s, sch = self.structure, self.scheme
-        v = self.layout.symbols(w)
-        apex_speed, apex_height, theta0, target = (p[i] for i in range(4))
-        sin_td, cos_td = ca.sin(theta0), ca.cos(theta0)
-        k = v["stiffness"]
-        mu = float(s.mu) if s.cop_moves else 0.0
-        g, lbg, ubg, names = [], [], [], []
-
-        def add(expr, lo, hi, name):
-            g.append(expr)
-            lbg.append(lo)
-            ubg.append(hi)
-            names.append(name)
-
-        start = gait.apex_state(apex_speed, apex_height, v["cop_speed_apex"])
-        self.phase_starts = []
-        ends_of_phase = []
-        for ip, (phase, n) in enumerate(zip(STEP_PHASES, s.intervals)):
-            if phase.name == "double_stance":
-                start = gait.touchdown_reset(ends_of_phase[-1], sin_td, cos_td,
-                                             v["cop_speed_touchdown"])
-            elif phase.name == "single_stance_2":
-                start = gait.liftoff_reset(ends_of_phase[-1])
-            self.phase_starts.append(ca.vertcat(*start))
-            colloc = v[f"{phase.name}.colloc"]
-            h = v["durations"][ip] / n
-            x_begin = list(start)
-            for i in range(n):
-                points = [x_begin] + [list(colloc[i, j]) for j in range(s.degree)]
-                for j in range(1, s.degree + 1):
-                    xj = points[j]
-                    rate = stance_dynamics(phase, xj, k, mu, s.cop_moves)
-                    for m in range(phase.n_states):
-                        slope = sum(sch.C[r, j - 1] * points[r][m] for r in range(s.degree + 1))
-                        add(h * rate[m] - slope, 0, 0, f"{phase.name}[{i}].colloc{j}.{m}")
-                    for leg_i in range(len(phase.stance)):
-                        f = xj[4 + 2 * leg_i]
-                        add((xj[0] - f) ** 2 + xj[2] ** 2, -ca.inf, 1,
-                            f"{phase.name}[{i}].compressed{j}.{phase.stance[leg_i]}")
-                    if phase.name == "single_stance_1":
-                        add(xj[2] - sin_td, 0, ca.inf, f"{phase.name}[{i}].above_td{j}")
-                if self.end_is_collocated:
-                    x_begin = points[-1]
-                    continue
-                ends = v[f"{phase.name}.ends"]
+        phase, n = self.phases[ip], self.intervals[ip]
+        colloc = v[f"{phase.name}.colloc"]
+        h = duration / n
+        x_begin = list(start)
+        for i in range(n):
+            points = [x_begin] + [list(colloc[i, j]) for j in range(s.degree)]
+            for j in range(1, s.degree + 1):
+                xj = points[j]
+                rate = stance_dynamics(phase, xj, k, s.mu_value, s.cop_moves)
                 for m in range(phase.n_states):
-                    end = sum(sch.D[r] * points[r][m] for r in range(s.degree + 1))
-                    add(ends[i, m] - end, 0, 0, f"{phase.name}[{i}].continuity.{m}")
-                x_begin = list(ends[i])
-            prev_end = x_begin
-            ends_of_phase.append(prev_end)
-            if phase.name == "single_stance_1":
-                add(gait.touchdown_event(prev_end, sin_td), 0, 0, "touchdown")
-            elif phase.name == "double_stance":
-                add(gait.liftoff_event(prev_end), 0, 0, "liftoff")
-            else:
-                add(gait.apex_event(prev_end), 0, 0, "apex")
-        err = gait.periodicity_error(prev_end, apex_speed, apex_height, v["cop_speed_apex"])
-        add(err[1], 0, 0, "periodicity.x_minus_f")
-        if s.cop_moves:
-            add(err[4], 0, 0, "periodicity.fd")
+                    slope = sum(sch.C[r, j - 1] * points[r][m] for r in range(s.degree + 1))
+                    rows.equal(h * rate[m] - slope, f"{phase.name}[{i}].colloc{j}.{m}")
+                path(rows, phase, i, j, xj)
+            if self.end_is_collocated:
+                x_begin = points[-1]
+                continue
+            ends = v[f"{phase.name}.ends"]
+            for m in range(phase.n_states):
+                end = sum(sch.D[r] * points[r][m] for r in range(s.degree + 1))
+                rows.equal(ends[i, m] - end, f"{phase.name}[{i}].continuity.{m}")
+            x_begin = list(ends[i])
+        return x_begin
 
-        f = self._objective(v, ends_of_phase, target)
-        self.nlp = {"x": w, "p": p, "f": f, "g": ca.vertcat(*g)}
-        self.lbg, self.ubg = np.array(lbg, float), np.array(ubg, float)
-        self.constraint_names = names
-        self.periodicity = ca.Function("periodicity", [w, p], [ca.vertcat(*err)])
-        self.mean_cop_speed = ca.Function("mean_cop_speed", [w, p],
-                                          [self._mean_cop_speed(v, ends_of_phase)])
-
-    def _mean_cop_speed(self, v, ends):
-        """COP travel over one stance / stance time (periodic gait, one leg).
-
-        A stance is ``TD -> apex`` (double stance + single stance 2 of the left leg)
-        followed by ``apex -> LO`` (single stance 1 + double stance of the right leg,
-        the same motion one step later).
-        """
-        start2 = self.phase_starts[1]
-        f_l_td, f_l_apex = start2[6], ends[2][4]
-        f_r_lo = ends[1][4]
-        T = v["durations"]
-        return ((f_l_apex - f_l_td) + f_r_lo) / (T[0] + 2 * T[1] + T[2])
-
-    def _objective(self, v, ends, target):
-        obj = self.structure.objective
-        if obj == "target_mean_speed":
-            return (self._mean_cop_speed(v, ends) - target) ** 2
-        if obj == "min_stiffness":
-            return v["stiffness"]
-        return ca.SX(0)
-
-    # -- bounds -------------------------------------------------------------------------
-    def variable_bounds(self, stiffness_bounds, cop_apex_bounds, cop_touchdown_bounds):
-        """``(lbx, ubx)`` for the given bounds (pass equal ends to fix a value)."""
-        s, lay = self.structure, self.layout
-        inf = np.inf
-        lo = {"stiffness": stiffness_bounds[0], "cop_speed_apex": cop_apex_bounds[0],
-              "cop_speed_touchdown": cop_touchdown_bounds[0], "durations": DURATION_BOUNDS[0]}
-        hi = {"stiffness": stiffness_bounds[1], "cop_speed_apex": cop_apex_bounds[1],
-              "cop_speed_touchdown": cop_touchdown_bounds[1], "durations": DURATION_BOUNDS[1]}
-        lbx, ubx = lay.pack(lo, fill=-inf), lay.pack(hi, fill=inf)
-        if s.cop_moves:
-            # the COP moves forward during stance: fd >= 0 for every stance leg state
-            for phase in STEP_PHASES:
-                for leg in phase.stance:
-                    m = phase.index(f"fd_{leg}")
-                    for block in (f"{phase.name}.ends", f"{phase.name}.colloc"):
-                        if block not in lay.blocks:
-                            continue
-                        start, shape = lay.blocks[block]
-                        idx = np.arange(int(np.prod(shape))).reshape(shape)[..., m].ravel()
-                        lbx[start + idx] = 0.0
-        return lbx, ubx
-
-    # -- trajectories -----------------------------------------------------------------
-    def phase_start_states(self, w, p) -> list:
-        """Numeric first state of each phase for a decision vector ``w``."""
-        fun = getattr(self, "_starts_fun", None)
-        if fun is None:
-            fun = self._starts_fun = ca.Function(
-                "starts", [self.nlp["x"], self.nlp["p"]], self.phase_starts)
-        return [np.asarray(o).ravel() for o in fun(w, p)]
-
-    def trajectory(self, w, p) -> list:
-        """Per phase ``(tau_nodes, states)`` at all nodes (interval starts and
-        collocation points, in time order, ending with the phase's last state).
-
-        ``tau`` is the phase-normalised time in [0, 1].
-        """
-        vals = self.layout.unpack(w)
-        starts = self.phase_start_states(w, p)
+    def trajectory(self, vals: dict, starts) -> list:
+        """Per phase ``(tau, states)`` at all nodes in time order, from ``tau = 0`` to 1."""
         out = []
         pts = self.scheme.points
-        for phase, n, x0 in zip(STEP_PHASES, self.structure.intervals, starts):
+        d = self.structure.degree
+        for phase, n, x0 in zip(self.phases, self.intervals, starts):
             colloc = vals[f"{phase.name}.colloc"]
             ends = vals[f"{phase.name}.ends"] if not self.end_is_collocated else colloc[:, -1]
-            taus, states = [0.0], [x0]
+            taus, states = [0.0], [np.asarray(x0, float)]
             for i in range(n):
-                for j in range(self.structure.degree):
-                    tau = (i + pts[j + 1]) / n
+                for j in range(d):
                     if pts[j + 1] < 1.0:
-                        taus.append(tau)
+                        taus.append((i + pts[j + 1]) / n)
                         states.append(colloc[i, j])
                 taus.append((i + 1) / n)
                 states.append(ends[i])
             out.append((np.array(taus), np.array(states)))
         return out
 
-    def guess_from_states(self, sample_phase, durations, params) -> dict:
-        """Layout values from a function ``sample_phase(ip, tau) -> states``."""
-        vals = {"durations": durations, **params}
+    def evaluate(self, vals: dict, starts, ip: int, tau) -> np.ndarray:
+        """States of phase ``ip`` at normalised times ``tau`` from its polynomials."""
+        phase, n = self.phases[ip], self.intervals[ip]
+        colloc = vals[f"{phase.name}.colloc"]
+        ends = vals.get(f"{phase.name}.ends")
+        tau = np.clip(np.atleast_1d(np.asarray(tau, float)), 0.0, 1.0)
+        i = np.minimum((tau * n).astype(int), n - 1)
+        basis = self.scheme.basis(tau * n - i)  # (len(tau), d + 1)
+        begins = np.vstack([np.asarray(starts[ip], float)[None, :],
+                            colloc[:-1, -1] if ends is None else ends[:-1]])
+        nodes = np.concatenate([begins[:, None, :], colloc], axis=1)  # (n, d + 1, n_x)
+        return np.einsum("kr,krm->km", basis, nodes[i])
+
+    def sample_into(self, vals: dict, sample_phase):
+        """Fill the state blocks from ``sample_phase(ip, tau) -> states (len(tau), n_x)``."""
         pts = self.scheme.points
-        for ip, (phase, n) in enumerate(zip(STEP_PHASES, self.structure.intervals)):
+        d = self.structure.degree
+        for ip, (phase, n) in enumerate(zip(self.phases, self.intervals)):
             tau = (np.arange(n)[:, None] + pts[None, 1:]) / n
-            colloc = sample_phase(ip, tau.ravel()).reshape(n, self.structure.degree, -1)
-            vals[f"{phase.name}.colloc"] = colloc
+            vals[f"{phase.name}.colloc"] = sample_phase(ip, tau.ravel()).reshape(n, d, -1)
             if not self.end_is_collocated:
                 vals[f"{phase.name}.ends"] = sample_phase(ip, np.arange(1, n + 1) / n)
         return vals
+
+
+def _stance_path(sin_td, touchdown_point):
+    """Path constraints: stance legs compressed; in single stance 1 no early touchdown.
+
+    ``touchdown_point``: ``(interval, j)`` of the collocation point that is the touchdown
+    itself (Radau), where the event equation already holds; None if there is none.
+    """
+    def path(rows, phase, i, j, xj):
+        for leg_i, leg in enumerate(phase.stance):
+            f = xj[4 + 2 * leg_i]
+            rows.add((xj[0] - f) ** 2 + xj[2] ** 2, -ca.inf, 1.0,
+                     f"{phase.name}[{i}].compressed{j}.{leg}")
+        if phase.name == "single_stance_1" and (i, j) != touchdown_point:
+            rows.add(xj[2] - sin_td, 0.0, ca.inf, f"{phase.name}[{i}].above_td{j}")
+    return path
+
+
+class GaitTranscription:
+    """The gait system (symmetric half step) of one structure, built once.
+
+    Attributes
+    ----------
+    layout : Layout
+        Decision-vector layout.
+    nlp : dict
+        ``{"x", "p", "f", "g"}`` for ``casadi.nlpsol``.
+    lbg, ubg : ndarray
+        Row bounds; equality rows have ``lbg == ubg``.
+    constraint_names : list of str
+    equality : ndarray of bool
+        Which rows are equations.
+    fixed_names : tuple of str
+        Scalars that the structure fixes (SLIP: both COP speeds, at 0; SLIP_COP with a
+        fixed apex COP speed: that speed). With these fixed the equations are square.
+    """
+
+    def __init__(self, structure: Structure):
+        self.structure = s = structure
+        self.colloc = _Collocation(s, HALF_PHASES, half_step_intervals(s.intervals))
+        lay = self.layout = Layout()
+        for name in GAIT_SCALARS:
+            lay.add(name, ())
+        lay.add("durations", (2,))
+        self.colloc.add_blocks(lay)
+        if s.model == "slip":
+            self.fixed_names = ("cop_speed_apex", "cop_speed_touchdown")
+        elif s.objective == "none":
+            self.fixed_names = ("cop_speed_apex",)
+        else:
+            self.fixed_names = ()
+        w = ca.SX.sym("w", lay.size)
+        p = ca.SX.sym("p", len(PARAMETERS))
+        self._build(w, p)
+
+    def _build(self, w, p):
+        s, co = self.structure, self.colloc
+        v = self.layout.symbols(w)
+        apex_speed, apex_height, theta0, target = (p[i] for i in range(4))
+        sin_td, cos_td = ca.sin(theta0), ca.cos(theta0)
+        k = v["stiffness"]
+        rows = _Rows()
+        touchdown_point = (co.intervals[0] - 1, s.degree) if co.end_is_collocated else None
+        path = _stance_path(sin_td, touchdown_point)
+
+        start1 = gait.apex_state(apex_speed, apex_height, v["cop_speed_apex"])
+        end1 = co.phase(0, v, start1, v["durations"][0], k, rows, path)
+        rows.equal(gait.touchdown_event(end1, sin_td), "touchdown")
+        start2 = gait.touchdown_reset(end1, sin_td, cos_td, v["cop_speed_touchdown"])
+        end2 = co.phase(1, v, start2, v["durations"][1], k, rows, path)
+        for name, expr in zip(gait.SYMMETRY_CONDITIONS,
+                              gait.symmetric_point_conditions(end2, s.cop_moves)):
+            rows.equal(expr, f"symmetric.{name}")
+
+        # mean COP speed over one stance: by the symmetry, touchdown -> lift-off of a leg
+        # travels twice (2 x_mid - f_l(TD)) in 2 (T_1 + T_2) = 2 (T_1 + 2 T_half)
+        T1, Th = v["durations"][0], v["durations"][1]
+        mean_cop = (2 * end2[0] - start2[6]) / (T1 + 2 * Th)
+        f = {"target_mean_speed": (mean_cop - target) ** 2, "min_stiffness": k}.get(
+            s.objective, ca.SX(0))
+        g = ca.vertcat(*rows.g)
+        self.nlp = {"x": w, "p": p, "f": f, "g": g}
+        self.lbg, self.ubg = np.array(rows.lbg, float), np.array(rows.ubg, float)
+        self.constraint_names = rows.names
+        self.equality = self.lbg == self.ubg
+        self.constraints = ca.Function("constraints", [w, p], [g])
+        self.starts = ca.Function("starts", [w, p], [ca.vertcat(*start1), ca.vertcat(*start2)])
+        self.mean_cop_speed = ca.Function("mean_cop_speed", [w, p], [mean_cop])
+        self._w, self._p, self._g = w, p, g
+
+    # -- the square system ----------------------------------------------------------
+    @cached_property
+    def free_index(self) -> np.ndarray:
+        fixed = {int(self.layout.indices(n)) for n in self.fixed_names}
+        return np.array([i for i in range(self.layout.size) if i not in fixed], int)
+
+    @cached_property
+    def fixed_index(self) -> np.ndarray:
+        return np.array([int(self.layout.indices(n)) for n in self.fixed_names], int)
+
+    @cached_property
+    def square(self) -> ca.Function:
+        """``(u, c, p) -> (G, dG/du, dG/dc, dG/dp)``: the equations in the free variables
+        ``u = w[free_index]`` with the fixed ones ``c = w[fixed_index]`` as inputs.
+
+        Raises
+        ------
+        ValueError
+            If the structure leaves the equations underdetermined (an objective).
+        """
+        n_eq = int(self.equality.sum())
+        if n_eq != self.free_index.size:
+            raise ValueError(f"the gait system is not square: {n_eq} equations, "
+                             f"{self.free_index.size} free variables")
+        u = ca.SX.sym("u", self.free_index.size)
+        c = ca.SX.sym("c", self.fixed_index.size)
+        parts = [None] * self.layout.size
+        for j, i in enumerate(self.free_index):
+            parts[i] = u[j]
+        for j, i in enumerate(self.fixed_index):
+            parts[i] = c[j]
+        w = ca.vertcat(*parts)
+        g_eq = ca.Function("eq", [self._w, self._p], [self._g[np.flatnonzero(self.equality)
+                                                              .tolist()]])
+        G = g_eq(w, self._p)
+        return ca.Function("square", [u, c, self._p],
+                           [G, ca.jacobian(G, u), ca.jacobian(G, c), ca.jacobian(G, self._p)])
+
+    # -- bounds ---------------------------------------------------------------------
+    def variable_bounds(self, stiffness_bounds, cop_apex_bounds, cop_touchdown_bounds):
+        """``(lbx, ubx)`` for the given bounds (equal ends fix a value)."""
+        lo = {"stiffness": stiffness_bounds[0], "cop_speed_apex": cop_apex_bounds[0],
+              "cop_speed_touchdown": cop_touchdown_bounds[0], "durations": DURATION_BOUNDS[0]}
+        hi = {"stiffness": stiffness_bounds[1], "cop_speed_apex": cop_apex_bounds[1],
+              "cop_speed_touchdown": cop_touchdown_bounds[1], "durations": DURATION_BOUNDS[1]}
+        lbx, ubx = self.layout.pack(lo, fill=-np.inf), self.layout.pack(hi, fill=np.inf)
+        if self.structure.cop_moves:
+            lbx[self.cop_speed_state_index] = 0.0  # the COP moves forward during stance
+        return lbx, ubx
+
+    @cached_property
+    def cop_speed_state_index(self) -> np.ndarray:
+        """Indices of every stance leg's COP speed state (``fd``) in the vector."""
+        out = []
+        for phase in self.colloc.phases:
+            for leg in phase.stance:
+                m = phase.index(f"fd_{leg}")
+                for block in (f"{phase.name}.colloc", f"{phase.name}.ends"):
+                    if block in self.layout.blocks:
+                        out.append(self.layout.indices(block)[..., m].ravel())
+        return np.concatenate(out)
+
+    # -- trajectories ---------------------------------------------------------------
+    def half_trajectory(self, w, p) -> list:
+        """Per phase of the half step ``(tau, states)`` at all nodes (``tau`` in [0, 1])."""
+        starts = [np.asarray(o).ravel() for o in self.starts(w, p)]
+        return self.colloc.trajectory(self.layout.unpack(w), starts)
+
+    def guess_from_states(self, sample_phase, durations, params) -> dict:
+        """Layout values from ``sample_phase(ip, tau) -> states`` over the half step."""
+        return self.colloc.sample_into({"durations": durations, **params}, sample_phase)
+
+    def full_step_sampler(self, w, p):
+        """``(sample(ip, tau), durations)`` of the full step that a gait-system solution
+        stands for: the half step and its mirror image (time reversed, legs swapped)
+        about the symmetric point."""
+        vals = self.layout.unpack(w)
+        starts = [np.asarray(o).ravel() for o in self.starts(w, p)]
+        T1, Th = vals["durations"]
+        centre = float(self.colloc.evaluate(vals, starts, 1, [1.0])[0, 0])
+
+        def half(ip, tau):
+            return self.colloc.evaluate(vals, starts, ip, tau)
+
+        def sample(ip, tau):
+            tau = np.atleast_1d(np.asarray(tau, float))
+            if ip == 0:
+                return half(0, tau)
+            if ip == 2:
+                return gait.mirror_states(half(0, 1.0 - tau), centre)
+            out = np.empty((len(tau), 8))
+            first = tau <= 0.5
+            out[first] = half(1, 2 * tau[first])
+            out[~first] = gait.mirror_states(half(1, 2 * (1.0 - tau[~first])), centre)
+            return out
+
+        return sample, [T1, 2 * Th, T1]
+
+
+class StepMapTranscription:
+    """The full step from an apex state to the next apex, collocated (square in W).
+
+    Unknowns ``W``: the three phase durations and the collocation states. Inputs ``q``
+    (:data:`STEP_MAP_INPUTS`): the apex state on the section ``yd = 0`` with the stance
+    COP at the origin (``x0, xd0, y0, fd_r0``), ``k``, ``fd_touchdown`` and ``theta0``.
+    Equations: collocation and the three events. Output: the state at the next apex.
+    """
+
+    def __init__(self, structure: Structure):
+        self.structure = s = structure
+        self.colloc = _Collocation(s, STEP_PHASES, s.intervals)
+        lay = self.layout = Layout()
+        lay.add("durations", (3,))
+        self.colloc.add_blocks(lay)
+        W = ca.SX.sym("W", lay.size)
+        q = ca.SX.sym("q", len(STEP_MAP_INPUTS))
+        v = lay.symbols(W)
+        x0, xd0, y0, fd0, k, fd_td, theta0 = (q[i] for i in range(len(STEP_MAP_INPUTS)))
+        sin_td, cos_td = ca.sin(theta0), ca.cos(theta0)
+        rows = _Rows()
+
+        def no_path(rows, phase, i, j, xj):
+            return None
+
+        resets = (lambda end: [x0, xd0, y0, 0 * x0, 0 * x0, fd0],
+                  lambda end: gait.touchdown_reset(end, sin_td, cos_td, fd_td),
+                  gait.liftoff_reset)
+        events = (("touchdown", lambda end: gait.touchdown_event(end, sin_td)),
+                  ("liftoff", gait.liftoff_event), ("apex", gait.apex_event))
+        end, starts = None, []
+        for ip, (reset, (name, event)) in enumerate(zip(resets, events)):
+            start = reset(end)
+            starts.append(ca.vertcat(*start))
+            end = self.colloc.phase(ip, v, start, v["durations"][ip], k, rows, no_path)
+            rows.equal(event(end), name)
+        G = ca.vertcat(*rows.g)
+        E = ca.vertcat(*end)
+        self.n = lay.size
+        self.system = ca.Function("step_map", [W, q], [G, ca.jacobian(G, W), ca.jacobian(G, q),
+                                                       E, ca.jacobian(E, W), ca.jacobian(E, q)])
+        self.starts = ca.Function("starts", [W, q], starts)
+
+    def inputs(self, apex_speed, apex_height, cop_speed_apex, stiffness, cop_speed_touchdown,
+               theta0, x0=0.0) -> np.ndarray:
+        return np.array([x0, apex_speed, apex_height, cop_speed_apex, stiffness,
+                         cop_speed_touchdown, theta0], float)
+
+    def trajectory(self, W, q) -> list:
+        starts = [np.asarray(o).ravel() for o in self.starts(W, q)]
+        return self.colloc.trajectory(self.layout.unpack(W), starts)
+
+    def guess_from_states(self, sample_phase, durations) -> np.ndarray:
+        return self.layout.pack(self.colloc.sample_into({"durations": durations},
+                                                        sample_phase))

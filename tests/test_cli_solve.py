@@ -58,5 +58,5 @@ def test_nlp_is_built_once_and_resolved_warm():
     neighbour = solver.solve(cfg.with_apex(speed=0.34), warm_start=first.warm_start)
     assert solver._solvers[False] is nlp  # no rebuild
     assert neighbour.status == "converged"
-    assert neighbour.iterations <= first.iterations + 1
+    assert neighbour.solver_status == "Newton_Converged"  # a warm step is a Newton correction
     assert abs(neighbour.stiffness - first.stiffness) < 2.0  # same branch, a nearby gait

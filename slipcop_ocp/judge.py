@@ -1,0 +1,100 @@
+"""The judge: a method's gait -> a result whose status can be trusted, and its one builder.
+
+Both methods (collocation, shooting) hand :func:`judge` a :class:`GaitResult` with their own
+five-component apex error (``periodicity_error``) and, optionally, their own Jacobian of
+the apex return map. The judge, in order of cost:
+
+1. rejects a result that is not finite or whose solver did not succeed;
+2. rejects a result whose own apex error exceeds :data:`METHOD_ERROR_TOLERANCE` (a root
+   of the method's equations that is not a one-step cycle costs nothing more);
+3. re-simulates the step independently (:func:`slipcop_ocp.verify.verify`) and rejects
+   what does not return to its apex;
+4. for a converged gait: Floquet multipliers (from the method's return-map Jacobian, or
+   from the variational equations when the method has none) and the gait metrics.
+
+``judge_time_s`` records the time of all of it.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .config import Config, to_dict
+from .metrics import gait_metrics
+from .result import GaitResult
+from .stability import floquet, stability
+from .verify import verify
+
+# Largest |component| of a method's own five-component apex error for its gait to be
+# re-simulated at all: 100x the verification's integration tolerance (rtol 1e-10), far
+# below the verification's own threshold (1e-6), and far above the collocation's
+# discretisation error at the default transcription (about 1e-11).
+METHOD_ERROR_TOLERANCE = 1e-8
+
+
+def gait_result(config: Config, method: str, *, stiffness, cop_speed_apex, cop_speed_touchdown,
+                phase_durations, periodicity_error, trajectory, solver_status, iterations,
+                solve_time_s, warm_start=None) -> GaitResult:
+    """The one builder of a (not yet judged) result, for every method."""
+    return GaitResult(
+        model=config.model, mu=config.mu, method=method, status="failed",
+        solver_status=solver_status, iterations=int(iterations), solve_time_s=solve_time_s,
+        apex_speed=config.apex.speed, apex_height=config.apex.height,
+        touchdown_angle_rad=config.touchdown_angle_rad, stiffness=float(stiffness),
+        cop_speed_apex=float(cop_speed_apex), cop_speed_touchdown=float(cop_speed_touchdown),
+        phase_durations=[float(v) for v in phase_durations],
+        periodicity_error=[float(v) for v in periodicity_error],
+        cop_bounds=list(config.cop_bounds) if config.model == "slip_cop" else [0.0, 0.0],
+        config=to_dict(config), trajectory=trajectory, warm_start=warm_start)
+
+
+def judge(result: GaitResult, success: bool, return_map=None) -> GaitResult:
+    """Set a result's status: converged only if every check passes (module docstring).
+
+    Parameters
+    ----------
+    result : GaitResult
+    success : bool
+        Whether the method's solver reported success.
+    return_map : callable, optional
+        ``() -> M``, the method's Jacobian of the apex return map (rows and columns
+        ``(x - f, xd, y[, fd])``); without it the variational equations are integrated.
+    """
+    t0 = time.perf_counter()
+    error = np.asarray(result.periodicity_error, float)
+    finite = (np.all(np.isfinite(result.phase_durations)) and np.isfinite(result.stiffness)
+              and np.all(np.isfinite(error)))
+    result.status = "failed"
+    if not finite:
+        result.verification = {"passed": False, "message": "not verified: the solution is "
+                               "not finite"}
+        result.failure = (f"solver: {result.solver_status}" if not success
+                          else "solution is not finite")
+    elif not success:
+        result.verification = {"passed": False, "message": "not verified: the solver did "
+                               "not succeed"}
+        result.failure = f"solver: {result.solver_status}"
+    elif np.max(np.abs(error)) > METHOD_ERROR_TOLERANCE:
+        result.verification = {"passed": False, "message": "not verified: the method's own "
+                               "apex error is too large"}
+        result.failure = (f"{result.method}: apex error {np.max(np.abs(error)):.2e} > "
+                          f"{METHOD_ERROR_TOLERANCE:.0e} (not a one-step cycle)")
+    else:
+        result.verification = verify(result)
+        if not result.verification["passed"]:
+            result.failure = f"verification: {result.verification['message']}"
+        else:
+            result.status, result.failure = "converged", None
+            if return_map is not None:
+                result.floquet_multipliers, result.stable = floquet(
+                    return_map(), result.model, result.mu)
+            else:
+                result.floquet_multipliers, result.stable = stability(result)
+            result.metrics = gait_metrics(result) if result.trajectory else None
+    result.judge_time_s = time.perf_counter() - t0
+    return result
+
+
+__all__ = ["METHOD_ERROR_TOLERANCE", "gait_result", "judge"]
