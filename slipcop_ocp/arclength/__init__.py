@@ -1,0 +1,22 @@
+"""Generic pseudo-arclength continuation of square systems ``G(u, lam) = 0``.
+
+It knows nothing of gaits: a problem supplies ``residual(u, lam)`` and
+``jacobian(u, lam) -> (Ju, G_lam)`` and, optionally, ``admissible``, ``monitor`` and
+``fallback`` hooks (:mod:`.problem`). The pieces, one module each:
+
+- :mod:`.corrector`: Newton, pseudo-arclength and at fixed lam;
+- :mod:`.predictor`: tangent (bordered system) and secant;
+- :mod:`.stepsize`: step-length control;
+- :mod:`.special`: folds, branch points, stability changes, bounds: detection, location;
+- :mod:`.branch`: the result, a table of labelled points;
+- :mod:`.engine`: :func:`continuation`, :func:`continuation_both`.
+"""
+
+from .branch import Branch, Point
+from .corrector import CorrectorResult, newton_arclength, newton_fixed
+from .engine import continuation, continuation_both
+from .problem import Problem
+from .stepsize import StepControl
+
+__all__ = ["Branch", "CorrectorResult", "Point", "Problem", "StepControl", "continuation",
+           "continuation_both", "newton_arclength", "newton_fixed"]

@@ -1,0 +1,344 @@
+"""Pseudo-arclength continuation of ``G(u, lam) = 0``: predictor, corrector, step control,
+special points, targets.
+
+One step from the last point ``a`` with unit direction ``d`` (tangent, or secant):
+
+1. correct ``a + ds d`` with :func:`~.corrector.newton_arclength`; on failure (or a turn
+   sharper than ``StepControl.max_turn_deg``) retry with smaller steps down to ``ds_min``,
+   then with the problem's ``fallback`` hook; if all fail the branch ends with a
+   ``failed`` point (the last converged point, with a note saying so);
+2. evaluate the new point ``b`` (tangent, multipliers, margins);
+3. locate every special point between ``a`` and ``b``, and land on every target (and on
+   the ends of ``lam_range``) crossed between them, on each monotone piece of the step
+   (a fold inside a step splits it);
+4. insert these points in order of ``sigma``; stop at a ``bound`` or at the end of the
+   range, else append ``b`` and adapt ``ds``.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import special as sp_
+from .branch import Branch, Point
+from .corrector import newton_arclength, newton_fixed
+from .linalg import SingularMatrix
+from .predictor import initial_tangent, secant
+from .problem import Problem, jacobian_csc
+from .state import State, evaluate
+from .stepsize import StepControl
+
+
+@dataclass
+class _Event:
+    """A point found inside a step, at ``sigma`` along it; ``stop`` ends the branch."""
+
+    sigma: float
+    point: Point
+    stop: str | None = None
+
+
+@dataclass(frozen=True)
+class _Settings:
+    problem: Problem
+    newton: dict
+    control: StepControl
+    lam_tol: float
+    lam_range: tuple[float, float]
+    targets: tuple[float, ...]
+    branch_points: bool
+
+
+def _point(cfg: _Settings, state: State, *, ds, iterations, status, special=None,
+           target=None, **data) -> Point:
+    """A :class:`Point` from a :class:`State`, with the monitor data every point carries."""
+    base = {"residual_norm": float(np.max(np.abs(cfg.problem.residual(state.u, state.lam)))),
+            "max_multiplier_modulus": state.max_modulus, "stable": state.stable,
+            "margins": dict(state.margins), "det_sign": state.det_sign}
+    if state.multipliers is not None:
+        base["multipliers"] = state.multipliers
+    base.update(data)
+    return Point(u=state.u, lam=state.lam, tangent=state.t, ds=float(ds), iterations=iterations,
+                 status=status, special=special, target=target, data=base)
+
+
+def _start(cfg: _Settings, u0, lam0, direction) -> tuple[State | None, int, str]:
+    """Correct the start point at fixed ``lam0``; its state, iterations and a status."""
+    res = newton_fixed(cfg.problem, u0, lam0, **cfg.newton)
+    status = "start"
+    fallback = getattr(cfg.problem, "fallback", None)
+    if not res.converged and fallback is not None:
+        u_fb = fallback(np.asarray(u0, dtype=float), lam0)
+        if u_fb is not None:
+            res = newton_fixed(cfg.problem, u_fb, lam0, **cfg.newton)
+            status = "fallback"
+    if not res.converged:
+        return None, res.iterations, res.status
+    Ju, G_lam = jacobian_csc(cfg.problem, res.u, lam0)
+    return evaluate(cfg.problem, res.u, lam0, initial_tangent(Ju, G_lam, direction)), \
+        res.iterations, status
+
+
+def _step(cfg: _Settings, a: State, d: np.ndarray, ds: float):
+    """One corrected step from ``a``: ``(state, iterations, ds, status)``, or a failure note."""
+    problem, control = cfg.problem, cfg.control
+    while True:
+        res = newton_arclength(problem, a.x, d, ds, **cfg.newton)
+        why = f"{res.status}, residual {res.residual_norm:.3g}"
+        if res.converged:
+            try:
+                b = evaluate(problem, res.u, res.lam, d)
+                if not control.too_sharp(a.t, b.t, ds):
+                    return b, res.iterations, ds, "converged"
+                why = "tangent turned too sharply"
+            except SingularMatrix:
+                why = "singular bordered system at the corrected point"
+        smaller = control.after_failure(ds)
+        if smaller is None:
+            break
+        ds = smaller
+    note = f"corrector failed at ds_min={ds:.3g} ({why})"
+    fallback = getattr(problem, "fallback", None)
+    if fallback is None:
+        return note + "; no fallback"
+    x_pred = a.x + ds * d
+    u_fb = fallback(x_pred[:-1], float(x_pred[-1]))
+    if u_fb is None:
+        return note + "; fallback found no solution"
+    res = newton_fixed(problem, u_fb, float(x_pred[-1]), **cfg.newton)
+    if res.converged:
+        try:
+            return evaluate(problem, res.u, res.lam, d), res.iterations, ds, "fallback"
+        except SingularMatrix:
+            return note + "; fallback point has a singular bordered system"
+    return note + f"; Newton from the fallback's answer: {res.status}"
+
+
+def _crossed(l0: float, l1: float, value: float) -> bool:
+    """``value`` lies between ``l0`` (excluded) and ``l1`` (included)."""
+    return (l0 - value) * (l1 - value) < 0 or (l1 == value and l0 != value)
+
+
+def _events(cfg: _Settings, a: State, b: State, b_iterations: int, d: np.ndarray,
+            notes: list[str]) -> list[_Event]:
+    """Special points, targets and range ends between ``a`` and ``b``, sorted by ``sigma``."""
+    problem = cfg.problem
+    sigma_b = float(d @ (b.x - a.x))
+    cache = {0.0: (a, 0), sigma_b: (b, b_iterations)}
+
+    def phi_it(s: float) -> tuple[State, int]:
+        if s not in cache:
+            # a step landing exactly on a singular point (a branch point) is nudged by far
+            # less than lam_tol, so that the bordered system can be solved
+            for shift in (0.0, 1e-3 * cfg.lam_tol, -1e-3 * cfg.lam_tol):
+                res = newton_arclength(problem, a.x, d, s + shift, **cfg.newton)
+                if res.status != "singular":
+                    break
+            if not res.converged:
+                raise sp_.LocationFailed(f"corrector {res.status} at sigma={s:.6g}")
+            cache[s] = (evaluate(problem, res.u, res.lam, d), res.iterations)
+        return cache[s]
+
+    def phi(s: float) -> State:
+        return phi_it(s)[0]
+
+    events: list[_Event] = []
+
+    def locate(kind: str, psi, data_fn, stop=None) -> None:
+        t0, n_cached = time.perf_counter(), len(cache)
+        try:
+            s = sp_.locate(phi, psi, 0.0, sigma_b, cfg.lam_tol)
+            state, iterations = phi_it(s)
+            data = {"located": True, "evaluations": len(cache) - n_cached, **data_fn(state)}
+        except (sp_.LocationFailed, SingularMatrix, ValueError) as exc:
+            notes.append(f"{kind} between lam={a.lam:.10g} and {b.lam:.10g} not located: {exc}")
+            s, (state, iterations) = sigma_b, (b, b_iterations)
+            data = {"located": False, "note": f"bracketed, not located: {exc}"}
+        data["time_s"] = time.perf_counter() - t0
+        events.append(_Event(s, _point(cfg, state, ds=s, iterations=iterations,
+                                       status="located", special=kind, **data), stop))
+
+    if sp_.fold_crossed(a, b):
+        locate(sp_.FOLD, sp_.fold_test, lambda st: sp_.fold_data(st, a, b, sigma_b))
+    if cfg.branch_points and sp_.branch_point_crossed(a, b):
+        locate(sp_.BRANCH_POINT, sp_.branch_point_test, sp_.branch_point_data)
+    for ref in sp_.stability_crossings(a, b):
+        locate(sp_.STABILITY, sp_.stability_test(ref),
+               lambda st, ref=ref: sp_.stability_data(st, ref))
+    for name in sp_.bound_crossings(a, b):
+        locate(sp_.BOUND, sp_.bound_test(name), lambda st, name=name: {"margin": name},
+               stop="bound")
+
+    # targets and range ends, on each monotone piece of the step (folds split it)
+    folds = sorted((e.sigma, e.point) for e in events
+                   if e.point.special == sp_.FOLD and e.point.data["located"])
+    knots = [(0.0, a.u, a.lam)] + [(s, p.u, p.lam) for s, p in folds] + [(sigma_b, b.u, b.lam)]
+    lo, hi = cfg.lam_range
+    values = {v: False for v in cfg.targets if lo <= v <= hi} | {lo: True, hi: True}
+    for (s0, u0, l0), (s1, u1, l1) in zip(knots[:-1], knots[1:]):
+        for value, is_end in sorted(values.items()):
+            if not _crossed(l0, l1, value):
+                continue
+            landed = _land(cfg, a, d, value, (s0, u0, l0), (s1, u1, l1), phi, notes)
+            if landed is None:
+                continue
+            s, state, iterations, t_land = landed
+            target = value if value in cfg.targets else None
+            extra = {"time_s": t_land}
+            if is_end:
+                extra["note"] = f"branch leaves lam_range at {value:.10g}"
+            events.append(_Event(s, _point(cfg, state, ds=s, iterations=iterations,
+                                           status="target", target=target,
+                                           special=sp_.END if is_end else None, **extra),
+                                 "range" if is_end else None))
+    return sorted(events, key=lambda e: e.sigma)
+
+
+def _land(cfg: _Settings, a: State, d, value, k0, k1, phi, notes):
+    """Solve at exactly ``lam = value`` between knots ``k0 = (s0, u0, l0)`` and ``k1``.
+
+    Natural-parameter Newton from the linear interpolation in lam; if it fails or lands
+    outside the piece ``[s0, s1]`` (another part of the branch), from the point located
+    by ``lam(phi(sigma)) = value`` instead. Returns ``(sigma, state, iterations, time)``.
+    """
+    t0 = time.perf_counter()
+    (s0, u0, l0), (s1, u1, l1) = k0, k1
+    margin = 1e-8 * max(abs(s1), 1.0)
+
+    def solve_from(u_pred):
+        res = newton_fixed(cfg.problem, u_pred, value, **cfg.newton)
+        if not res.converged:
+            return None
+        state = evaluate(cfg.problem, res.u, value, d)
+        s = float(d @ (state.x - a.x))
+        return (s, state, res.iterations) if s0 - margin <= s <= s1 + margin else None
+
+    try:
+        landed = solve_from(u0 + (value - l0) / (l1 - l0) * (u1 - u0))
+        if landed is None:
+            s = sp_.locate(phi, lambda st: st.lam - value, s0, s1, 1e-3 * cfg.lam_tol)
+            landed = solve_from(phi(s).u)
+    except (sp_.LocationFailed, SingularMatrix, ValueError) as exc:
+        notes.append(f"lam={value:.10g} crossed but not landed on: {exc}")
+        return None
+    if landed is None:
+        notes.append(f"lam={value:.10g} crossed but not landed on: Newton at fixed lam failed")
+        return None
+    return (*landed, time.perf_counter() - t0)
+
+
+def continuation(problem: Problem, u0: np.ndarray, lam0: float, *,
+                 lam_range: tuple[float, float], direction: int = +1, ds: float = 0.01,
+                 ds_min: float = 1e-6, ds_max: float = 0.1, max_points: int = 500,
+                 tol: float = 1e-10, step_tol: float = 1e-10, max_newton: int = 10,
+                 targets: Sequence[float] | None = None, predictor: str = "tangent",
+                 lam_tol: float = 1e-10, branch_points: bool = True,
+                 step_control: StepControl | None = None,
+                 progress: Callable[[Point], None] | None = None) -> Branch:
+    """Follow the branch of ``G(u, lam) = 0`` through ``(u0, lam0)`` by pseudo-arclength.
+
+    Parameters
+    ----------
+    problem : Problem
+        Square system with ``residual`` and ``jacobian`` (optional hooks ``admissible``,
+        ``monitor``, ``fallback``; see :mod:`.problem`).
+    u0, lam0 : start guess; corrected at fixed ``lam0`` first.
+    lam_range : (lo, hi)
+        The branch stops where lam leaves it (landing exactly on the end, ``special="end"``).
+    direction : +1 or -1
+        Initial sign of ``dlam``.
+    ds, ds_min, ds_max : initial, smallest and largest step (arclength in ``(u, lam)``).
+    max_points : int
+        Stop after this many points (special and target points included).
+    tol, step_tol, max_newton : Newton convergence test and iteration limit.
+    targets : sequence of float, optional
+        lam values to land on exactly (``Point.target``) each time the branch crosses them.
+    predictor : ``"tangent"`` or ``"secant"``
+    lam_tol : float
+        Location tolerance of special points in lam.
+    branch_points : bool
+        Detect and locate branch points (sign of the bordered determinant).
+    step_control : StepControl, optional
+        Replaces the default ``StepControl(ds_min, ds_max)``.
+    progress : callable, optional
+        Called with every point appended to the branch.
+
+    Returns
+    -------
+    Branch
+        Points in order of traversal; ``stop_reasons == [reason]`` with reason one of
+        ``"range"``, ``"bound"``, ``"max_points"``, ``"failed"``.
+    """
+    if predictor not in ("tangent", "secant"):
+        raise ValueError(f"predictor must be 'tangent' or 'secant', got {predictor!r}")
+    if direction not in (1, -1):
+        raise ValueError(f"direction must be +1 or -1, got {direction!r}")
+    control = step_control or StepControl(ds_min=ds_min, ds_max=ds_max)
+    lo, hi = sorted(map(float, lam_range))
+    cfg = _Settings(problem, {"tol": tol, "step_tol": step_tol, "max_iter": max_newton},
+                    control, lam_tol, (lo, hi), tuple(sorted(map(float, targets or ()))),
+                    branch_points)
+    branch = Branch()
+
+    def add(point: Point) -> None:
+        branch.points.append(point)
+        if progress is not None:
+            progress(point)
+
+    t0 = time.perf_counter()
+    state, iterations, status = _start(cfg, u0, lam0, direction)
+    if state is None:
+        n = np.asarray(u0).size
+        add(Point(u=np.asarray(u0, dtype=float), lam=float(lam0), tangent=np.zeros(n + 1), ds=0.0,
+                  iterations=iterations, status="failed", special=sp_.FAILED,
+                  data={"note": f"start point not converged ({status})"}))
+        branch.stop_reasons.append("failed")
+        return branch
+    add(_point(cfg, state, ds=0.0, iterations=iterations, status=status,
+               target=float(lam0) if float(lam0) in cfg.targets else None,
+               time_s=time.perf_counter() - t0))
+
+    ds = control.clip(ds)
+    x_prev = None
+    while len(branch.points) < max_points:
+        t0 = time.perf_counter()
+        d = state.t if predictor == "tangent" or x_prev is None else secant(x_prev, state.x)
+        step = _step(cfg, state, d, ds)
+        if isinstance(step, str):
+            add(_point(cfg, state, ds=0.0, iterations=0, status="failed", special=sp_.FAILED,
+                       note=step + "; this is the last converged point"))
+            branch.stop_reasons.append("failed")
+            break
+        new, iterations, ds_used, status = step
+        t_step = time.perf_counter() - t0
+        stop = None
+        for event in _events(cfg, state, new, iterations, d, branch.notes):
+            add(event.point)
+            if event.stop:
+                stop = event.stop
+                break
+        if stop is None and not lo <= new.lam <= hi:
+            branch.notes.append(f"lam={new.lam:.10g} outside lam_range, end not landed on")
+            stop = "range"
+        if stop:
+            branch.stop_reasons.append(stop)
+            break
+        add(_point(cfg, new, ds=ds_used, iterations=iterations, status=status, time_s=t_step))
+        x_prev, state = state.x, new
+        ds = control.after_success(ds_used, iterations)
+    else:
+        branch.stop_reasons.append("max_points")
+    return branch
+
+
+def continuation_both(problem: Problem, u0: np.ndarray, lam0: float, **options) -> Branch:
+    """Both directions from ``(u0, lam0)``, joined: from the ``direction=-1`` end to the
+    ``direction=+1`` end, in order of traversal (``options`` as for :func:`continuation`)."""
+    options.pop("direction", None)
+    down = continuation(problem, u0, lam0, direction=-1, **options)
+    up = continuation(problem, u0, lam0, direction=+1, **options)
+    return Branch.join(down, up)

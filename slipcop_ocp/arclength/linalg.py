@@ -1,0 +1,80 @@
+"""The bordered system ``[[Ju, G_lam], [c_u^T, c_lam]]`` and what its LU factors tell.
+
+The bordering row ``c`` is the previous tangent (or the predictor direction): the matrix
+is then regular at folds, where ``Ju`` alone is singular, and its determinant changes
+sign only at branch points.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+
+class SingularMatrix(RuntimeError):
+    """The factorisation failed or its solution is not finite."""
+
+
+def bordered(Ju: sp.csc_matrix, G_lam: np.ndarray, row: np.ndarray) -> sp.csc_matrix:
+    """The ``(n+1, n+1)`` matrix ``[[Ju, G_lam], [row[:n], row[n]]]`` in csc form."""
+    n = Ju.shape[0]
+    return sp.bmat([[Ju, sp.csc_matrix(G_lam.reshape(n, 1))],
+                    [sp.csc_matrix(row[:n].reshape(1, n)), np.atleast_2d(row[n])]], format="csc")
+
+
+def factorize(A: sp.spmatrix) -> spla.SuperLU:
+    """Sparse LU factors of ``A``; :class:`SingularMatrix` if ``A`` is exactly singular."""
+    try:
+        return spla.splu(sp.csc_matrix(A))
+    except RuntimeError as exc:  # SuperLU: "Factor is exactly singular"
+        raise SingularMatrix(str(exc)) from exc
+
+
+def solve(lu: spla.SuperLU, b: np.ndarray) -> np.ndarray:
+    """``A^{-1} b`` from the factors; :class:`SingularMatrix` if the answer is not finite."""
+    x = lu.solve(b)
+    if not np.all(np.isfinite(x)):
+        raise SingularMatrix("solution of the linear system is not finite")
+    return x
+
+
+def _permutation_sign(p: np.ndarray) -> int:
+    """``+1`` for an even permutation, ``-1`` for an odd one (by counting cycles)."""
+    seen = np.zeros(len(p), dtype=bool)
+    cycles = 0
+    for i in range(len(p)):
+        if not seen[i]:
+            cycles += 1
+            j = i
+            while not seen[j]:
+                seen[j] = True
+                j = p[j]
+    return -1 if (len(p) - cycles) % 2 else 1
+
+
+def det_sign(lu: spla.SuperLU) -> int:
+    """Sign of ``det A`` from ``Pr A Pc = L U`` (``L`` has a unit diagonal)."""
+    s = int(np.prod(np.sign(lu.U.diagonal())))
+    return s * _permutation_sign(lu.perm_r) * _permutation_sign(lu.perm_c)
+
+
+def smallest_singular_value(J: sp.spmatrix, dense_max: int = 2000) -> float:
+    """The smallest singular value of a square ``J``.
+
+    Dense SVD up to ``dense_max`` rows; above, inverse iteration on ``J^T J`` with the
+    sparse LU factors of ``J`` (``0.0`` if ``J`` is exactly singular).
+    """
+    n = J.shape[0]
+    if n <= dense_max:
+        return float(np.linalg.svd(J.toarray(), compute_uv=False)[-1])
+    try:
+        lu = factorize(J)
+    except SingularMatrix:
+        return 0.0
+    v = np.random.default_rng(0).standard_normal(n)
+    v /= np.linalg.norm(v)
+    for _ in range(50):
+        w = lu.solve(lu.solve(v, trans="T"))  # (J^T J)^{-1} v
+        v = w / np.linalg.norm(w)
+    return float(np.linalg.norm(J @ v))

@@ -1,0 +1,330 @@
+"""The generic continuation engine (slipcop_ocp.arclength) against analytic branches.
+
+Every expected value here comes from the mathematics of the test problem, not from the
+engine: fold locations from ``dlam/du = 0`` in closed form, multipliers of a known linear
+map, a margin crossing of an explicit curve, Lambert-W solutions, and the exact solution of
+Bratu's boundary-value problem.
+
+Tolerances. Newton stops at a residual of ``tol = 1e-10`` (``1e-8`` for the finite-difference
+problem, whose residual cannot go below ``eps * |A| * |u| ~ 1e-11``), so points are exact to
+about ``tol`` divided by the smallest singular value of the bordered Jacobian, ~``1e-10``
+here. The engine is asked to locate special points to ``lam_tol = 1e-10``; the tests ask
+for ``1e-8`` in lam (the issue's requirement), leaving two orders for conditioning.
+"""
+
+import csv
+import math
+import time
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+from scipy.optimize import minimize_scalar
+from scipy.special import lambertw
+
+from slipcop_ocp.arclength import StepControl, continuation, continuation_both
+from slipcop_ocp.arclength.linalg import smallest_singular_value
+
+LAM_TOL = 1e-8
+
+
+# --- problems ------------------------------------------------------------------------------
+
+class Circle:
+    """``u^2 + lam^2 - 1 = 0``: folds at ``lam = +-1`` (``u = 0``)."""
+
+    def residual(self, u, lam):
+        return np.array([u[0] ** 2 + lam**2 - 1.0])
+
+    def jacobian(self, u, lam):
+        return np.array([[2.0 * u[0]]]), np.array([2.0 * lam])
+
+
+class ScalarBratu:
+    """``lam e^u - u = 0``: ``lam = u e^-u``, one fold at ``u = 1``, ``lam = 1/e``.
+
+    Its branches are ``u = -W_0(-lam)`` (lower) and ``u = -W_{-1}(-lam)`` (upper).
+    """
+
+    def residual(self, u, lam):
+        return np.array([lam * np.exp(u[0]) - u[0]])
+
+    def jacobian(self, u, lam):
+        return np.array([[lam * np.exp(u[0]) - 1.0]]), np.array([np.exp(u[0])])
+
+
+class CoupledBratu:
+    """``lam e^{u1} - u2 = 0``, ``u1 - u2 = 0``: the same fold (``u = (1, 1)``, ``lam = 1/e``)
+    in two unknowns; ``det Ju = 1 - lam e^{u1}`` vanishes there."""
+
+    def residual(self, u, lam):
+        return np.array([lam * np.exp(u[0]) - u[1], u[0] - u[1]])
+
+    def jacobian(self, u, lam):
+        Ju = sp.csc_matrix(np.array([[lam * np.exp(u[0]), -1.0], [1.0, -1.0]]))
+        return Ju, np.array([np.exp(u[0]), 0.0])
+
+
+def rotation(angle):
+    return np.array([[math.cos(angle), -math.sin(angle)], [math.sin(angle), math.cos(angle)]])
+
+
+class LinearMap:
+    """``u^3 + u - lam = 0`` (no fold) with the multipliers of a known linear map
+
+    ``M(lam) = diag(1, e^{lam-0.5}, -e^{lam-0.9}, e^{lam-0.7} R(1 rad))``: the ``1`` is
+    trivial; a real multiplier leaves through +1 at 0.5, a complex pair at 0.7 and a real
+    one through -1 at 0.9.
+    """
+
+    trivial_multipliers = (1.0,)
+    crossings = [("+1", 0.5), ("complex", 0.7), ("-1", 0.9)]
+
+    def residual(self, u, lam):
+        return np.array([u[0] ** 3 + u[0] - lam])
+
+    def jacobian(self, u, lam):
+        return np.array([[3.0 * u[0] ** 2 + 1.0]]), np.array([-1.0])
+
+    def monitor(self, u, lam, Ju):
+        M = np.zeros((5, 5))
+        M[0, 0], M[1, 1], M[2, 2] = 1.0, math.exp(lam - 0.5), -math.exp(lam - 0.9)
+        M[3:, 3:] = math.exp(lam - 0.7) * rotation(1.0)
+        return np.linalg.eigvals(M)
+
+    @staticmethod
+    def unstable_count(lam):
+        return int(lam > 0.5) + 2 * int(lam > 0.7) + int(lam > 0.9)
+
+
+class Sinh:
+    """``u - sinh(lam) = 0`` with margins ``2 - u`` (crosses at ``lam = asinh 2``) and
+    ``10 - u`` (not reached before the first)."""
+
+    def residual(self, u, lam):
+        return np.array([u[0] - math.sinh(lam)])
+
+    def jacobian(self, u, lam):
+        return np.array([[1.0]]), np.array([-math.cosh(lam)])
+
+    def admissible(self, u, lam):
+        return [("u_max", 2.0 - u[0]), ("u_far", 10.0 - u[0])]
+
+
+class NaNBeyond:
+    """``u - lam = 0``, but the residual and Jacobian are NaN for ``lam > 0.5``."""
+
+    def residual(self, u, lam):
+        return np.array([np.nan if lam > 0.5 else u[0] - lam])
+
+    def jacobian(self, u, lam):
+        bad = lam > 0.5
+        return np.array([[np.nan if bad else 1.0]]), np.array([np.nan if bad else -1.0])
+
+
+class Transcritical:
+    """``u (u - lam) = 0``: the branches ``u = 0`` and ``u = lam`` cross at ``(0, 0)``."""
+
+    def residual(self, u, lam):
+        return np.array([u[0] * (u[0] - lam)])
+
+    def jacobian(self, u, lam):
+        return np.array([[2.0 * u[0] - lam]]), np.array([-u[0]])
+
+
+class BratuBVP:
+    """``u'' + lam e^u = 0``, ``u(0) = u(1) = 0``, central differences on N interior nodes."""
+
+    def __init__(self, N):
+        self.h = 1.0 / (N + 1)
+        ones = np.ones(N)
+        self.A = sp.diags([ones[1:], -2 * ones, ones[1:]], [-1, 0, 1], format="csc") / self.h**2
+
+    def residual(self, u, lam):
+        return self.A @ u + lam * np.exp(u)
+
+    def jacobian(self, u, lam):
+        return (self.A + sp.diags(lam * np.exp(u))).tocsc(), np.exp(u)
+
+
+def bratu_fold():
+    """The exact fold of Bratu's problem: ``u = -2 ln(cosh((x - 1/2) th/2) / cosh(th/4))`` with
+    ``lam = th^2 / (2 cosh^2(th/4))``, maximal at the fold; returns ``(lam*, u*(1/2))``."""
+    res = minimize_scalar(lambda th: -th**2 / (2 * math.cosh(th / 4) ** 2), bounds=(1, 10),
+                          method="bounded", options={"xatol": 1e-12})
+    return -res.fun, 2 * math.log(math.cosh(res.x / 4))
+
+
+# --- folds ---------------------------------------------------------------------------------
+
+def test_circle_turns_at_both_folds():
+    branch = continuation(Circle(), np.array([1.0]), 0.0, lam_range=(-2, 2), ds=0.1,
+                          ds_max=0.2, max_points=80)
+    folds = branch.specials("fold")
+    assert branch.stop_reason == "max_points"
+    assert len(folds) >= 2, "one lap of the circle passes both folds"
+    assert abs(folds[0].lam - 1.0) <= LAM_TOL and abs(folds[1].lam + 1.0) <= LAM_TOL
+    for fold in folds:
+        assert abs(fold.u[0]) <= 1e-6  # u = 0 at the fold; |u| = |t_lam| there
+    # the branch turned at lam = 1 and went on: u < 0 after the first fold
+    after = branch.points[branch.points.index(folds[0]) + 1:]
+    assert after and all(p.u[0] < 1e-6 for p in after[:5])
+    # every point on the circle
+    assert max(abs(p.u[0] ** 2 + p.lam**2 - 1) for p in branch.points) <= 1e-10
+
+
+@pytest.mark.parametrize("predictor", ["tangent", "secant"])
+@pytest.mark.parametrize("problem, u0", [(ScalarBratu(), [0.0]), (CoupledBratu(), [0.0, 0.0])],
+                         ids=["scalar", "coupled"])
+def test_bratu_fold_at_one_over_e(problem, u0, predictor):
+    branch = continuation(problem, np.array(u0), 0.1, lam_range=(0.05, 1.0), ds=0.05,
+                          ds_max=0.3, predictor=predictor)
+    (fold,) = branch.specials("fold")
+    assert abs(fold.lam - 1 / math.e) <= LAM_TOL
+    # u - 1 ~ sqrt(2 |dlam| / |lam''|) at a quadratic fold; lam'' = -1/e at u = 1
+    assert np.max(np.abs(fold.u - 1.0)) <= 1e-6
+    assert abs(fold.tangent[-1]) <= 1e-8
+    Ju, _ = problem.jacobian(fold.u, fold.lam)
+    assert smallest_singular_value(sp.csc_matrix(Ju)) <= 1e-8  # independent of fold.data
+    assert fold.data["sigma_min"] <= 1e-8
+    # the branch came back on the upper side (u > 1) and left the range at its low end
+    assert branch.stop_reason == "range"
+    assert branch.points[-1].special == "end" and branch.points[-1].lam == 0.05
+    assert branch.points[-1].u[0] > 1
+
+
+# --- stability, bounds, failures, branch points --------------------------------------------
+
+def test_stability_changes_of_a_known_linear_map():
+    problem = LinearMap()
+    branch = continuation(problem, np.array([0.0]), 0.0, lam_range=(0.0, 1.2), ds=0.05,
+                          ds_max=0.1)
+    rows = branch.specials("stability")
+    assert [(p.data["kind"]) for p in rows] == [kind for kind, _ in problem.crossings]
+    for p, (_, lam) in zip(rows, problem.crossings):
+        assert abs(p.lam - lam) <= LAM_TOL
+        i = branch.points.index(p)
+        before, after = branch.points[i - 1].lam, branch.points[i + 1].lam
+        assert problem.unstable_count(before) != problem.unstable_count(after)
+    assert branch.specials("fold") == []
+    assert branch.points[0].data["stable"] and not branch.points[-1].data["stable"]
+
+
+def test_bound_margin_stops_the_branch_at_asinh_2():
+    branch = continuation(Sinh(), np.array([0.0]), 0.0, lam_range=(0.0, 3.0), ds=0.1,
+                          ds_max=0.2)
+    assert branch.stop_reason == "bound"
+    last = branch.points[-1]
+    assert last.special == "bound" and last.data["margin"] == "u_max"
+    assert abs(last.lam - math.asinh(2.0)) <= LAM_TOL
+    assert max(p.lam for p in branch.points) <= math.asinh(2.0) + LAM_TOL
+
+
+def test_nan_residual_is_failed_not_fold():
+    ds_min = 1e-4
+    branch = continuation(NaNBeyond(), np.array([0.0]), 0.0, lam_range=(0.0, 1.0), ds=0.05,
+                          ds_min=ds_min, ds_max=0.1)
+    assert branch.stop_reason == "failed"
+    last = branch.points[-1]
+    assert last.special == "failed" and last.status == "failed"
+    assert "failed" in last.data["note"] and "fold" not in last.data["note"]
+    assert branch.specials("fold") == []
+    # the last converged point is within one smallest step of the edge of the domain
+    assert 0.5 - ds_min <= last.lam <= 0.5
+
+
+def test_transcritical_branch_point_at_origin():
+    branch = continuation(Transcritical(), np.array([0.0]), -1.0, lam_range=(-1.0, 1.0),
+                          ds=0.1, ds_max=0.2)
+    (bp,) = branch.specials("branch_point")
+    assert abs(bp.lam) <= LAM_TOL and abs(bp.u[0]) <= LAM_TOL
+    assert branch.specials("fold") == []
+
+
+# --- targets, both directions, rows --------------------------------------------------------
+
+def test_targets_are_landed_on_both_sides_of_the_fold():
+    targets = [0.05, 0.1, 0.2, 0.3, 0.35]
+    problem = ScalarBratu()
+    branch = continuation(problem, np.array([0.0]), 0.02, lam_range=(0.02, 1.0), ds=0.05,
+                          ds_max=0.3, targets=targets)
+    landed = branch.targets
+    assert sorted(p.target for p in landed) == sorted(targets * 2)
+    i_fold = branch.points.index(branch.specials("fold")[0])
+    for p in landed:
+        assert abs(p.lam - p.target) <= 1e-12
+        assert abs(problem.residual(p.u, p.lam)[0]) <= 1e-10
+        lower = branch.points.index(p) < i_fold
+        exact = -lambertw(-p.lam, 0 if lower else -1).real
+        assert abs(p.u[0] - exact) <= 1e-9
+
+
+def test_both_directions_join_in_order_of_traversal():
+    branch = continuation_both(Sinh(), np.array([0.0]), 0.0, lam_range=(-1.0, 1.0), ds=0.1,
+                               ds_max=0.2)
+    lam = branch.lam
+    assert branch.stop_reasons == ["range", "range"]
+    assert lam[0] == -1.0 and lam[-1] == 1.0 and np.all(np.diff(lam) > 0)
+    assert np.sum(lam == 0.0) == 1, "the start point appears once"
+    assert all(p.tangent[-1] > 0 for p in branch.points)
+
+
+def test_rows_for_a_csv_table(tmp_path):
+    branch = continuation(ScalarBratu(), np.array([0.0]), 0.1, lam_range=(0.05, 1.0), ds=0.05,
+                          ds_max=0.3, targets=[0.2])
+    rows = branch.to_rows(lambda p: {"u": float(p.u[0])}, parameter="lam")
+    path = tmp_path / "branch.csv"
+    with path.open("w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    with path.open() as f:
+        back = list(csv.DictReader(f))
+    assert len(back) == len(branch)
+    assert [r["special"] for r in back].count("fold") == 1
+    assert [r["target"] for r in back].count("0.2") == 2
+    assert all(r["parameter"] == "lam" and "u" in r for r in back)
+
+
+def test_step_control_grows_and_shrinks_within_bounds():
+    control = StepControl(ds_min=1e-3, ds_max=0.1)
+    assert control.after_success(0.08, 2) == 0.1
+    assert control.after_success(0.05, 8) == 0.025
+    assert control.after_success(0.05, 4) == 0.05
+    assert control.after_failure(1.5e-3) == 1e-3
+    assert control.after_failure(1e-3) is None
+
+
+# --- a sparse problem ----------------------------------------------------------------------
+
+def bvp_fold(N):
+    problem = BratuBVP(N)
+    t0 = time.perf_counter()
+    branch = continuation(problem, np.zeros(N), 0.0, lam_range=(0.0, 4.0), ds=0.1, ds_max=1.0,
+                          tol=1e-8, max_points=30)
+    elapsed = time.perf_counter() - t0
+    (fold,) = branch.specials("fold")
+    steps = [p for p in branch.points if p.status == "converged"]
+    print(f"\nBratu N={N}: {len(branch)} points in {elapsed:.3f} s, "
+          f"{1e3 * np.mean([p.data['time_s'] for p in steps]):.2f} ms per step, "
+          f"{np.mean([p.iterations for p in steps]):.2f} Newton iterations per step, "
+          f"fold at lam={fold.lam:.12f} (location {1e3 * fold.data['time_s']:.1f} ms)")
+    return problem, fold
+
+
+def test_sparse_bratu_bvp_fold_converges_like_h_squared():
+    lam_star, u_star = bratu_fold()
+    assert abs(lam_star - 3.513830719) <= 1e-9  # literature value
+    p1, fold1 = bvp_fold(100)
+    p2, fold2 = bvp_fold(200)
+    # second-order differences: lam_h = lam* + c h^2 + O(h^4), with |c| of order
+    # lam* |u''''| / (12 |u''|) ~ a few; 10 h^2 is a generous bound (N=200: 2.5e-4 abs)
+    for problem, fold in ((p1, fold1), (p2, fold2)):
+        assert abs(fold.lam - lam_star) <= 10 * problem.h**2
+        assert abs(fold.u.max() - u_star) <= 10 * problem.h**2
+        assert fold.data["sigma_min"] <= 1e-6 * 4 / problem.h**2  # relative to |A| = 4/h^2
+    # Richardson: removing the h^2 term leaves O(h^4) ~ 1e-8; 1e-6 keeps a margin and
+    # still needs both folds located far better than h^2
+    h1, h2 = p1.h**2, p2.h**2
+    richardson = (fold2.lam * h1 - fold1.lam * h2) / (h1 - h2)
+    assert abs(richardson - lam_star) <= 1e-6
