@@ -122,6 +122,25 @@ class NaNBeyond:
         return np.array([[np.nan if bad else 1.0]]), np.array([np.nan if bad else -1.0])
 
 
+class BadJacobianBand:
+    """``u - sin(lam) = 0`` whose Jacobian is 1000 times too large for ``0.30 < lam < 0.40``,
+    so Newton stalls there; its ``fallback`` hook solves exactly (``u = sin(lam)``)."""
+
+    def __init__(self):
+        self.fallback_calls = 0
+
+    def residual(self, u, lam):
+        return np.array([u[0] - math.sin(lam)])
+
+    def jacobian(self, u, lam):
+        scale = 1e3 if 0.30 < lam < 0.40 else 1.0
+        return np.array([[scale]]), np.array([-scale * math.cos(lam)])
+
+    def fallback(self, u_pred, lam):
+        self.fallback_calls += 1
+        return np.array([math.sin(lam)])
+
+
 class Transcritical:
     """``u (u - lam) = 0``: the branches ``u = 0`` and ``u = lam`` cross at ``(0, 0)``."""
 
@@ -231,6 +250,23 @@ def test_nan_residual_is_failed_not_fold():
     assert branch.specials("fold") == []
     # the last converged point is within one smallest step of the edge of the domain
     assert 0.5 - ds_min <= last.lam <= 0.5
+
+
+def test_fallback_carries_the_branch_through_a_hard_band():
+    problem = BadJacobianBand()
+    branch = continuation(problem, np.array([0.0]), 0.0, lam_range=(0.0, 0.5), ds=0.05,
+                          ds_min=5e-3, ds_max=0.05)
+    assert branch.stop_reason == "range" and branch.points[-1].lam == 0.5
+    used = [p for p in branch.points if p.status == "fallback"]
+    assert used and problem.fallback_calls == len(used)
+    assert all(0.30 - 0.05 < p.lam < 0.40 + 0.05 for p in used)
+    assert max(abs(p.u[0] - math.sin(p.lam)) for p in branch.points) <= 1e-10
+    assert branch.specials("failed") == []
+
+
+def test_start_outside_the_range_is_refused():
+    with pytest.raises(ValueError, match="outside lam_range"):
+        continuation(Circle(), np.array([1.0]), 0.0, lam_range=(0.5, 1.0))
 
 
 def test_transcritical_branch_point_at_origin():

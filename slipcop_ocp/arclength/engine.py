@@ -279,6 +279,8 @@ def continuation(problem: Problem, u0: np.ndarray, lam0: float, *,
         raise ValueError(f"direction must be +1 or -1, got {direction!r}")
     control = step_control or StepControl(ds_min=ds_min, ds_max=ds_max)
     lo, hi = sorted(map(float, lam_range))
+    if not lo <= lam0 <= hi:
+        raise ValueError(f"lam0={lam0} is outside lam_range=({lo}, {hi})")
     cfg = _Settings(problem, {"tol": tol, "step_tol": step_tol, "max_iter": max_newton},
                     control, lam_tol, (lo, hi), tuple(sorted(map(float, targets or ()))),
                     branch_points)
