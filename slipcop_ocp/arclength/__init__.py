@@ -10,6 +10,19 @@ It knows nothing of gaits: a problem supplies ``residual(u, lam)`` and
 - :mod:`.special`: folds, branch points, stability changes, bounds: detection, location;
 - :mod:`.branch`: the result, a table of labelled points;
 - :mod:`.engine`: :func:`continuation`, :func:`continuation_both`.
+
+Example: the fold of ``lam e^u = u`` at ``lam = 1/e``::
+
+    class P:
+        def residual(self, u, lam):
+            return np.array([lam * np.exp(u[0]) - u[0]])
+
+        def jacobian(self, u, lam):
+            return np.array([[lam * np.exp(u[0]) - 1]]), np.array([np.exp(u[0])])
+
+    branch = continuation(P(), np.array([0.0]), 0.1, lam_range=(0.05, 1.0), targets=[0.2])
+    (fold,) = branch.specials("fold")          # fold.lam == 1/e to ~1e-16
+    rows = branch.to_rows(lambda p: {"u": p.u[0]}, parameter="lam")
 """
 
 from .branch import Branch, Point

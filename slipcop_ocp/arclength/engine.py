@@ -174,8 +174,9 @@ def _events(cfg: _Settings, a: State, b: State, b_iterations: int, d: np.ndarray
                stop="bound")
 
     # targets and range ends, on each monotone piece of the step (folds split it)
-    folds = sorted((e.sigma, e.point) for e in events
-                   if e.point.special == sp_.FOLD and e.point.data["located"])
+    folds = sorted(((e.sigma, e.point) for e in events
+                    if e.point.special == sp_.FOLD and e.point.data["located"]),
+                   key=lambda item: item[0])
     knots = [(0.0, a.u, a.lam)] + [(s, p.u, p.lam) for s, p in folds] + [(sigma_b, b.u, b.lam)]
     lo, hi = cfg.lam_range
     values = {v: False for v in cfg.targets if lo <= v <= hi} | {lo: True, hi: True}
