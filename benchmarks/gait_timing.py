@@ -121,13 +121,20 @@ def collocation_timings(config: Config, builds: int, cold: int, warm: int,
     warms, stats = ([], [])
     if first.converged:
         _timed_solve(solver, config, first.warm_start)  # not timed: first call of the solver
-        warms, stats = warm_series(solver, config, first, warm,
-                                   lambda: solver._solver(warm=True).stats())
+        warms, stats = warm_series(solver, config, first, warm, lambda: _ipopt_stats(solver))
     n = solver.transcription.nlp["x"].numel(), solver.transcription.nlp["g"].numel()
     return {"build_s": spread(build_times), "warm_nlpsol_s": warm_create,
             "default_guess_s": guess_s, "variables": n[0], "constraints": n[1],
             "cold": _sample(colds), "warm": _sample(warms, stats), "solver": solver,
             "result": first}
+
+
+def _ipopt_stats(solver) -> dict:
+    """Stats of the warm IPOPT solver's last call ({} if warm steps went to Newton)."""
+    try:
+        return solver._solver(warm=True).stats()
+    except RuntimeError:  # CasADi: no stats before the first call
+        return {}
 
 
 def shooting_timings(config: Config, cold: int, warm: int) -> dict:

@@ -79,6 +79,9 @@ class VariantSolver(GaitSolver):
         compiles its own code, so a JIT lever can compile only the warm one).
     """
 
+    # the levers are IPOPT's: warm re-solves go to IPOPT, not to the Newton corrector
+    newton_system = None
+
     def __init__(self, config: Config, warm_options: dict | None = None,
                  nlpsol_options: dict | None = None, jit_cold: bool = True):
         self.warm_options = dict(WARM_START_OPTIONS if warm_options is None else warm_options)
@@ -93,7 +96,8 @@ class VariantSolver(GaitSolver):
                 opts.update(self.nlpsol_options)
             if warm:
                 opts.update({f"ipopt.{k}": v for k, v in self.warm_options.items()})
-            self._solvers[warm] = ca.nlpsol("gait_step", "ipopt", self.transcription.nlp, opts)
+            self._solvers[warm] = ca.nlpsol("gait_half_step", "ipopt", self.transcription.nlp,
+                                            opts)
         return self._solvers[warm]
 
 

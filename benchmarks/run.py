@@ -1,7 +1,10 @@
-"""Benchmark of the collocation against the shooting baseline (issue 6).
+"""Benchmark of the collocation against the shooting baseline (issues 6 and 9).
 
 Measures, in one run on this machine, for both methods on the same gaits:
 
+0. the **engine** (``benchmarks/engine_timing.py``): warm continuation steps (predictor,
+   Newton, bounds check) of both methods with the same predictor, the judged gait and the
+   judge's parts, cold solves and builds;
 1. **single gait** at each Table 1 config (``configs/table1_*.yaml``): NLP build, cold
    solve (default guess), warm re-solve (alternating apex speed 0.335 and 0.340, each
    from the previous gait), shooting cold and warm; solver time and full wall time
@@ -49,6 +52,7 @@ sys.path.insert(0, str(ROOT))  # a clean clone runs without installing the packa
 import continuation_iterations  # noqa: E402
 import levers  # noqa: E402
 import tables  # noqa: E402
+from engine_timing import engine_timings  # noqa: E402
 from gait_timing import single_gait  # noqa: E402
 from sweep_timing import compare_sweeps, run_sweep  # noqa: E402
 from tqdm import tqdm  # noqa: E402
@@ -67,9 +71,9 @@ CORES = os.cpu_count() or 1
 #: Repeats per mode. Warm re-solves are cheap, so there are many; cold ones few.
 REPEATS = {
     "full": dict(builds=3, cold=7, warm=15, shoot_cold=5, shoot_warm=15, judge_repeats=7,
-                 lever_warm=9, profile=9),
+                 lever_warm=9, profile=9, engine_steps=20),
     "quick": dict(builds=1, cold=2, warm=4, shoot_cold=1, shoot_warm=2, judge_repeats=2,
-                  lever_warm=3, profile=3),
+                  lever_warm=3, profile=3, engine_steps=4),
 }
 #: (config, method, jobs) of the sweeps. The paper sweep by shooting on one process is
 #: left out of the full run: on 2 cores it takes ~2.5 min, on one about twice that,
@@ -82,10 +86,10 @@ SWEEPS = {
     "quick": [(QUICK_SWEEP, "collocation", 1), (QUICK_SWEEP, "shooting", 1)],
 }
 #: rough seconds per stage on the 2-core reference machine, for the progress bar's ETA
-ESTIMATE_S = {"single gait": 35, "sweeps": 330, "continuation vs cold": 15, "levers": 90,
-              "profile": 15}
-ESTIMATE_QUICK_S = {"single gait": 6, "sweeps": 22, "continuation vs cold": 3, "levers": 8,
-                    "profile": 6}
+ESTIMATE_S = {"engine": 25, "single gait": 35, "sweeps": 330, "continuation vs cold": 15,
+              "levers": 90, "profile": 15}
+ESTIMATE_QUICK_S = {"engine": 5, "single gait": 6, "sweeps": 22, "continuation vs cold": 3,
+                    "levers": 8, "profile": 6}
 #: the quick mode's warm-vs-cold study: one speed line of the quick sweep
 QUICK_CONTINUATION_SET = ["sweep.heights=[0.5]", "sweep.height_lines=[]",
                           "sweep.models=[{model: slip_cop, mu: 0, branch: low_stiffness}]"]
@@ -121,6 +125,14 @@ def startup_times(repeats: int) -> dict:
             times.append(time.perf_counter() - t0)
         out[name] = min(times)
     return out
+
+
+def stage_engine(mode, results):
+    r = REPEATS[mode]
+    results["engine"] = {
+        model: engine_timings(load_config(path), r["builds"], r["cold"], r["engine_steps"],
+                              r["judge_repeats"])
+        for model, path in TABLE1.items()}
 
 
 def stage_single_gait(mode, results):
@@ -186,7 +198,7 @@ def stage_profile(mode, results):
         "startup_s": startup_times(2 if mode == "quick" else 3)}
 
 
-STAGES = (("single gait", stage_single_gait), ("sweeps", stage_sweeps),
+STAGES = (("engine", stage_engine), ("single gait", stage_single_gait), ("sweeps", stage_sweeps),
           ("continuation vs cold", stage_continuation), ("levers", stage_levers),
           ("profile", stage_profile))
 

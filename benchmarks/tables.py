@@ -112,10 +112,89 @@ def _best_ipopt_variant(results) -> dict:
     return out
 
 
+ENGINE_STEP_TARGET_S = 2e-3
+ENGINE_RATIO_TARGET = 40.0
+ENGINE_JUDGED_TARGET_S = 5e-3
+ENGINE_COLD_TARGET_S = 0.1
+ENGINE_BUILD_TARGET_S = 1.0
+
+
+def _engine_targets(results) -> list:
+    """Issue 9's targets from the engine stage."""
+    e = results.get("engine")
+    if not e:
+        return []
+    out = []
+
+    def per_model(fun):
+        return {m: fun(x) for m, x in e.items()}
+
+    step = per_model(lambda x: _med(x["collocation"]["step_s"]))
+    out.append(_target("warm continuation step (predict, Newton, bounds check), median",
+                       "<= 2 ms", ", ".join(f"{MODEL_NAMES[m]} {ms(v, 2)} ms"
+                                            for m, v in step.items()),
+                       all(v is not None and v <= ENGINE_STEP_TARGET_S for v in step.values()),
+                       "issue 9"))
+    ratio = per_model(lambda x: _ratio(_med(x["shooting"]["step_s"]),
+                                       _med(x["collocation"]["step_s"])))
+    out.append(_target("shooting / collocation per warm step, same predictor", ">= 40x",
+                       ", ".join(f"{MODEL_NAMES[m]} {times(v)}" for m, v in ratio.items()),
+                       all(v is not None and v >= ENGINE_RATIO_TARGET for v in ratio.values()),
+                       "issue 9"))
+    judged = per_model(lambda x: _med(x["collocation"]["judged_s"]))
+    out.append(_target("judged gait (warm step + completion, verification, Floquet, "
+                       "metrics), median", "<= 5 ms",
+                       ", ".join(f"{MODEL_NAMES[m]} {ms(v, 2)} ms" for m, v in judged.items()),
+                       all(v is not None and v <= ENGINE_JUDGED_TARGET_S
+                           for v in judged.values()), "issue 9"))
+    cold = per_model(lambda x: _med(x["cold_solver_s"]))
+    out.append(_target("cold solve (IPOPT from the default guess), solver time, median",
+                       "<= 100 ms", ", ".join(f"{MODEL_NAMES[m]} {ms(v)} ms"
+                                              for m, v in cold.items()),
+                       all(v is not None and v <= ENGINE_COLD_TARGET_S for v in cold.values()),
+                       "issue 9"))
+    build = per_model(lambda x: _med(x["build_s"]) + x["step_map_build_s"]
+                      + x["newton_system_build_s"])
+    out.append(_target("build (gait system + IPOPT + Newton system + step map)", "<= 1 s",
+                       ", ".join(f"{MODEL_NAMES[m]} {sec(v, 2)} s" for m, v in build.items()),
+                       all(v <= ENGINE_BUILD_TARGET_S for v in build.values()), "issue 9"))
+    return out
+
+
+def _engine_md(results) -> list:
+    e = results.get("engine")
+    if not e:
+        return []
+    head = ("model", "free variables / equations", "warm step [ms]", "Newton it.",
+            "shooting warm step [ms]", "ratio", "judge [ms]", "judged gait [ms]",
+            "completion + return map [ms]", "verification [ms]", "metrics [ms]",
+            "cold solver [ms]", "build [s]", "max |k_col - k_shoot|")
+    rows = []
+    for m, x in e.items():
+        c, s, parts = x["collocation"], x["shooting"], x["judge_parts"]
+        rows.append((MODEL_NAMES[m], f"{x['free_variables']} / {x['equations']}",
+                     spread_ms(c["step_s"], 2), sec(_med(c["iterations"]), 0),
+                     spread_ms(s["step_s"], 1),
+                     times(_ratio(_med(s["step_s"]), _med(c["step_s"]))),
+                     spread_ms(c["judge_s"], 2), spread_ms(c["judged_s"], 2),
+                     spread_ms(parts["completion_and_return_map_s"], 2),
+                     spread_ms(parts["verification_s"], 2), spread_ms(parts["metrics_s"], 2),
+                     spread_ms(x["cold_solver_s"], 1),
+                     sec(_med(x["build_s"]) + x["step_map_build_s"]
+                         + x["newton_system_build_s"], 2),
+                     sci(x["max_stiffness_difference"])))
+    return (["## Engine (issue 9)", "",
+             f"{next(iter(e.values()))['collocation']['steps']} warm continuation steps of "
+             "the apex speed (0.001 apart) from each Table 1 gait, each predicted by a secant "
+             "through the last two gaits' unknowns and corrected: Newton on the square gait "
+             "system plus the bounds check (collocation), the shooting baseline's Newton "
+             "(shooting). Medians [min-max].", ""] + _table(head, rows))
+
+
 def targets(results) -> list:
     """The issue's targets, met or missed, from the measurements."""
     g = results["single_gait"]
-    out = []
+    out = _engine_targets(results)
     warm = {m: _med(x["collocation"]["warm"]["solver_s"]) for m, x in g.items()}
     worst = max((v for v in warm.values() if v is not None), default=None)
     out.append(_target("warm collocation re-solve, median per gait, 1 core", "< 20 ms",
@@ -400,7 +479,7 @@ def _profile_md(results) -> list:
 
 
 def markdown(results) -> str:
-    parts = (_header(results) + _targets_md(results) + _single_md(results)
+    parts = (_header(results) + _targets_md(results) + _engine_md(results) + _single_md(results)
              + _sweeps_md(results) + _continuation_md(results) + _levers_md(results)
              + _profile_md(results))
     return "\n".join(parts).rstrip() + "\n"

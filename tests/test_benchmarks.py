@@ -37,7 +37,7 @@ def test_quick_benchmark_writes_its_tables(quick_results):
     assert results["mode"] == "quick"
     # the printed table is the Markdown written
     assert md.strip() in proc.stdout
-    for section in ("## Targets", "## Single gait", "## Whole sweeps", "## Levers",
+    for section in ("## Targets", "## Engine", "## Single gait", "## Whole sweeps", "## Levers",
                     "## Profile"):
         assert section in md
     # every target has a verdict computed from a measurement
