@@ -42,6 +42,34 @@ class NewtonResult:
     status: str
 
 
+class DenseOutputs:
+    """A CasADi function evaluated into numpy buffers, every output dense.
+
+    The generic Python call converts each output to a DM and then to numpy, which costs
+    more than the evaluation for outputs of a few thousand entries.
+    """
+
+    def __init__(self, function: ca.Function):
+        ins = [ca.SX.sym(f"i{i}", function.sparsity_in(i)) for i in range(function.n_in())]
+        outs = [ca.densify(o) for o in function(*ins)]
+        self.function = ca.Function(function.name() + "_dense", ins, outs)
+        f = self.function
+        self._args = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
+        # CasADi stores dense outputs column-major
+        self._res = [np.zeros((f.size2_out(i), f.size1_out(i))) for i in range(f.n_out())]
+        self._buffer, self._eval = f.buffer()
+        for i, a in enumerate(self._args):
+            self._buffer.set_arg(i, memoryview(a))
+        for i, r in enumerate(self._res):
+            self._buffer.set_res(i, memoryview(r.reshape(-1)))
+
+    def __call__(self, *args) -> list:
+        for buf, a in zip(self._args, args):
+            buf[:] = np.ravel(a)
+        self._eval()
+        return [r.T.copy() for r in self._res]
+
+
 class SparseSystem:
     """``(u, *args) -> (G, dG/du)`` of a CasADi function, evaluated into numpy buffers.
 
@@ -133,4 +161,4 @@ class SparseSystem:
         return NewtonResult(u, False, max_iter, norm, factorizations, "max_iterations")
 
 
-__all__ = ["NewtonResult", "SparseSystem"]
+__all__ = ["DenseOutputs", "NewtonResult", "SparseSystem"]

@@ -27,7 +27,7 @@ import casadi as ca
 import numpy as np
 
 from .config import Config
-from .corrector import SparseSystem
+from .corrector import DenseOutputs, SparseSystem
 from .initial_guess import guess_parameters, phase_sampler
 from .judge import gait_result, judge
 from .model import STEP_PHASES
@@ -137,7 +137,8 @@ class GaitSolver:
         q = ca.SX.sym("q", sm.system.size1_in(1))
         out = sm.system(W, q)
         system = SparseSystem(ca.Function("step_newton", [W, q], [out[0], out[1]]))
-        sensitivities = ca.Function("step_sens", [W, q], [out[2], out[3], out[4], out[5]])
+        sensitivities = DenseOutputs(ca.Function("step_sens", [W, q],
+                                                 [out[2], out[3], out[4], out[5]]))
         return sm, system, sensitivities
 
     # -- inputs ---------------------------------------------------------------------
@@ -295,7 +296,7 @@ class GaitSolver:
         W = res.u
         system.evaluate(W, q)
         J_W = system.jacobian()
-        G_q, E, E_W, E_q = (np.asarray(o) for o in sensitivities(W, q))
+        G_q, E, E_W, E_q = sensitivities(W, q)
         # the factorisation at the guess is within the discretisation error of J_W at W:
         # iterative refinement with J_W makes dW/dq exact without a new factorisation
         lu = system.lu if system.lu is not None else system.factorize()
