@@ -212,6 +212,14 @@ class GaitSolver:
         elapsed = time.perf_counter() - t0
         return self._judged(config, w, p, status, iterations, elapsed, warm, success)
 
+    def judge_at(self, config: Config, w) -> GaitResult:
+        """Judge a root ``w`` of the gait system at ``config`` as it is (no correction, no
+        feasibility check: a continuation step checks its own bounds), e.g. a point of a
+        branch (:mod:`slipcop_ocp.branches`)."""
+        w = np.asarray(w, float)
+        return self._judged(config, w, self.parameters(config), NEWTON_SUCCESS, 0, 0.0,
+                            {"x": w}, True)
+
     def _newton(self, w0, p, lbx, ubx, config):
         tr = self.transcription
         w = np.clip(np.asarray(w0, float), lbx, ubx)

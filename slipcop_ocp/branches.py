@@ -1,0 +1,486 @@
+"""Branches of gaits: the gait system as a continuation problem, and :func:`trace`.
+
+:class:`GaitBranchProblem` offers the square collocation system of one structure
+(:attr:`~slipcop_ocp.transcription.GaitTranscription.square`) to the generic
+pseudo-arclength engine (:mod:`slipcop_ocp.arclength`), with one config key as the
+continuation parameter ``lam`` (config units):
+
+=======================  ==========================================================
+``apex.speed``           non-dimensional; a numeric ``touchdown_angle_deg`` stays
+                         fixed, ``table2`` follows the relation (theta0(lam)); with
+                         ``cop.selection: apex_speed_fraction`` the apex COP speed
+                         ``LB(lam) + f (UB(lam) - LB(lam))`` moves with lam too
+``apex.height``          non-dimensional
+``touchdown_angle_deg``  degrees
+``cop.apex_speed``       non-dimensional, SLIP_COP: the family at fixed speed, height
+                         and angle (the config is switched to ``fixed_apex_speed``)
+=======================  ==========================================================
+
+Unknowns ``u``: the free variables of the square system, with the stiffness divided by
+:data:`STIFFNESS_SCALE` (the engine's arclength norm is unweighted; the states and
+durations are O(1) and k is O(10-80), so an unscaled k would dominate the tangent and
+the step length). ``G_lam`` is ``dG/dp dp/dlam + dG/dc dc/dlam`` (chain rule through the
+Table 2 relations where they apply).
+
+Hooks: ``admissible`` (bounds and inequality rows as named margins, the minimum over
+each group), ``monitor`` (Floquet multipliers of the judged gait: every corrected point
+is judged once, by :meth:`~slipcop_ocp.solver.GaitSolver.judge_at`, and the judged
+:class:`~slipcop_ocp.result.GaitResult` is kept for the branch table) and ``fallback``
+(IPOPT at fixed lam).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+
+from . import arclength
+from .config import (
+    TABLE2,
+    Config,
+    ConfigError,
+    cop_bounds_at,
+    from_dict,
+    to_dict,
+    touchdown_angle_at,
+)
+from .result import GaitResult
+from .solver import GaitSolver, transcription_structure
+from .stability import trivial_multipliers
+from .transcription import DURATION_BOUNDS
+
+PARAMETERS = ("apex.speed", "apex.height", "touchdown_angle_deg", "cop.apex_speed")
+METHODS = ("collocation", "shooting")
+STIFFNESS_SCALE = 10.0
+# largest arclength step per parameter: lam in degrees moves ~57x faster than in radians
+DS_MAX = {"apex.speed": 0.1, "apex.height": 0.1, "touchdown_angle_deg": 1.0,
+          "cop.apex_speed": 0.1}
+LAM_TOL = 1e-9  # location tolerance of special points, in the parameter's units
+
+BRANCH_COLUMNS = (
+    "index", "parameter", "parameter_value", "status", "special", "kind", "target",
+    "stiffness", "cop_speed_apex", "cop_speed_touchdown", "t_single_1", "t_double",
+    "t_single_2", "periodicity_residual", "max_floquet_modulus", "stable", "solve_time_s",
+    "judge_time_s", "iterations", "ds", "tangent_lam", "sigma_min", "margin", "gait_status",
+    "note")
+
+
+def _dpoly(coeffs, x) -> float:
+    return float(np.polyval(np.polyder(np.asarray(coeffs, float)), x))
+
+
+class GaitBranchProblem:
+    """The square gait system of ``config``'s structure with ``parameter`` as lam.
+
+    Parameters
+    ----------
+    config : Config
+        The base config (square structure: no objective selection); every other
+        condition stays at its value.
+    parameter : str
+        One of :data:`PARAMETERS`.
+    solver : GaitSolver, optional
+        Reused if given (it must have the config's structure).
+    """
+
+    def __init__(self, config: Config, parameter: str, solver: GaitSolver | None = None):
+        if parameter not in PARAMETERS:
+            raise ConfigError(config.source, "--parameter", f"unknown key {parameter!r}",
+                              " | ".join(PARAMETERS))
+        if parameter == "cop.apex_speed" and (config.model != "slip_cop"
+                                              or config.cop.selection != "fixed_apex_speed"):
+            raise ValueError("cop.apex_speed needs SLIP_COP with cop.selection "
+                             "fixed_apex_speed (see to_square_config)")
+        self.config, self.parameter = config, parameter
+        self.solver = solver or GaitSolver(config)
+        tr = self.solver.transcription
+        self.transcription = tr
+        sq = tr.square  # raises if the structure is not square
+        self._square = sq
+        self.free_index, self.fixed_index = tr.free_index, tr.fixed_index
+        self.n = tr.free_index.size
+        self.scale = np.ones(self.n)
+        k_free = int(np.flatnonzero(tr.free_index == int(tr.layout.indices("stiffness")))[0])
+        self.k_position = k_free
+        self.scale[k_free] = STIFFNESS_SCALE
+        self._col_scale = sp.diags(self.scale)
+        self._ineq = ~tr.equality
+        names = np.array(tr.constraint_names)
+        self._over_length = np.flatnonzero(np.char.find(names.astype(str), ".compressed") >= 0)
+        self._early_td = np.flatnonzero(np.char.find(names.astype(str), ".above_td") >= 0)
+        self._durations = tr.layout.indices("durations").ravel()
+        self._cop_states = tr.cop_speed_state_index if tr.structure.cop_moves else None
+        self.trivial_multipliers = trivial_multipliers(config.model, config.mu)
+        self.gaits: dict[tuple, GaitResult] = {}  # judged gait per corrected point
+        self.evaluations = 0
+
+    # -- the parameter --------------------------------------------------------------
+    def value(self, config: Config | None = None) -> float:
+        """The parameter's value in a config (default: the base config)."""
+        c = config or self.config
+        return float({"apex.speed": c.apex.speed, "apex.height": c.apex.height,
+                      "touchdown_angle_deg": math.degrees(c.touchdown_angle_rad),
+                      "cop.apex_speed": c.cop.apex_speed or 0.0}[self.parameter])
+
+    def config_at(self, lam: float) -> Config:
+        """The base config with the parameter at ``lam`` (validated like the file)."""
+        raw = to_dict(self.config)
+        section, _, key = self.parameter.rpartition(".")
+        (raw[section] if section else raw)[key] = float(lam)
+        return from_dict(raw, source=self.config.source)
+
+    def _speed(self, lam):
+        return lam if self.parameter == "apex.speed" else self.config.apex.speed
+
+    def parameters(self, lam: float) -> tuple[np.ndarray, np.ndarray]:
+        """``p(lam)`` of the square system and ``dp/dlam``."""
+        cfg, key = self.config, self.parameter
+        speed = self._speed(lam)
+        height = lam if key == "apex.height" else cfg.apex.height
+        dp = np.zeros(4)
+        if key == "touchdown_angle_deg":
+            theta, dp[2] = math.radians(lam), math.pi / 180
+        else:
+            theta = touchdown_angle_at(cfg, speed)
+            if key == "apex.speed" and cfg.touchdown_angle_deg == TABLE2:
+                dp[2] = _dpoly(cfg.walking_domain.touchdown_angle_coeffs, speed)
+        dp[0] = key == "apex.speed"
+        dp[1] = key == "apex.height"
+        return np.array([speed, height, theta, cfg.cop.target_mean_speed or 0.0]), dp
+
+    def cop_bounds(self, lam: float) -> tuple[float, float, float, float]:
+        """Table 2 (or configured) COP bounds at lam and their lam derivatives."""
+        cfg, speed = self.config, self._speed(lam)
+        lo, hi = cop_bounds_at(cfg, speed)
+        moving = self.parameter == "apex.speed"
+        dlo = _dpoly(cfg.walking_domain.cop_speed_lower_coeffs, speed) \
+            if moving and cfg.cop.lower_bound == TABLE2 else 0.0
+        dhi = _dpoly(cfg.walking_domain.cop_speed_upper_coeffs, speed) \
+            if moving and cfg.cop.upper_bound == TABLE2 else 0.0
+        return lo, hi, dlo, dhi
+
+    def fixed(self, lam: float) -> tuple[np.ndarray, np.ndarray]:
+        """The fixed scalars ``c(lam)`` (``w[fixed_index]``) and ``dc/dlam``."""
+        cfg = self.config
+        if cfg.model == "slip":
+            return np.zeros(2), np.zeros(2)
+        if self.parameter == "cop.apex_speed":
+            return np.array([lam]), np.ones(1)
+        if cfg.cop.selection == "fixed_apex_speed":
+            return np.array([cfg.cop.apex_speed]), np.zeros(1)
+        lo, hi, dlo, dhi = self.cop_bounds(lam)
+        f = cfg.cop.apex_speed_fraction
+        return np.array([lo + f * (hi - lo)]), np.array([dlo + f * (dhi - dlo)])
+
+    # -- vectors --------------------------------------------------------------------
+    def w(self, u, lam) -> np.ndarray:
+        """The full decision vector of the gait system at ``(u, lam)``."""
+        w = np.zeros(self.transcription.layout.size)
+        w[self.free_index] = np.asarray(u) * self.scale
+        w[self.fixed_index] = self.fixed(lam)[0]
+        return w
+
+    def u_of(self, w) -> np.ndarray:
+        """``u`` (scaled free variables) of a decision vector."""
+        return np.asarray(w, float)[self.free_index] / self.scale
+
+    def stiffness(self, u) -> float:
+        return float(u[self.k_position] * self.scale[self.k_position])
+
+    # -- the protocol ---------------------------------------------------------------
+    def _eval(self, u, lam):
+        self.evaluations += 1
+        p, dp = self.parameters(lam)
+        c, dc = self.fixed(lam)
+        return self._square(np.asarray(u) * self.scale, c, p), dp, dc
+
+    def residual(self, u, lam) -> np.ndarray:
+        (G, *_), _, _ = self._eval(u, lam)
+        return np.asarray(G).ravel()
+
+    def jacobian(self, u, lam):
+        (_, J, Jc, Jp), dp, dc = self._eval(u, lam)
+        Ju = sp.csc_matrix(J.sparse()) @ self._col_scale
+        G_lam = np.asarray(Jp.full()) @ dp + np.asarray(Jc.full()) @ dc
+        return sp.csc_matrix(Ju), G_lam
+
+    def admissible(self, u, lam) -> list[tuple[str, float]]:
+        """Named margins (``>= 0`` inside): bounds and inequality rows."""
+        cfg, tr = self.config, self.transcription
+        w = self.w(u, lam)
+        p, _ = self.parameters(lam)
+        k = self.stiffness(u)
+        out = [("stiffness_lower", k - cfg.stiffness.lower),
+               ("stiffness_upper", cfg.stiffness.upper - k)]
+        T = w[self._durations]
+        out += [("duration_lower", float(T.min() - DURATION_BOUNDS[0])),
+                ("duration_upper", float(DURATION_BOUNDS[1] - T.max()))]
+        if cfg.model == "slip_cop":
+            lo, hi, _, _ = self.cop_bounds(lam)
+            fd_td = w[int(tr.layout.indices("cop_speed_touchdown"))]
+            out += [("cop_speed_touchdown_lower", fd_td - lo),
+                    ("cop_speed_touchdown_upper", hi - fd_td)]
+            if self.parameter == "cop.apex_speed" or cfg.cop.selection == "fixed_apex_speed":
+                fd_apex = self.fixed(lam)[0][0]
+                out += [("cop_speed_apex_lower", fd_apex - lo),
+                        ("cop_speed_apex_upper", hi - fd_apex)]
+            out.append(("cop_speed_nonnegative", float(w[self._cop_states].min())))
+        g = np.asarray(tr.constraints(w, p)).ravel()
+        out.append(("leg_over_length", float(np.min(tr.ubg[self._over_length]
+                                                    - g[self._over_length]))))
+        if self._early_td.size:
+            out.append(("early_touchdown", float(np.min(g[self._early_td]
+                                                        - tr.lbg[self._early_td]))))
+        return [(name, float(m)) for name, m in out]
+
+    def gait(self, u, lam) -> GaitResult:
+        """The judged gait at a corrected point (judged once, then kept)."""
+        key = (np.asarray(u, float).tobytes(), float(lam))
+        if key not in self.gaits:
+            try:
+                config = self.config_at(lam)
+            except ConfigError:  # e.g. an apex below the leg's touchdown height
+                self.gaits[key] = None
+            else:
+                self.gaits[key] = self.solver.judge_at(config, self.w(u, lam))
+        return self.gaits[key]
+
+    def monitor(self, u, lam, Ju) -> np.ndarray:
+        """Floquet multipliers of the judged gait (nan where it is not a verified gait)."""
+        gait = self.gait(u, lam)
+        size = 3 if self.config.model == "slip" else 4
+        if gait is None or gait.floquet_multipliers is None:
+            return np.full(size, np.nan, complex)
+        return np.array([complex(re, im) for re, im in gait.floquet_multipliers])
+
+    def fallback(self, u_pred, lam):
+        """IPOPT (after Newton) at fixed lam from the predicted point; None if it fails."""
+        try:
+            config = self.config_at(lam)
+        except ConfigError:
+            return None
+        result = self.solver.solve(config, warm_start={"x": self.w(u_pred, lam)})
+        if result.warm_start is None or not result.solver_status.startswith(
+                ("Newton_Converged", "Solve_Succeeded", "Solved_To_Acceptable")):
+            return None
+        return self.u_of(result.warm_start["x"])
+
+
+# --- the Python API -----------------------------------------------------------------------
+
+def to_square_config(config: Config, parameter: str, start: GaitResult) -> tuple[Config, str]:
+    """The config a branch follows, and a note if it had to be changed.
+
+    SLIP_COP with an objective selection (``target_mean_speed``, ``min_stiffness``) is not a
+    square system, and the ``cop.apex_speed`` family needs the apex COP speed fixed: both
+    switch to ``fixed_apex_speed`` at the start gait's apex COP speed.
+    """
+    if config.model != "slip_cop":
+        return config, ""
+    sel = config.cop.selection
+    if sel == "fixed_apex_speed" or (sel == "apex_speed_fraction"
+                                     and parameter != "cop.apex_speed"):
+        return config, ""
+    raw = to_dict(config)
+    raw["cop"]["selection"] = "fixed_apex_speed"
+    raw["cop"]["apex_speed"] = float(start.cop_speed_apex)
+    note = (f"cop.selection {sel} replaced by fixed_apex_speed at the start gait's apex COP "
+            f"speed {start.cop_speed_apex:.10g} along the branch")
+    return from_dict(raw, source=config.source), note
+
+
+@dataclass
+class BranchResult:
+    """A traced branch of gaits.
+
+    Attributes
+    ----------
+    parameter : str
+    start : GaitResult
+        The cold-solved gait of the config the branch starts from.
+    branch : arclength.Branch or None
+        None if the start gait failed.
+    rows : list of dict
+        One per point, the :data:`BRANCH_COLUMNS`.
+    gaits : list of GaitResult or None
+        The judged gait of each row.
+    notes : list of str
+    """
+
+    parameter: str
+    start: GaitResult
+    config: Config
+    branch: arclength.Branch | None = None
+    rows: list = field(default_factory=list)
+    gaits: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
+    wall_time_s: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        return self.branch is not None
+
+    def specials(self, kind: str) -> list[dict]:
+        return [r for r in self.rows if r["special"] == kind]
+
+    def write_csv(self, path) -> Path:
+        path = Path(path)
+        with open(path, "w", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=BRANCH_COLUMNS)
+            writer.writeheader()
+            for row in self.rows:
+                writer.writerow({k: row.get(k, "") for k in BRANCH_COLUMNS})
+        return path
+
+    def save(self, directory) -> Path:
+        """``branch.csv`` and ``gaits/NNNN/`` (one per row with a gait) in ``directory``."""
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        for row, gait in zip(self.rows, self.gaits):
+            if gait is not None:
+                gait.save(directory / "gaits" / f"{row['index']:04d}")
+        return self.write_csv(directory / "branch.csv")
+
+
+def _row(problem: GaitBranchProblem, i: int, point, gait: GaitResult | None) -> dict:
+    tr = problem.transcription
+    w = problem.w(point.u, point.lam)
+    vals = tr.layout.unpack(w)
+    T1, Th = (float(v) for v in vals["durations"])
+    data = point.data
+    judge_time = gait.judge_time_s if gait is not None and gait.judge_time_s else 0.0
+    note = data.get("note", "")
+    if gait is None:
+        note = (note + "; " if note else "") + "not judged: parameter outside the config's rules"
+    elif not gait.converged:
+        note = (note + "; " if note else "") + f"gait not verified: {gait.failure}"
+    ver = (gait.verification or {}) if gait is not None else {}
+    margin = data.get("margin", "")
+    return {
+        "index": i, "parameter": problem.parameter, "parameter_value": point.lam,
+        "status": point.status, "special": point.special or "", "kind": data.get("kind", ""),
+        "target": "" if point.target is None else point.target,
+        "stiffness": problem.stiffness(point.u),
+        "cop_speed_apex": float(vals["cop_speed_apex"]),
+        "cop_speed_touchdown": float(vals["cop_speed_touchdown"]),
+        "t_single_1": T1, "t_double": 2 * Th, "t_single_2": T1,
+        "periodicity_residual": ver.get("periodicity_residual", ""),
+        "max_floquet_modulus": data.get("max_multiplier_modulus", float("nan")),
+        "stable": data.get("stable", ""),
+        "solve_time_s": max(float(data.get("time_s", 0.0)) - judge_time, 0.0),
+        "judge_time_s": judge_time, "iterations": point.iterations, "ds": point.ds,
+        "tangent_lam": float(point.tangent[-1]), "sigma_min": data.get("sigma_min", ""),
+        "margin": margin, "gait_status": gait.status if gait is not None else "",
+        "note": note}
+
+
+def trace(config: Config, parameter: str, lo: float, hi: float, *, direction: str = "up",
+          max_points: int = 100, method: str = "collocation", targets=None,
+          solver: GaitSolver | None = None, progress: Callable | None = None,
+          ds: float = 0.01, ds_max: float | None = None, **options) -> BranchResult:
+    """Trace the branch of gaits through ``config``'s gait in ``parameter`` over [lo, hi].
+
+    Parameters
+    ----------
+    config : Config
+    parameter : str
+        One of :data:`PARAMETERS` (config units).
+    lo, hi : float
+        The branch stops where it leaves [lo, hi]; the start value must lie inside.
+    direction : ``"up"``, ``"down"`` or ``"both"``
+    max_points : int
+        Points per direction (special and target points included).
+    method : ``"collocation"`` (``"shooting"`` is refused: not implemented yet)
+    targets : sequence of float, optional
+        Parameter values to land on exactly each time the branch crosses them.
+    solver : GaitSolver, optional
+        Reused for the start and the branch when its structure fits.
+    progress : callable, optional
+        Called with every point (an :class:`arclength.Point`).
+    ds, ds_max, options : passed on to :func:`slipcop_ocp.arclength.continuation`.
+
+    Returns
+    -------
+    BranchResult
+        ``ok`` False (no branch) if the start gait failed.
+
+    Raises
+    ------
+    ConfigError
+        Unknown parameter, method or direction, ``lo >= hi``, start outside [lo, hi], or
+        ``cop.apex_speed`` on SLIP.
+    """
+    source = config.source
+    if parameter not in PARAMETERS:
+        raise ConfigError(source, "--parameter", f"unknown key {parameter!r}",
+                          " | ".join(PARAMETERS))
+    if method == "shooting":
+        raise ConfigError(source, "--method", "continuation with the shooting corrector is "
+                          "not implemented yet", "collocation")
+    if method not in METHODS:
+        raise ConfigError(source, "--method", f"unknown method {method!r}", "collocation")
+    if direction not in ("up", "down", "both"):
+        raise ConfigError(source, "--direction", f"unknown direction {direction!r}",
+                          "up | down | both")
+    if not lo < hi:
+        raise ConfigError(source, "--range", f"LO={lo:g} must be below HI={hi:g}",
+                          "LO < HI")
+    if parameter == "cop.apex_speed" and config.model != "slip_cop":
+        raise ConfigError(source, "--parameter", "cop.apex_speed needs model slip_cop",
+                          "apex.speed | apex.height | touchdown_angle_deg")
+    if max_points < 1:
+        raise ConfigError(source, "--max-points", f"got {max_points}", "an integer >= 1")
+    t_start = time.perf_counter()
+    if solver is None or solver.structure != transcription_structure(config):
+        solver = GaitSolver(config)
+    start = solver.solve(config)
+    branch_config, note = to_square_config(config, parameter, start)
+    result = BranchResult(parameter=parameter, start=start, config=branch_config)
+    if note:
+        result.notes.append(note)
+    if not start.converged:
+        result.notes.append(f"the start gait failed: {start.failure}")
+        result.wall_time_s = time.perf_counter() - t_start
+        return result
+    if branch_config is not config:
+        solver = GaitSolver(branch_config)
+        start = solver.solve(branch_config, warm_start={"x": start.warm_start["x"]})
+        if not start.converged:
+            result.notes.append(f"the start gait failed in the branch config: {start.failure}")
+            result.wall_time_s = time.perf_counter() - t_start
+            return result
+    problem = GaitBranchProblem(branch_config, parameter, solver)
+    lam0 = problem.value(branch_config)
+    if not lo <= lam0 <= hi:
+        raise ConfigError(source, "--range", f"the start value {parameter}={lam0:.10g} lies "
+                          f"outside [{lo:g}, {hi:g}]", "a range containing the start value")
+    u0 = problem.u_of(start.warm_start["x"])
+    kwargs = dict(lam_range=(lo, hi), ds=ds, ds_max=ds_max or DS_MAX[parameter],
+                  max_points=max_points, targets=targets, lam_tol=LAM_TOL,
+                  progress=progress, **options)
+    if direction == "both":
+        branch = arclength.continuation_both(problem, u0, lam0, **kwargs)
+    else:
+        branch = arclength.continuation(problem, u0, lam0,
+                                        direction=+1 if direction == "up" else -1, **kwargs)
+    result.branch = branch
+    result.notes += branch.notes
+    for i, point in enumerate(branch.points):
+        gait = problem.gait(point.u, point.lam)
+        if gait is not None:
+            gait.branch = f"{parameter}[{i}]"
+        result.rows.append(_row(problem, i, point, gait))
+        result.gaits.append(gait)
+    result.wall_time_s = time.perf_counter() - t_start
+    return result
+
+
+__all__ = ["BRANCH_COLUMNS", "BranchResult", "GaitBranchProblem", "PARAMETERS", "trace",
+           "to_square_config"]

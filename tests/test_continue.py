@@ -1,0 +1,130 @@
+"""Branches of gaits by pseudo-arclength continuation (issue 10): ``slipcop_ocp.branches``
+and ``slipcop-ocp continue``.
+
+Each test checks a property that does not come from the code under test: a value computed
+independently (issue 2's k = 53.1182 of the high-stiffness Table 1 SLIP gait), the
+smallest singular value of the gait system's Jacobian by a dense SVD of the solver's own
+Newton system, and stability from the variational equations (not the collocation
+Jacobian the branch uses).
+"""
+
+from __future__ import annotations
+
+import csv
+
+import numpy as np
+import pytest
+from conftest import TABLE1, run_cli
+
+from slipcop_ocp import load_config
+from slipcop_ocp.branches import BRANCH_COLUMNS, trace
+from slipcop_ocp.config import ConfigError, from_dict
+from slipcop_ocp.stability import stability
+
+HIGH_K_AT_0335 = 53.1182  # issue 2: the second SLIP gait of Table 1's conditions
+
+
+@pytest.fixture(scope="module")
+def speed_branch():
+    """The issue's acceptance branch: SLIP, height 0.986, theta0 = 76.33 deg, speed up."""
+    config = load_config(TABLE1["slip"])
+    return trace(config, "apex.speed", 0.33, 0.40, direction="up", max_points=200,
+                 targets=[0.335])
+
+
+def test_speed_branch_folds_and_returns_on_the_high_stiffness_gait(speed_branch):
+    rows = speed_branch.rows
+    assert speed_branch.ok and speed_branch.branch.stop_reasons == ["range"]
+    assert rows[0]["stiffness"] == pytest.approx(28.56, abs=0.05)  # the Table 1 gait
+    folds = [r["index"] for r in speed_branch.specials("fold")]
+    assert len(folds) == 1
+    back = [r for r in rows if r["index"] > folds[0] and r["target"] == 0.335]
+    assert len(back) == 1, "the branch must come back through apex speed 0.335"
+    assert back[0]["parameter_value"] == 0.335
+    assert back[0]["stiffness"] == pytest.approx(HIGH_K_AT_0335, abs=1e-3)
+    assert back[0]["gait_status"] == "converged"
+    # and it leaves the range at its lower end, on the way down in speed
+    assert rows[-1]["special"] == "end" and rows[-1]["parameter_value"] == 0.33
+
+
+def _jacobian_sigma_min(gait) -> float:
+    """Smallest singular value of dG/du at a gait, by a dense SVD of the solver's system."""
+    from slipcop_ocp.solver import GaitSolver
+
+    config = from_dict(gait.config)
+    solver = GaitSolver(config)
+    tr = solver.transcription
+    w = gait.warm_start["x"]
+    system = solver.newton_system
+    G = system.evaluate(w[tr.free_index], w[tr.fixed_index], solver.parameters(config))
+    assert np.max(np.abs(G)) < 1e-8
+    return float(np.linalg.svd(system.jacobian().toarray(), compute_uv=False)[-1])
+
+
+def test_fold_row_has_vanishing_tangent_lam_and_a_singular_jacobian(speed_branch):
+    (fold,) = speed_branch.specials("fold")
+    i = fold["index"]
+    before, after = speed_branch.rows[i - 1], speed_branch.rows[i + 1]
+    assert before["tangent_lam"] > 0 > after["tangent_lam"]
+    assert abs(fold["tangent_lam"]) < 1e-6
+    # lam is extremal at the fold: its neighbours lie below it
+    assert fold["parameter_value"] > max(before["parameter_value"], after["parameter_value"])
+    s_fold = _jacobian_sigma_min(speed_branch.gaits[i])
+    s_next = _jacobian_sigma_min(speed_branch.gaits[i - 1])
+    assert s_fold < 1e-6 * s_next, (s_fold, s_next)
+
+
+def test_stability_rows_have_a_multiplier_crossing_between_neighbours(speed_branch):
+    rows = speed_branch.specials("stability")
+    assert rows, "the SLIP speed branch changes stability on its way round the fold"
+    for row in rows:
+        i = row["index"]
+        # stability of the neighbours from the variational equations, not the branch's
+        # collocation Jacobian
+        flags = [stability(speed_branch.gaits[j])[1] for j in (i - 1, i + 1)]
+        assert flags[0] != flags[1], (row["parameter_value"], row["kind"])
+        assert abs(row["max_floquet_modulus"] - 1) < 1e-6
+        assert row["kind"] in ("+1", "-1", "complex")
+
+
+def test_trace_refuses_bad_input():
+    config = load_config(TABLE1["slip"])
+    with pytest.raises(ConfigError, match="unknown key"):
+        trace(config, "apex.sped", 0.3, 0.4)
+    with pytest.raises(ConfigError, match="below"):
+        trace(config, "apex.speed", 0.4, 0.3)
+    with pytest.raises(ConfigError, match="needs model slip_cop"):
+        trace(config, "cop.apex_speed", 0.0, 0.3)
+
+
+def test_cli_continue_writes_the_branch(tmp_path):
+    out = tmp_path / "branch"
+    proc = run_cli("continue", TABLE1["slip"], "--parameter", "apex.speed", "--range",
+                   "0.33", "0.40", "--max-points", "12", "--out", out)
+    assert proc.returncode == 0, proc.stderr
+    with open(out / "branch.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert set(BRANCH_COLUMNS) <= set(rows[0])
+    assert len(rows) == 12
+    assert [float(r["parameter_value"]) for r in rows][:3] == sorted(
+        float(r["parameter_value"]) for r in rows[:3])
+    assert (out / "branch.png").stat().st_size > 0
+    assert (out / "gaits" / "0000" / "solution.json").is_file()
+    assert len(list((out / "gaits").iterdir())) == 12
+    # an existing non-empty folder is refused without --overwrite
+    again = run_cli("continue", TABLE1["slip"], "--parameter", "apex.speed", "--range",
+                    "0.33", "0.40", "--max-points", "3", "--out", out)
+    assert again.returncode == 2 and "--overwrite" in again.stderr
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--parameter", "apex.sped", "--range", "0.3", "0.4"], "unknown key"),
+    (["--parameter", "apex.speed", "--range", "0.4", "0.3"], "below"),
+    (["--parameter", "apex.speed", "--range", "0.34", "0.4"], "outside"),
+    (["--parameter", "apex.speed", "--range", "0.3", "0.4", "--method", "shooting"],
+     "not implemented"),
+], ids=["unknown-key", "lo-above-hi", "start-outside", "shooting"])
+def test_cli_continue_bad_input_exits_2(tmp_path, args, message):
+    proc = run_cli("continue", TABLE1["slip"], *args, "--out", tmp_path / "x")
+    assert proc.returncode == 2, proc.stderr
+    assert message in proc.stderr and "Traceback" not in proc.stderr
