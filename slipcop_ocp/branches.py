@@ -124,10 +124,7 @@ class GaitBranchProblem:
     # -- the parameter --------------------------------------------------------------
     def value(self, config: Config | None = None) -> float:
         """The parameter's value in a config (default: the base config)."""
-        c = config or self.config
-        return float({"apex.speed": c.apex.speed, "apex.height": c.apex.height,
-                      "touchdown_angle_deg": math.degrees(c.touchdown_angle_rad),
-                      "cop.apex_speed": c.cop.apex_speed or 0.0}[self.parameter])
+        return _config_value(config or self.config, self.parameter)
 
     def config_at(self, lam: float) -> Config:
         """The base config with the parameter at ``lam`` (validated like the file)."""
@@ -381,6 +378,19 @@ def _row(problem: GaitBranchProblem, i: int, point, gait: GaitResult | None) -> 
         "note": note}
 
 
+def _config_value(config: Config, parameter: str) -> float:
+    return float({"apex.speed": lambda: config.apex.speed,
+                  "apex.height": lambda: config.apex.height,
+                  "touchdown_angle_deg": lambda: math.degrees(config.touchdown_angle_rad),
+                  "cop.apex_speed": lambda: config.cop.apex_speed}[parameter]())
+
+
+def _check_start(config, parameter, lam0, lo, hi):
+    if not lo <= lam0 <= hi:
+        raise ConfigError(config.source, "--range", f"the start value {parameter}={lam0:.10g} "
+                          f"lies outside [{lo:g}, {hi:g}]", "a range containing the start value")
+
+
 def trace(config: Config, parameter: str, lo: float, hi: float, *, direction: str = "up",
           max_points: int = 100, method: str = "collocation", targets=None,
           solver: GaitSolver | None = None, progress: Callable | None = None,
@@ -437,6 +447,8 @@ def trace(config: Config, parameter: str, lo: float, hi: float, *, direction: st
                           "apex.speed | apex.height | touchdown_angle_deg")
     if max_points < 1:
         raise ConfigError(source, "--max-points", f"got {max_points}", "an integer >= 1")
+    if parameter != "cop.apex_speed" or config.cop.selection == "fixed_apex_speed":
+        _check_start(config, parameter, _config_value(config, parameter), lo, hi)
     t_start = time.perf_counter()
     if solver is None or solver.structure != transcription_structure(config):
         solver = GaitSolver(config)
@@ -458,9 +470,7 @@ def trace(config: Config, parameter: str, lo: float, hi: float, *, direction: st
             return result
     problem = GaitBranchProblem(branch_config, parameter, solver)
     lam0 = problem.value(branch_config)
-    if not lo <= lam0 <= hi:
-        raise ConfigError(source, "--range", f"the start value {parameter}={lam0:.10g} lies "
-                          f"outside [{lo:g}, {hi:g}]", "a range containing the start value")
+    _check_start(config, parameter, lam0, lo, hi)
     u0 = problem.u_of(start.warm_start["x"])
     kwargs = dict(lam_range=(lo, hi), ds=ds, ds_max=ds_max or DS_MAX[parameter],
                   max_points=max_points, targets=targets, lam_tol=LAM_TOL,
@@ -482,5 +492,57 @@ def trace(config: Config, parameter: str, lo: float, hi: float, *, direction: st
     return result
 
 
-__all__ = ["BRANCH_COLUMNS", "BranchResult", "GaitBranchProblem", "PARAMETERS", "trace",
-           "to_square_config"]
+# --- the figure ---------------------------------------------------------------------------
+
+SPECIAL_MARKERS = {"fold": ("o", "tab:red"), "stability": ("s", "tab:purple"),
+                   "branch_point": ("D", "tab:orange"), "bound": ("X", "black"),
+                   "failed": ("x", "tab:red"), "end": ("|", "gray")}
+
+
+def branch_figure(result: BranchResult, fig=None):
+    """k (and, for SLIP_COP, the apex and touchdown COP speeds) against the parameter.
+
+    Stable stretches solid, unstable dashed (stability of the neighbouring points:
+    a segment is solid when both its ends are stable); special points marked. Returns the
+    Figure (never shows it).
+    """
+    import matplotlib.pyplot as plt
+
+    rows = result.rows
+    cop = result.config.model == "slip_cop"
+    fig = fig or plt.figure(figsize=(7.5, 6.5 if cop else 4), layout="constrained")
+    axes = fig.subplots(2 if cop else 1, 1, sharex=True, squeeze=False)[:, 0]
+    x = np.array([r["parameter_value"] for r in rows], float)
+    stable = np.array([r["stable"] is True for r in rows])
+    series = [(axes[0], "stiffness", "k", "tab:blue")]
+    if cop:
+        series += [(axes[1], "cop_speed_apex", "fd apex", "tab:green"),
+                   (axes[1], "cop_speed_touchdown", "fd touchdown", "tab:olive")]
+    for ax, column, label, color in series:
+        y = np.array([r[column] for r in rows], float)
+        for i in range(len(rows) - 1):
+            style = "-" if stable[i] and stable[i + 1] else "--"
+            ax.plot(x[i:i + 2], y[i:i + 2], style, color=color,
+                    label=label if i == 0 else None)
+        for kind, (marker, mcolor) in SPECIAL_MARKERS.items():
+            idx = [i for i, r in enumerate(rows) if r["special"] == kind]
+            if idx:
+                ax.plot(x[idx], y[idx], marker, color=mcolor, ls="none", ms=7,
+                        label=kind if column != "cop_speed_touchdown" else None)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("stiffness k")
+    if cop:
+        axes[1].set_ylabel("COP speed")
+    axes[-1].set_xlabel(result.parameter)
+    for ax in axes:
+        ax.plot([], [], "k-", label="stable")
+        ax.plot([], [], "k--", label="unstable")
+        ax.legend(fontsize=8, loc="best")
+    model = result.config.model.upper() + ("" if result.config.mu is None
+                                            else f" mu={result.config.mu}")
+    axes[0].set_title(f"{model}: branch in {result.parameter}")
+    return fig
+
+
+__all__ = ["BRANCH_COLUMNS", "BranchResult", "GaitBranchProblem", "PARAMETERS", "branch_figure",
+           "to_square_config", "trace"]

@@ -156,6 +156,73 @@ def cmd_report(args) -> int:
     return EXIT_OK
 
 
+def _add_continue_args(p):
+    _add_config_args(p)
+    p.add_argument("--parameter", required=True, metavar="KEY",
+                   help="config key to continue in: apex.speed | apex.height | "
+                        "touchdown_angle_deg | cop.apex_speed (docs/continue.md)")
+    p.add_argument("--range", required=True, nargs=2, type=float, metavar=("LO", "HI"),
+                   help="the branch stops where the parameter leaves [LO, HI]")
+    p.add_argument("--direction", default="up", help="up | down | both (default: up)")
+    p.add_argument("--max-points", type=int, default=200, metavar="N",
+                   help="at most N points per direction (default: 200)")
+    p.add_argument("--method", default="collocation",
+                   help="collocation (shooting: not implemented yet)")
+    p.add_argument("--target", dest="targets", type=float, action="append", default=[],
+                   metavar="VALUE", help="a parameter value to land on exactly (repeatable)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace branch.csv, branch.png and gaits/ in an existing --out")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def cmd_continue(args) -> int:
+    import shutil
+
+    from tqdm import tqdm
+
+    from .branches import branch_figure, trace
+
+    config = load_config(args.config, args.overrides)
+    out = Path(args.out) if args.out else output_dir(args, config) / "continue"
+    if out.exists() and any(out.iterdir()):
+        if not args.overwrite:
+            raise ConfigError(str(out), "--out", "exists and is not empty; pass --overwrite "
+                              "to replace its branch", "a new or empty folder")
+        shutil.rmtree(out / "gaits", ignore_errors=True)
+    lo, hi = args.range
+    total = args.max_points * (2 if args.direction == "both" else 1)
+    bar = tqdm(total=total, desc="continue", unit="point", disable=args.no_progress,
+               dynamic_ncols=True)
+
+    def progress(point):
+        bar.update(1)
+        bar.set_postfix_str(f"{args.parameter}={point.lam:.6g}"
+                            + (f" {point.special}" if point.special else ""))
+
+    try:
+        result = trace(config, args.parameter, lo, hi, direction=args.direction,
+                       max_points=args.max_points, method=args.method,
+                       targets=args.targets or None, progress=progress)
+    finally:
+        bar.close()
+    for note in result.notes:
+        print(f"note: {note}")
+    if not result.ok:
+        print(f"slipcop-ocp: the start gait failed: {result.start.failure}", file=sys.stderr)
+        return EXIT_FAILED
+    table = result.save(out)
+    fig = branch_figure(result)
+    fig.savefig(out / "branch.png", dpi=120)
+    specials = {}
+    for row in result.rows:
+        if row["special"]:
+            specials[row["special"]] = specials.get(row["special"], 0) + 1
+    print(f"{len(result.rows)} points, stop: {', '.join(result.branch.stop_reasons)}; special "
+          f"points: {specials or 'none'}; {result.wall_time_s:.1f} s")
+    print(f"wrote {table}, {out / 'branch.png'} and {out / 'gaits'}")
+    return EXIT_OK
+
+
 COMMANDS = {
     "solve": (cmd_solve, "solve one periodic gait of a config by direct collocation",
               _add_config_args),
@@ -167,6 +234,8 @@ COMMANDS = {
                 _add_compare_args),
     "sweep": (cmd_sweep, "continuation study over walking speeds and apex heights "
               "(docs/sweep.md)", _add_sweep_args),
+    "continue": (cmd_continue, "follow a branch of gaits in one parameter by pseudo-arclength "
+                 "continuation, through folds (docs/continue.md)", _add_continue_args),
     "report": (cmd_report, "gait metrics against experiment and the paper's figures "
                "for a sweep folder (docs/metrics.md)", _add_report_args),
 }
