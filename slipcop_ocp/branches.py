@@ -35,7 +35,7 @@ import csv
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -119,6 +119,8 @@ class GaitBranchProblem:
         self._cop_states = tr.cop_speed_state_index if tr.structure.cop_moves else None
         self.trivial_multipliers = trivial_multipliers(config.model, config.mu)
         self.gaits: dict[tuple, GaitResult] = {}  # judged gait per corrected point
+        self.carried: set[tuple] = set()  # points whose multipliers were carried over
+        self._last_multipliers = None
         self.evaluations = 0
 
     # -- the parameter --------------------------------------------------------------
@@ -127,11 +129,20 @@ class GaitBranchProblem:
         return _config_value(config or self.config, self.parameter)
 
     def config_at(self, lam: float) -> Config:
-        """The base config with the parameter at ``lam`` (validated like the file)."""
-        raw = to_dict(self.config)
-        section, _, key = self.parameter.rpartition(".")
-        (raw[section] if section else raw)[key] = float(lam)
-        return from_dict(raw, source=self.config.source)
+        """The base config with the parameter at ``lam``.
+
+        Not validated: a corrected point may lie just outside the config's rules (an apex
+        COP speed below the Table 2 bound, say) on the step that crosses a bound; the
+        admissibility margins, not the config, end the branch there.
+        """
+        cfg, lam = self.config, float(lam)
+        if self.parameter == "apex.speed":
+            return replace(cfg, apex=replace(cfg.apex, speed=lam))
+        if self.parameter == "apex.height":
+            return replace(cfg, apex=replace(cfg.apex, height=lam))
+        if self.parameter == "touchdown_angle_deg":
+            return replace(cfg, touchdown_angle_deg=lam)
+        return replace(cfg, cop=replace(cfg.cop, apex_speed=lam))
 
     def _speed(self, lam):
         return lam if self.parameter == "apex.speed" else self.config.apex.speed
@@ -239,31 +250,36 @@ class GaitBranchProblem:
 
     def gait(self, u, lam) -> GaitResult:
         """The judged gait at a corrected point (judged once, then kept)."""
-        key = (np.asarray(u, float).tobytes(), float(lam))
+        key = self._key(u, lam)
         if key not in self.gaits:
-            try:
-                config = self.config_at(lam)
-            except ConfigError:  # e.g. an apex below the leg's touchdown height
-                self.gaits[key] = None
-            else:
-                self.gaits[key] = self.solver.judge_at(config, self.w(u, lam))
+            self.gaits[key] = self.solver.judge_at(self.config_at(lam), self.w(u, lam))
         return self.gaits[key]
 
+    @staticmethod
+    def _key(u, lam):
+        return np.asarray(u, float).tobytes(), float(lam)
+
     def monitor(self, u, lam, Ju) -> np.ndarray:
-        """Floquet multipliers of the judged gait (nan where it is not a verified gait)."""
+        """Floquet multipliers of the judged gait at a corrected point.
+
+        A point the judge does not verify (e.g. just outside the walking domain, on the
+        step that crosses a bound) still has the multipliers of its collocated full step;
+        if even that does not close, the last point's multipliers are carried over and
+        the row's note says so (the engine needs finite multipliers at every point).
+        """
         gait = self.gait(u, lam)
-        size = 3 if self.config.model == "slip" else 4
-        if gait is None or gait.floquet_multipliers is None:
-            return np.full(size, np.nan, complex)
-        return np.array([complex(re, im) for re, im in gait.floquet_multipliers])
+        mu = gait.floquet_multipliers
+        if mu is None:
+            mu = self.solver.multipliers_at(self.config_at(lam), self.w(u, lam))
+            if mu is None:
+                mu = self._last_multipliers
+                self.carried.add(self._key(u, lam))
+        self._last_multipliers = mu
+        return np.array([complex(re, im) for re, im in mu])
 
     def fallback(self, u_pred, lam):
         """IPOPT (after Newton) at fixed lam from the predicted point; None if it fails."""
-        try:
-            config = self.config_at(lam)
-        except ConfigError:
-            return None
-        result = self.solver.solve(config, warm_start={"x": self.w(u_pred, lam)})
+        result = self.solver.solve(self.config_at(lam), warm_start={"x": self.w(u_pred, lam)})
         if result.warm_start is None or not result.solver_status.startswith(
                 ("Newton_Converged", "Solve_Succeeded", "Solved_To_Acceptable")):
             return None
@@ -306,7 +322,7 @@ class BranchResult:
         None if the start gait failed.
     rows : list of dict
         One per point, the :data:`BRANCH_COLUMNS`.
-    gaits : list of GaitResult or None
+    gaits : list of GaitResult
         The judged gait of each row.
     notes : list of str
     """
@@ -341,8 +357,7 @@ class BranchResult:
         directory = Path(directory)
         directory.mkdir(parents=True, exist_ok=True)
         for row, gait in zip(self.rows, self.gaits):
-            if gait is not None:
-                gait.save(directory / "gaits" / f"{row['index']:04d}")
+            gait.save(directory / "gaits" / f"{row['index']:04d}")
         return self.write_csv(directory / "branch.csv")
 
 
@@ -352,13 +367,13 @@ def _row(problem: GaitBranchProblem, i: int, point, gait: GaitResult | None) -> 
     vals = tr.layout.unpack(w)
     T1, Th = (float(v) for v in vals["durations"])
     data = point.data
-    judge_time = gait.judge_time_s if gait is not None and gait.judge_time_s else 0.0
+    judge_time = gait.judge_time_s or 0.0
     note = data.get("note", "")
-    if gait is None:
-        note = (note + "; " if note else "") + "not judged: parameter outside the config's rules"
-    elif not gait.converged:
+    if problem._key(point.u, point.lam) in problem.carried:
+        note = (note + "; " if note else "") + "multipliers carried over from the last point"
+    if not gait.converged:
         note = (note + "; " if note else "") + f"gait not verified: {gait.failure}"
-    ver = (gait.verification or {}) if gait is not None else {}
+    ver = gait.verification or {}
     margin = data.get("margin", "")
     return {
         "index": i, "parameter": problem.parameter, "parameter_value": point.lam,
@@ -374,7 +389,7 @@ def _row(problem: GaitBranchProblem, i: int, point, gait: GaitResult | None) -> 
         "solve_time_s": max(float(data.get("time_s", 0.0)) - judge_time, 0.0),
         "judge_time_s": judge_time, "iterations": point.iterations, "ds": point.ds,
         "tangent_lam": float(point.tangent[-1]), "sigma_min": data.get("sigma_min", ""),
-        "margin": margin, "gait_status": gait.status if gait is not None else "",
+        "margin": margin, "gait_status": gait.status,
         "note": note}
 
 
@@ -484,8 +499,7 @@ def trace(config: Config, parameter: str, lo: float, hi: float, *, direction: st
     result.notes += branch.notes
     for i, point in enumerate(branch.points):
         gait = problem.gait(point.u, point.lam)
-        if gait is not None:
-            gait.branch = f"{parameter}[{i}]"
+        gait.branch = f"{parameter}[{i}]"
         result.rows.append(_row(problem, i, point, gait))
         result.gaits.append(gait)
     result.wall_time_s = time.perf_counter() - t_start

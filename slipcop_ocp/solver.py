@@ -39,7 +39,7 @@ from .problem import (
     structure_of,
 )
 from .result import GaitResult, PhaseTrajectory
-from .stability import section_jacobian
+from .stability import floquet, section_jacobian
 from .transcription import PARAMETERS, GaitTranscription, StepMapTranscription, Structure
 
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -219,6 +219,17 @@ class GaitSolver:
         w = np.asarray(w, float)
         return self._judged(config, w, self.parameters(config), NEWTON_SUCCESS, 0, 0.0,
                             {"x": w}, True)
+
+    def multipliers_at(self, config: Config, w) -> list | None:
+        """Floquet multipliers (``[re, im]`` pairs) of the collocated full step through a
+        root ``w``, whether or not it passes the judge; None if the step map's Newton fails."""
+        w = np.asarray(w, float)
+        vals = self.transcription.layout.unpack(w)
+        full = self._full_step(w, self.parameters(config), vals["stiffness"],
+                               vals["cop_speed_apex"], vals["cop_speed_touchdown"], config)
+        if full is None:
+            return None
+        return floquet(full[3](), config.model, config.mu)[0]
 
     def _newton(self, w0, p, lbx, ubx, config):
         tr = self.transcription

@@ -128,3 +128,40 @@ def test_cli_continue_bad_input_exits_2(tmp_path, args, message):
     proc = run_cli("continue", TABLE1["slip"], *args, "--out", tmp_path / "x")
     assert proc.returncode == 2, proc.stderr
     assert message in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_parameter_derivative_follows_table2_by_the_chain_rule():
+    """G_lam on an apex-speed branch with theta0 and the apex COP speed from Table 2 (the
+    ``apex_speed_fraction`` selection) against central differences of the solver's own
+    system at configs built by the config module (its Table 2 relations)."""
+    from slipcop_ocp.branches import GaitBranchProblem
+    from slipcop_ocp.config import to_dict
+    from slipcop_ocp.solver import GaitSolver
+
+    raw = to_dict(load_config(TABLE1["slipcop_mu0"]))
+    raw["touchdown_angle_deg"] = "table2"
+    raw["cop"].update(selection="apex_speed_fraction", apex_speed_fraction=0.1)
+    config = from_dict(raw)
+    solver = GaitSolver(config)
+    gait = solver.solve(config)
+    assert gait.converged
+    tr, h = solver.transcription, 1e-6
+
+    def G(speed):
+        c = config.with_apex(speed=speed)
+        lbx, _ = solver.bounds(c)
+        w = gait.warm_start["x"].copy()
+        w[tr.fixed_index] = lbx[tr.fixed_index]
+        return solver.newton_system.evaluate(w[tr.free_index], w[tr.fixed_index],
+                                             solver.parameters(c))
+
+    problem = GaitBranchProblem(config, "apex.speed", solver)
+    lam = config.apex.speed
+    _, G_lam = problem.jacobian(problem.u_of(gait.warm_start["x"]), lam)
+    fd = (G(lam + h) - G(lam - h)) / (2 * h)
+    assert np.max(np.abs(G_lam - fd)) < 1e-6 * np.max(np.abs(fd))
+    # the chain rule matters here: the apex-speed column of dG/dp alone is far off
+    u = gait.warm_start["x"][tr.free_index]
+    c = gait.warm_start["x"][tr.fixed_index]
+    dG_dp = np.asarray(tr.square(u, c, solver.parameters(config))[3].full())
+    assert np.max(np.abs(dG_dp[:, 0] - fd)) > 1e-2 * np.max(np.abs(fd))
