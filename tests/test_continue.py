@@ -165,3 +165,18 @@ def test_parameter_derivative_follows_table2_by_the_chain_rule():
     c = gait.warm_start["x"][tr.fixed_index]
     dG_dp = np.asarray(tr.square(u, c, solver.parameters(config))[3].full())
     assert np.max(np.abs(dG_dp[:, 0] - fd)) > 1e-2 * np.max(np.abs(fd))
+
+
+@pytest.mark.slow
+def test_trace_speed_branch_example(tmp_path):
+    import subprocess
+    import sys
+
+    from conftest import ROOT
+
+    fig = tmp_path / "branch.png"
+    r = subprocess.run([sys.executable, ROOT / "examples" / "trace_speed_branch.py", "--out",
+                        fig], cwd=tmp_path, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert "fold: apex speed 0.3698" in r.stdout
+    assert fig.stat().st_size > 10_000
