@@ -62,6 +62,10 @@ STIFFNESS_SCALE = 10.0
 # largest arclength step per parameter: lam in degrees moves ~57x faster than in radians
 DS_MAX = {"apex.speed": 0.1, "apex.height": 0.1, "touchdown_angle_deg": 1.0,
           "cop.apex_speed": 0.1}
+SHOOTING_FD_STEP = 1e-6
+# the shooting residual carries the integration error (rtol 1e-10): Newton steps below
+# ~1e-11 are noise, so the engine's step test is loosened from 1e-10 to this
+SHOOTING_STEP_TOL = 1e-8
 LAM_TOL = 1e-9  # location tolerance of special points, in the parameter's units
 
 BRANCH_COLUMNS = (
@@ -286,6 +290,118 @@ class GaitBranchProblem:
         return self.u_of(result.warm_start["x"])
 
 
+class ShootingBranchProblem:
+    """The shooting system of ``config`` (:class:`~slipcop_ocp.shooting.ShootingSolver`,
+    its own unknowns and equations) with ``parameter`` as lam, for the same engine.
+
+    Unknowns: the shooting unknowns (``k``, and ``fd_touchdown`` for SLIP_COP with a fixed
+    apex COP speed), k divided by :data:`STIFFNESS_SCALE` as in :class:`GaitBranchProblem`.
+    ``dG/du`` is the simulation's sensitivity Jacobian; ``G_lam`` is a central finite
+    difference in lam (step :data:`SHOOTING_FD_STEP` times ``max(1, |lam|)``, two more
+    step simulations; its error, ~rtol / step ~1e-5 relative, only slows the corrector).
+    The theta0 and COP relations enter through the config at lam. Inequalities (leg
+    over-length, early touchdown) are the simulation's events: a step that violates
+    them is no walking step (a non-finite residual, the corrector shortens its step), so
+    the margins are the stiffness and COP bounds only. Multipliers: the judge's, from the
+    variational equations.
+    """
+
+    def __init__(self, config: Config, parameter: str, solver=None):
+        from .shooting import ShootingSolver
+
+        self.config, self.parameter = config, parameter
+        self.solver = solver or ShootingSolver(config)
+        self.names = self.solver.names
+        self.k_position = self.names.index("stiffness")
+        self.scale = np.ones(len(self.names))
+        self.scale[self.k_position] = STIFFNESS_SCALE
+        self.trivial_multipliers = trivial_multipliers(config.model, config.mu)
+        self.gaits: dict[tuple, GaitResult] = {}
+        self.carried: set[tuple] = set()
+        self._last_multipliers = None
+        self._cache: dict[tuple, object] = {}
+
+    value = GaitBranchProblem.value
+    config_at = GaitBranchProblem.config_at
+    _key = staticmethod(GaitBranchProblem._key)
+    stiffness = GaitBranchProblem.stiffness
+    _speed = GaitBranchProblem._speed
+    cop_bounds = GaitBranchProblem.cop_bounds
+    fixed = GaitBranchProblem.fixed
+
+    def u_of(self, x) -> np.ndarray:
+        return np.asarray(x, float) / self.scale
+
+    def x(self, u) -> np.ndarray:
+        return np.asarray(u, float) * self.scale
+
+    def _evaluate(self, u, lam):
+        key = self._key(u, lam)
+        if key not in self._cache:
+            if len(self._cache) > 64:
+                self._cache.clear()
+            self._cache[key] = self.solver.evaluate(self.config_at(lam), self.x(u))
+        return self._cache[key]
+
+    def residual(self, u, lam) -> np.ndarray:
+        ev = self._evaluate(u, lam)
+        return ev.residual if ev.ok else np.full(len(self.names), np.nan)
+
+    def jacobian(self, u, lam):
+        ev = self._evaluate(u, lam)
+        n = len(self.names)
+        if not ev.ok:
+            return np.full((n, n), np.nan), np.full(n, np.nan)
+        h = SHOOTING_FD_STEP * max(1.0, abs(lam))
+        G_lam = (self.residual(u, lam + h) - self.residual(u, lam - h)) / (2 * h)
+        return ev.jacobian * self.scale[None, :], G_lam
+
+    def admissible(self, u, lam) -> list[tuple[str, float]]:
+        cfg, k = self.config, self.stiffness(u)
+        out = [("stiffness_lower", k - cfg.stiffness.lower),
+               ("stiffness_upper", cfg.stiffness.upper - k)]
+        if cfg.model == "slip_cop":
+            lo, hi, _, _ = self.cop_bounds(lam)
+            fd_td = self.x(u)[self.names.index("cop_speed_touchdown")]
+            fd_apex = self.fixed(lam)[0][0]
+            out += [("cop_speed_touchdown_lower", fd_td - lo),
+                    ("cop_speed_touchdown_upper", hi - fd_td),
+                    ("cop_speed_apex_lower", fd_apex - lo), ("cop_speed_apex_upper", hi - fd_apex)]
+        return [(name, float(m)) for name, m in out]
+
+    def gait(self, u, lam) -> GaitResult:
+        from .shooting import SUCCESS
+
+        key = self._key(u, lam)
+        if key not in self.gaits:
+            self.gaits[key] = self.solver._result(self.config_at(lam), self._evaluate(u, lam),
+                                                  0, SUCCESS, 0.0)
+        return self.gaits[key]
+
+    def monitor(self, u, lam, Ju) -> np.ndarray:
+        """Floquet multipliers of the judged gait (variational equations); carried over
+        from the last point (and said so in the row) where the judge has none."""
+        mu = self.gait(u, lam).floquet_multipliers
+        if mu is None:
+            from .stability import stability
+
+            try:
+                mu = stability(self.gait(u, lam))[0]
+            except Exception:  # noqa: BLE001 - no walking step to linearise
+                mu = self._last_multipliers
+                self.carried.add(self._key(u, lam))
+        self._last_multipliers = mu
+        return np.array([complex(re, im) for re, im in mu])
+
+    def fallback(self, u_pred, lam):
+        result = self.solver.solve(self.config_at(lam), warm_start={"x": self.x(u_pred)})
+        return self.u_of(result.warm_start["x"]) if result.solver_status == "Converged" \
+            else None
+
+    def w(self, u, lam):
+        return self.x(u)
+
+
 # --- the Python API -----------------------------------------------------------------------
 
 def to_square_config(config: Config, parameter: str, start: GaitResult) -> tuple[Config, str]:
@@ -361,11 +477,8 @@ class BranchResult:
         return self.write_csv(directory / "branch.csv")
 
 
-def _row(problem: GaitBranchProblem, i: int, point, gait: GaitResult | None) -> dict:
-    tr = problem.transcription
-    w = problem.w(point.u, point.lam)
-    vals = tr.layout.unpack(w)
-    T1, Th = (float(v) for v in vals["durations"])
+def _row(problem, i: int, point, gait: GaitResult) -> dict:
+    T1, Td, T2 = (float(v) for v in gait.phase_durations)
     data = point.data
     judge_time = gait.judge_time_s or 0.0
     note = data.get("note", "")
@@ -380,9 +493,9 @@ def _row(problem: GaitBranchProblem, i: int, point, gait: GaitResult | None) -> 
         "status": point.status, "special": point.special or "", "kind": data.get("kind", ""),
         "target": "" if point.target is None else point.target,
         "stiffness": problem.stiffness(point.u),
-        "cop_speed_apex": float(vals["cop_speed_apex"]),
-        "cop_speed_touchdown": float(vals["cop_speed_touchdown"]),
-        "t_single_1": T1, "t_double": 2 * Th, "t_single_2": T1,
+        "cop_speed_apex": float(gait.cop_speed_apex),
+        "cop_speed_touchdown": float(gait.cop_speed_touchdown),
+        "t_single_1": T1, "t_double": Td, "t_single_2": T2,
         "periodicity_residual": ver.get("periodicity_residual", ""),
         "max_floquet_modulus": data.get("max_multiplier_modulus", float("nan")),
         "stable": data.get("stable", ""),
@@ -422,7 +535,8 @@ def trace(config: Config, parameter: str, lo: float, hi: float, *, direction: st
     direction : ``"up"``, ``"down"`` or ``"both"``
     max_points : int
         Points per direction (special and target points included).
-    method : ``"collocation"`` (``"shooting"`` is refused: not implemented yet)
+    method : ``"collocation"`` or ``"shooting"`` (:class:`ShootingBranchProblem`: the
+        shooting solver's unknowns, equations and Jacobian; G_lam by finite differences)
     targets : sequence of float, optional
         Parameter values to land on exactly each time the branch crosses them.
     solver : GaitSolver, optional
@@ -446,11 +560,8 @@ def trace(config: Config, parameter: str, lo: float, hi: float, *, direction: st
     if parameter not in PARAMETERS:
         raise ConfigError(source, "--parameter", f"unknown key {parameter!r}",
                           " | ".join(PARAMETERS))
-    if method == "shooting":
-        raise ConfigError(source, "--method", "continuation with the shooting corrector is "
-                          "not implemented yet", "collocation")
     if method not in METHODS:
-        raise ConfigError(source, "--method", f"unknown method {method!r}", "collocation")
+        raise ConfigError(source, "--method", f"unknown method {method!r}", " | ".join(METHODS))
     if direction not in ("up", "down", "both"):
         raise ConfigError(source, "--direction", f"unknown direction {direction!r}",
                           "up | down | both")
@@ -465,8 +576,16 @@ def trace(config: Config, parameter: str, lo: float, hi: float, *, direction: st
     if parameter != "cop.apex_speed" or config.cop.selection == "fixed_apex_speed":
         _check_start(config, parameter, _config_value(config, parameter), lo, hi)
     t_start = time.perf_counter()
-    if solver is None or solver.structure != transcription_structure(config):
-        solver = GaitSolver(config)
+    if method == "shooting":
+        from .shooting import ShootingSolver
+
+        Solver, Problem = ShootingSolver, ShootingBranchProblem
+        options = {"tol": config.shooting.tol, "step_tol": SHOOTING_STEP_TOL, **options}
+        solver = Solver(config)
+    else:
+        Solver, Problem = GaitSolver, GaitBranchProblem
+        if solver is None or solver.structure != transcription_structure(config):
+            solver = GaitSolver(config)
     start = solver.solve(config)
     branch_config, note = to_square_config(config, parameter, start)
     result = BranchResult(parameter=parameter, start=start, config=branch_config)
@@ -477,13 +596,13 @@ def trace(config: Config, parameter: str, lo: float, hi: float, *, direction: st
         result.wall_time_s = time.perf_counter() - t_start
         return result
     if branch_config is not config:
-        solver = GaitSolver(branch_config)
+        solver = Solver(branch_config)
         start = solver.solve(branch_config, warm_start={"x": start.warm_start["x"]})
         if not start.converged:
             result.notes.append(f"the start gait failed in the branch config: {start.failure}")
             result.wall_time_s = time.perf_counter() - t_start
             return result
-    problem = GaitBranchProblem(branch_config, parameter, solver)
+    problem = Problem(branch_config, parameter, solver)
     lam0 = problem.value(branch_config)
     _check_start(config, parameter, lam0, lo, hi)
     u0 = problem.u_of(start.warm_start["x"])

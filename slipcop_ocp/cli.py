@@ -167,7 +167,8 @@ def _add_continue_args(p):
     p.add_argument("--max-points", type=int, default=200, metavar="N",
                    help="at most N points per direction (default: 200)")
     p.add_argument("--method", default="collocation",
-                   help="collocation (shooting: not implemented yet)")
+                   help="collocation (default) or shooting (the shooting solver's own "
+                        "corrector)")
     p.add_argument("--target", dest="targets", type=float, action="append", default=[],
                    metavar="VALUE", help="a parameter value to land on exactly (repeatable)")
     p.add_argument("--overwrite", action="store_true",

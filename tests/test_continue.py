@@ -121,9 +121,9 @@ def test_cli_continue_writes_the_branch(tmp_path):
     (["--parameter", "apex.sped", "--range", "0.3", "0.4"], "unknown key"),
     (["--parameter", "apex.speed", "--range", "0.4", "0.3"], "below"),
     (["--parameter", "apex.speed", "--range", "0.34", "0.4"], "outside"),
-    (["--parameter", "apex.speed", "--range", "0.3", "0.4", "--method", "shooting"],
-     "not implemented"),
-], ids=["unknown-key", "lo-above-hi", "start-outside", "shooting"])
+    (["--parameter", "apex.speed", "--range", "0.3", "0.4", "--method", "newton"],
+     "unknown method"),
+], ids=["unknown-key", "lo-above-hi", "start-outside", "unknown-method"])
 def test_cli_continue_bad_input_exits_2(tmp_path, args, message):
     proc = run_cli("continue", TABLE1["slip"], *args, "--out", tmp_path / "x")
     assert proc.returncode == 2, proc.stderr
@@ -180,3 +180,18 @@ def test_trace_speed_branch_example(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "fold: apex speed 0.3698" in r.stdout
     assert fig.stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_shooting_branch_agrees_with_collocation_at_the_fold(speed_branch):
+    """The same branch with the shooting solver's own corrector (an independent
+    discretisation: adaptive integration, not collocation) folds at the same speed."""
+    config = load_config(TABLE1["slip"])
+    shot = trace(config, "apex.speed", 0.33, 0.40, direction="up", max_points=200,
+                 targets=[0.335], method="shooting")
+    (fold_s,) = shot.specials("fold")
+    (fold_c,) = speed_branch.specials("fold")
+    assert fold_s["parameter_value"] == pytest.approx(fold_c["parameter_value"], abs=1e-6)
+    assert fold_s["stiffness"] == pytest.approx(fold_c["stiffness"], abs=1e-4)
+    back = [r for r in shot.rows if r["target"] == 0.335 and r["tangent_lam"] < 0]
+    assert back and back[0]["stiffness"] == pytest.approx(HIGH_K_AT_0335, abs=1e-3)
