@@ -1,17 +1,19 @@
 """`slipcop-ocp verify` on saved results (collocation and shooting), and wrong ones."""
 
 import json
+from dataclasses import replace
 
+import numpy as np
 import pytest
-from conftest import run_cli
+from conftest import TABLE1, run_cli
 
-from slipcop_ocp.verify import verify_saved
+from slipcop_ocp.config import VerificationConfig
+from slipcop_ocp.simulate import simulate_step
+from slipcop_ocp.verify import conditions_of, resimulate, verify, verify_saved
 
 
 @pytest.fixture
 def saved(tmp_path, table1_gaits):
-    from conftest import TABLE1
-
     from slipcop_ocp import load_config, shoot
 
     paths = {}
@@ -58,3 +60,106 @@ def test_verify_missing_path_is_bad_input(tmp_path):
     r = run_cli("verify", tmp_path / "nothing", cwd=tmp_path)
     assert r.returncode == 2
     assert "no solution.json" in r.stderr
+
+
+# -- the CVODES re-simulation itself -------------------------------------------------------
+
+NAMES = list(TABLE1)
+
+
+@pytest.mark.parametrize("name", NAMES, ids=NAMES)
+def test_table1_gaits_pass_the_independent_verification(table1_gaits, name):
+    ver = verify(table1_gaits[name])
+    assert ver["integrator"] == "cvodes"
+    assert ver["passed"], ver["message"]
+    # the collocation converges to ~1e-10; CVODES is run for a global error ~rtol = 1e-10
+    assert ver["periodicity_residual"] <= 1e-9
+    assert ver["duration_error"] <= 1e-9
+    assert ver["max_state_error"] <= 1e-8  # collocation error at its own nodes
+
+
+@pytest.mark.parametrize("name", NAMES, ids=NAMES)
+def test_cvodes_step_agrees_with_the_dop853_step(table1_gaits, name):
+    """Two different integrators (and event codes) on the same step: the CVODES
+    re-simulation with Newton-located events against simulate_step (DOP853, events by
+    solve_ivp) at rtol 1e-12."""
+    g = table1_gaits[name]
+    sim = resimulate(g, VerificationConfig())
+    assert sim["status"] == "ok"
+    ref = simulate_step(conditions_of(g), g.stiffness, g.cop_speed_apex, g.cop_speed_touchdown,
+                        rtol=1e-12, atol=1e-14)
+    assert ref.ok
+    np.testing.assert_allclose(sim["final_state"], ref.final_state, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(sim["phase_durations"], ref.phase_durations, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ["slipcop_mu0", "slipcop_mu1"], ids=["mu0", "mu1"])
+def test_stiffness_perturbed_by_1e_4_fails(table1_gaits, name):
+    g = table1_gaits[name]
+    ver = verify(replace(g, stiffness=g.stiffness + 1e-4))
+    # d(x - f_l)/dk ~ 1e-2 at these gaits: the apex error is ~1e-6 above the tolerance
+    assert not ver["passed"]
+    assert ver["periodicity_residual"] > ver["periodicity_tolerance"]
+    assert "does not return to its apex" in ver["message"]
+
+
+def test_slip_stiffness_perturbation_is_seen_at_its_sensitivity(table1_gaits):
+    """SLIP's d(x - f_l)/dk is ~4e-3 at Table 1: k + 1e-4 moves the apex by ~4e-7 (below
+    the default tolerance, so it passes), k + 1e-3 by ~4e-6 (fails)."""
+    g = table1_gaits["slip"]
+    small = verify(replace(g, stiffness=g.stiffness + 1e-4))
+    large = verify(replace(g, stiffness=g.stiffness + 1e-3))
+    assert 1e-7 < small["periodicity_residual"] < 1e-6 and small["passed"]
+    assert large["periodicity_residual"] > 1e-6 and not large["passed"]
+    # linear in the perturbation: tenfold step, about tenfold error
+    ratio = large["periodicity_residual"] / small["periodicity_residual"]
+    assert 9.0 < ratio < 11.0
+
+
+def test_wrong_phase_duration_fails_on_the_duration_error(table1_gaits):
+    g = table1_gaits["slipcop_mu1"]
+    durations = list(g.phase_durations)
+    durations[1] += 1e-4
+    ver = verify(replace(g, phase_durations=durations))
+    assert not ver["passed"]
+    assert "phase durations differ" in ver["message"]
+    # the lift-off is located by Newton on the event time: the error is the 1e-4 put in,
+    # and the step from the located events still closes
+    assert ver["duration_error"] == pytest.approx(1e-4, abs=1e-9)
+    assert ver["periodicity_residual"] < 1e-9
+    assert ver["phase_durations"][1] == pytest.approx(g.phase_durations[1], abs=1e-9)
+
+
+# (phase whose duration is scaled, factor, other changes of the SLIP Table 1 gait, message)
+EARLY = {
+    "touchdown-inside-single-stance": (0, 1.3, {}, "single_stance_1: touchdown"),
+    "liftoff-inside-double-stance": (1, 1.3, {}, "double_stance: liftoff"),
+    "apex-inside-single-stance-2": (2, 1.3, {}, "single_stance_2: apex"),
+    # k (1 - y0) = 1.4 > 1: the apex is a height minimum, the COM turns upward at once
+    "no-touchdown": (0, 1.0, {"stiffness": 100.0}, "single_stance_1: no_touchdown at t = 0 "),
+    # xd0 = 1.3 (Froude number > 1): the COM leaves the stance leg before touchdown
+    "flight-before-touchdown": (0, 3.0, {"apex_speed": 1.3},
+                                "single_stance_1: flight_before_touchdown"),
+}
+
+
+@pytest.mark.parametrize("case", list(EARLY), ids=list(EARLY))
+def test_a_step_with_an_earlier_event_fails_naming_it(table1_gaits, case):
+    ip, factor, changes, expected = EARLY[case]
+    g = table1_gaits["slip"]
+    durations = list(g.phase_durations)
+    durations[ip] *= factor
+    ver = verify(replace(g, phase_durations=durations, **changes))
+    assert not ver["passed"]
+    assert "not a walking step" in ver["message"] and expected in ver["message"]
+
+
+def test_early_event_time_is_the_crossing(table1_gaits):
+    """The touchdown crossing found on the grid is at the gait's own touchdown time
+    (linear interpolation between grid points: within (dt)^2 |y''| ~ 1e-4)."""
+    g = table1_gaits["slip"]
+    durations = list(g.phase_durations)
+    durations[0] *= 1.3
+    ver = verify(replace(g, phase_durations=durations))
+    t = float(ver["message"].split("touchdown at t = ")[1].split()[0])
+    assert t == pytest.approx(g.phase_durations[0], abs=1e-3)
