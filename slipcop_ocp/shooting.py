@@ -3,8 +3,8 @@
 This is the paper's approach (Algorithm 1), tuned as a fair peer of the collocation:
 
 - **Step map**: one apex-to-apex step integrated by DOP853 with the touchdown, lift-off
-  and apex events located by the integrator (:mod:`slipcop_ocp.sensitivity`, the same
-  equations and events as :mod:`slipcop_ocp.simulate`), at ``shooting.rtol`` /
+  and apex events located by the integrator, with its variational equations
+  (:func:`slipcop_ocp.simulate.simulate_step`, ``sensitivities=True``), at ``shooting.rtol`` /
   ``shooting.atol`` (default 1e-10 / 1e-12).
 - **Unknowns and equations**, the same as the collocation NLP (see
   ``docs/formulation.md``): ``k`` for SLIP; ``k, fd_touchdown`` for SLIP_COP when
@@ -42,7 +42,7 @@ from scipy.optimize import minimize
 from .config import Config, to_dict
 from .initial_guess import guess_parameters
 from .result import GaitResult, PhaseTrajectory
-from .sensitivity import FD_TOUCHDOWN_COLUMN, K_COLUMN, StepSensitivity, simulate_step_sensitivity
+from .simulate import FD_TOUCHDOWN_COLUMN, K_COLUMN, StepSensitivity, simulate_step
 from .solver import conditions_of, cop_apex_bounds, judge, structure_of
 
 SUCCESS = "Converged"
@@ -136,9 +136,9 @@ class ShootingSolver:
         x = np.asarray(x, float)
         p = self.parameters(config, x)
         sh = config.shooting
-        step = simulate_step_sensitivity(conditions_of(config), p["stiffness"],
-                                         p["cop_speed_apex"], p["cop_speed_touchdown"],
-                                         rtol=sh.rtol, atol=sh.atol)
+        step = simulate_step(conditions_of(config), p["stiffness"], p["cop_speed_apex"],
+                             p["cop_speed_touchdown"], rtol=sh.rtol, atol=sh.atol,
+                             sensitivities=True)
         ev = _Evaluation(x, p, step)
         if not step.ok:
             return ev

@@ -18,8 +18,13 @@ from conftest import TABLE1, run_cli
 from slipcop_ocp import ShootingSolver, load_config, shoot
 from slipcop_ocp.gait import GaitConditions
 from slipcop_ocp.model import STEP_PHASES, stance_dynamics
-from slipcop_ocp.sensitivity import K_COLUMN, N_Q, simulate_step_sensitivity, variational_rhs
-from slipcop_ocp.simulate import simulate_step
+from slipcop_ocp.simulate import (
+    K_COLUMN,
+    N_Q,
+    simulate_step,
+    simulate_step_sensitivity,
+    variational_rhs,
+)
 
 THETA0 = math.radians(76.33)
 # gaits of the Table 1 conditions (tests/test_table1.py), for sensitivities at a gait
