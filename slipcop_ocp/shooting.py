@@ -19,9 +19,12 @@ This is the paper's approach (Algorithm 1), tuned as a fair peer of the collocat
   residual norm inside the stiffness / COP-speed bounds. Free apex COP speed
   (``target_mean_speed``, ``min_stiffness``) is the same objective as the collocation's
   with the two equations as constraints, solved by SLSQP with exact gradients.
-- **Convergence**: max |equation| <= ``shooting.tol`` (1e-11) and a last Newton step below
-  ``shooting.step_tol`` (1e-10, relative); with quadratic convergence the reported
-  parameters are then accurate to about the integration error.
+- **Convergence** (Newton): max |equation| <= ``shooting.tol`` (1e-11) and the Newton step
+  from the returned point, the last one computed, below ``shooting.step_tol`` (1e-10,
+  relative: ``max |dx| <= step_tol (1 + max |x|)``); with quadratic convergence the
+  reported parameters are then accurate to about the integration error. A line search
+  that finds no decrease is a failure (``Line_Search_Failed``). SLSQP: success of SLSQP
+  (``ftol`` 1e-14) and max |equation| <= ``shooting.tol``, nothing looser.
 - **Guess**: the collocation's default (:mod:`slipcop_ocp.initial_guess`: ``stiffness.guess``,
   ``cop.touchdown_speed_guess``), so both methods start from the same point and return
   the same one of the coexisting gaits; or a warm start ``{"x": unknowns}``.
@@ -187,6 +190,21 @@ class ShootingSolver:
         return self._result(config, ev, iterations, status, elapsed)
 
     def _newton(self, config, x, lb, ub):
+        """Damped Newton on the square system, inside the bounds.
+
+        Converged (``SUCCESS``) at the first iterate where both hold:
+
+        - ``max |r| <= shooting.tol``, and
+        - the full Newton step from that iterate, ``dx = -J^-1 r`` (the step Newton takes
+          next, an estimate of the remaining error in ``x``), satisfies
+          ``max |dx| <= shooting.step_tol * (1 + max |x|)``.
+
+        Otherwise a step ``x + lam dx`` (projected into the bounds, ``lam`` halved up to
+        :data:`LINE_SEARCH_HALVINGS` times) is taken if it reduces ``||r||`` (Armijo). If
+        none does, the solve stops with ``Line_Search_Failed``: a point that meets both
+        criteria has returned before its line search, so reaching the integration noise
+        floor with a step that is still large (an ill-conditioned Jacobian) is a failure.
+        """
         sh = config.shooting
         ev = self.evaluate(config, x)
         for it in range(sh.max_iter + 1):
@@ -197,13 +215,16 @@ class ShootingSolver:
                 dx = np.linalg.solve(ev.jacobian, -r)
             except np.linalg.LinAlgError:
                 return ev, it, "Singular_Jacobian"
+            if not np.all(np.isfinite(dx)):
+                return ev, it, "Singular_Jacobian"
+            small_residual = np.max(np.abs(r)) <= sh.tol
             small_step = np.max(np.abs(dx)) <= sh.step_tol * (1 + np.max(np.abs(ev.x)))
-            if np.max(np.abs(r)) <= sh.tol and small_step:
+            if small_residual and small_step:
                 return ev, it, SUCCESS
             if it == sh.max_iter:
                 break
             norm0 = np.linalg.norm(r)
-            lam, accepted = 1.0, None
+            accepted, lam = None, 1.0
             for _ in range(LINE_SEARCH_HALVINGS):
                 trial = self.evaluate(config, np.clip(ev.x + lam * dx, lb, ub))
                 if trial.ok and np.linalg.norm(trial.residual) < (1 - 1e-4 * lam) * norm0:
@@ -211,14 +232,18 @@ class ShootingSolver:
                     break
                 lam /= 2
             if accepted is None:
-                # at the integration noise floor no step decreases the residual further
-                status = SUCCESS if np.max(np.abs(r)) <= sh.tol else "Line_Search_Failed"
-                return ev, it, status
+                return ev, it, "Line_Search_Failed"
             ev = accepted
         return ev, sh.max_iter, "Maximum_Iterations_Exceeded"
 
     def _optimise(self, config, x, lb, ub):
-        """SLSQP on the collocation's objective with the imposed equations as constraints."""
+        """SLSQP on the collocation's objective with the imposed equations as constraints.
+
+        Converged only if SLSQP reports success (``ftol`` 1e-14 on the objective) and the
+        equations at its point satisfy ``max |r| <= shooting.tol``, the same residual
+        criterion as Newton's (``step_tol`` does not apply: there is no Newton step). At
+        the Table 1 conditions SLSQP ends with ``max |r|`` ~6e-16 for both selections.
+        """
         cache = {}
         target = config.cop.target_mean_speed or 0.0
         selection = config.cop.selection
@@ -254,13 +279,16 @@ class ShootingSolver:
                        constraints=[{"type": "eq", "fun": constraint, "jac": constraint_jac}],
                        options={"maxiter": config.shooting.max_iter, "ftol": 1e-14})
         ev = self.evaluate(config, sol.x)
-        ok = ev.ok and np.max(np.abs(ev.residual)) <= 1e2 * config.shooting.tol
-        if sol.success and ok:
-            status = SUCCESS
+        if not ev.ok:
+            status = f"Not_A_Walking_Step: {ev.step.simulation.status}"
         elif sol.status == 9:
             status = "Maximum_Iterations_Exceeded"
+        elif not sol.success:
+            status = f"SLSQP: {sol.message}"
+        elif np.max(np.abs(ev.residual)) > config.shooting.tol:
+            status = "Constraint_Residual_Above_Tol"
         else:
-            status = f"SLSQP: {sol.message}" if not ok or not sol.success else SUCCESS
+            status = SUCCESS
         return ev, int(sol.nit), status
 
     def _mean_cop_speed(self, config, ev) -> tuple:

@@ -157,6 +157,51 @@ def test_free_apex_cop_speed_selections_match_the_collocation(overrides):
 
 
 
+def _shoot_from(cfg, k):
+    return ShootingSolver(cfg).solve(cfg, warm_start={"x": [k]})
+
+
+def test_newton_needs_a_small_step_as_well_as_a_small_residual(table1_shot):
+    """From k* + 0.05 the SLIP residual is ~2e-4 (d(x - f_l)/dk ~ 4e-3): below a loose
+    ``shooting.tol = 1e-3``. With the default ``step_tol`` the first Newton step (~0.05)
+    is not small, so Newton must go on to the gait; with ``step_tol = 1`` it stops at
+    once, which shows that the step criterion is what made it go on."""
+    k_star = table1_shot["slip"].stiffness
+    start = k_star + 0.05
+    loose = load_config(TABLE1["slip"], ["shooting.tol=0.001"])
+    first = ShootingSolver(loose).evaluate(loose, [start])
+    assert 1e-5 < np.max(np.abs(first.residual)) < 1e-3  # the residual test alone passes
+    g = _shoot_from(loose, start)
+    assert g.solver_status == "Converged" and g.iterations >= 2
+    assert g.stiffness == pytest.approx(k_star, abs=1e-8)
+    both_loose = load_config(TABLE1["slip"], ["shooting.tol=0.001", "shooting.step_tol=1.0"])
+    stopped = _shoot_from(both_loose, start)
+    assert stopped.solver_status == "Converged" and stopped.iterations == 0
+    assert stopped.stiffness == start
+
+
+def test_newton_needs_a_small_residual_as_well_as_a_small_step(table1_shot):
+    """A huge ``step_tol`` does not let Newton stop before ``max |r| <= tol``."""
+    k_star = table1_shot["slip"].stiffness
+    cfg = load_config(TABLE1["slip"], ["shooting.step_tol=1000000.0"])
+    g = _shoot_from(cfg, k_star + 0.05)
+    assert g.solver_status == "Converged" and g.iterations >= 1
+    assert g.stiffness == pytest.approx(k_star, abs=1e-8)
+
+
+@pytest.mark.parametrize("setting", ["shooting.tol=1.0e-30", "shooting.step_tol=1.0e-30"],
+                         ids=["tol-unreachable", "step_tol-unreachable"])
+def test_noise_floor_is_not_reported_as_success(table1_shot, setting):
+    """A criterion below the integration noise (~1e-13 here): Newton reaches the noise
+    floor, where no step decreases the residual. With an unreachable ``step_tol`` the
+    residual is then below ``tol``; the solve still fails, as the step criterion says."""
+    k_star = table1_shot["slip"].stiffness
+    cfg = load_config(TABLE1["slip"], [setting])
+    g = _shoot_from(cfg, k_star + 0.05)
+    assert g.solver_status in ("Line_Search_Failed", "Maximum_Iterations_Exceeded")
+    assert not g.converged
+    assert g.stiffness == pytest.approx(k_star, abs=1e-8)  # it did get there
+
 
 def test_cli_shoot_writes_the_same_files(tmp_path):
     out = tmp_path / "shot"
