@@ -5,8 +5,16 @@ the apex with guessed parameters, and the collocation variables are sampled from
 that trajectory; the phase durations are the simulated ones. Parameters:
 
 - stiffness: the config's ``stiffness.guess``; if null, the bounds are scanned by
-  simulation and the lowest stiffness at which ``x - f_l`` at the next apex changes
-  sign is taken (the low-stiffness branch);
+  simulation (:data:`SCAN_POINTS` geometrically spaced stiffnesses) for the lowest
+  stiffness at which ``x - f_l`` at the next apex changes sign, and that bracket is
+  narrowed by regula falsi (Illinois) steps, each a simulation, to a relative width of
+  :data:`REFINE_XTOL` (at most :data:`REFINE_STEPS` steps). A bracket may hold two close
+  roots of opposite slope and a third one, e.g. 17.84, 19.09 and 27.57 at xd0 = 0.35,
+  y0 = 0.971, theta0 = 69 deg; the refinement keeps the guess on the root it brackets
+  instead of an interpolation that lands nearer the next one. A pair of roots closer
+  than the scan spacing (12 % in ``k``) gives no sign change and is not seen. The cost is
+  bounded for any finite bounds: at most ``SCAN_POINTS + REFINE_STEPS`` simulations,
+  each of at most ``1 + FIXED_POINT_PASSES`` steps;
 - touchdown COP speed: the config's guess; if null, the right COP speed at lift-off
   (reversibility makes the two equal on a symmetric gait), found by a few
   fixed-point passes of the simulation.
@@ -24,6 +32,8 @@ from .simulate import StepSimulation, simulate_step
 GUESS_RTOL = 1e-8
 SCAN_POINTS = 24
 FIXED_POINT_PASSES = 4
+REFINE_STEPS = 20
+REFINE_XTOL = 1e-7  # relative bracket width at which the refinement of the root stops
 
 
 @dataclass
@@ -54,29 +64,74 @@ def _simulate(cond, k, fd_apex, fd_td_guess):
     return fd_td, sim
 
 
+@dataclass
+class _Sample:
+    """One simulation of the scan: stiffness, touchdown COP speed, step, ``x - f_l``."""
+
+    k: float
+    fd_td: float
+    sim: StepSimulation
+    residual: float
+
+
+def _sample(cond, k, fd_apex, fd_td_guess) -> _Sample:
+    fd_td, sim = _simulate(cond, float(k), fd_apex, fd_td_guess)
+    return _Sample(float(k), fd_td, sim, sim.periodicity_error[1] if sim.ok else np.nan)
+
+
+def _refine(cond, a: _Sample, b: _Sample, fd_apex, fd_td_guess) -> _Sample:
+    """The root of ``x - f_l`` in the bracket ``[a.k, b.k]`` by the Illinois method.
+
+    Every iterate stays inside the bracket, so the root found is one the bracket holds.
+    Returns the simulated sample nearest the root (smallest ``|x - f_l|``).
+    """
+    fa, fb = a.residual, b.residual
+    best = min((a, b), key=lambda s: abs(s.residual))
+    side = 0
+    for _ in range(REFINE_STEPS):
+        if b.k - a.k <= REFINE_XTOL * b.k or best.residual == 0:
+            break
+        k = (a.k * fb - b.k * fa) / (fb - fa)
+        if not a.k < k < b.k:
+            k = 0.5 * (a.k + b.k)
+        m = _sample(cond, k, fd_apex, fd_td_guess)
+        if not np.isfinite(m.residual):
+            break  # not a walking step inside the bracket: keep the best so far
+        if abs(m.residual) < abs(best.residual):
+            best = m
+        if np.sign(m.residual) == np.sign(fa):
+            a, fa = m, m.residual
+            if side == 1:
+                fb /= 2
+            side = 1
+        else:
+            b, fb = m, m.residual
+            if side == -1:
+                fa /= 2
+            side = -1
+    return best
+
+
 def guess_parameters(cond: GaitConditions, stiffness_guess, stiffness_bounds, fd_apex,
                      fd_td_guess=None) -> GuessParameters:
     """Choose guess parameters and simulate the step with them (see module docstring)."""
     if stiffness_guess is not None:
         fd_td, sim = _simulate(cond, stiffness_guess, fd_apex, fd_td_guess)
         return GuessParameters(stiffness_guess, fd_apex, fd_td, sim)
-    ks = np.geomspace(stiffness_bounds[0], stiffness_bounds[1], SCAN_POINTS)
-    scanned = []
-    for k in ks:
-        fd_td, sim = _simulate(cond, float(k), fd_apex, fd_td_guess)
-        residual = sim.periodicity_error[1] if sim.ok else np.nan
-        scanned.append((float(k), fd_td, sim, residual))
+    lo, hi = (float(v) for v in stiffness_bounds)
+    if not (np.isfinite(lo) and np.isfinite(hi) and 0 < lo <= hi):
+        raise ValueError(f"stiffness bounds must be finite with 0 < lower <= upper; got "
+                         f"{stiffness_bounds}")
+    scanned = [_sample(cond, k, fd_apex, fd_td_guess)
+               for k in np.geomspace(lo, hi, SCAN_POINTS)]
     for a, b in zip(scanned, scanned[1:]):
-        if np.isfinite(a[3]) and np.isfinite(b[3]) and np.sign(a[3]) != np.sign(b[3]):
-            # linear interpolation of the sign change, then one more simulation
-            k = a[0] - a[3] * (b[0] - a[0]) / (b[3] - a[3])
-            fd_td, sim = _simulate(cond, k, fd_apex, fd_td_guess)
-            if sim.ok:
-                return GuessParameters(k, fd_apex, fd_td, sim)
-            return GuessParameters(a[0], fd_apex, a[1], a[2])
-    ok = [s for s in scanned if np.isfinite(s[3])]
-    best = min(ok, key=lambda s: abs(s[3])) if ok else scanned[len(scanned) // 2]
-    return GuessParameters(best[0], fd_apex, best[1], best[2])
+        if (np.isfinite(a.residual) and np.isfinite(b.residual)
+                and np.sign(a.residual) != np.sign(b.residual)):
+            root = _refine(cond, a, b, fd_apex, fd_td_guess)
+            return GuessParameters(root.k, fd_apex, root.fd_td, root.sim)
+    ok = [s for s in scanned if np.isfinite(s.residual)]
+    best = min(ok, key=lambda s: abs(s.residual)) if ok else scanned[len(scanned) // 2]
+    return GuessParameters(best.k, fd_apex, best.fd_td, best.sim)
 
 
 def phase_sampler(sim: StepSimulation, cond: GaitConditions, cop_speed_touchdown: float,
