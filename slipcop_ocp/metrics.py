@@ -22,7 +22,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.interpolate import BarycentricInterpolator, CubicSpline
+from scipy.interpolate import CubicSpline
 
 from . import experiment
 from .config import PhysicalConfig
@@ -142,9 +142,23 @@ def scales_of(result) -> Scales:
 def _interval_bounds(t, n_intervals):
     """Node indices of the interval boundaries of a phase (tau = i / n)."""
     tau = (t - t[0]) / (t[-1] - t[0])
-    idx = [int(np.argmin(np.abs(tau - i / n_intervals))) for i in range(n_intervals + 1)]
-    ok = all(abs(tau[j] - i / n_intervals) < 1e-9 for i, j in enumerate(idx))
-    return idx if ok and np.all(np.diff(idx) > 0) else None
+    targets = np.arange(n_intervals + 1) / n_intervals
+    idx = np.argmin(np.abs(tau[None, :] - targets[:, None]), axis=1)
+    ok = bool(np.all(np.abs(tau[idx] - targets) < 1e-9))
+    return [int(i) for i in idx] if ok and np.all(np.diff(idx) > 0) else None
+
+
+def _barycentric_matrix(nodes, x):
+    """``M`` with ``M @ y`` the interpolating polynomial through ``(nodes, y)`` at ``x``.
+
+    The barycentric formula (second form) with weights ``1 / prod(x_j - x_k)``; ``x``
+    must not contain a node (the refined points lie strictly between nodes).
+    """
+    diff = nodes[:, None] - nodes[None, :]
+    np.fill_diagonal(diff, 1.0)
+    w = 1.0 / np.prod(diff, axis=1)
+    c = w[None, :] / (x[:, None] - nodes[None, :])
+    return c / np.sum(c, axis=1, keepdims=True)
 
 
 def _refine_phase(t, states, n_intervals, per_node):
@@ -154,6 +168,9 @@ def _refine_phase(t, states, n_intervals, per_node):
     all lie on the interval's state polynomial, so polynomial interpolation through
     them reproduces the collocated solution between the nodes. Without the interval
     structure (a trajectory of another method), a cubic spline is used.
+
+    Returns the nodes and the points between them in time order:
+    ``t[0], per_node points, t[1], ..., t[-1]``.
     """
     if len(t) < 3 or per_node <= 0 or not np.all(np.diff(t) > 0):
         return t, states
@@ -163,9 +180,14 @@ def _refine_phase(t, states, n_intervals, per_node):
     if bounds is None:
         return tt, CubicSpline(t, states, axis=0)(tt)
     out = np.empty((len(tt), states.shape[1]))
+    stride = per_node + 1  # refined points per node gap (the node itself first)
+    out[::stride] = states  # the nodes themselves
+    inner = np.ones(len(tt), bool)
+    inner[::stride] = False
     for a, b in zip(bounds[:-1], bounds[1:]):
-        m = (tt >= t[a]) & (tt <= t[b])
-        out[m] = BarycentricInterpolator(t[a:b + 1], states[a:b + 1], axis=0)(tt[m])
+        rows = np.arange(a * stride, b * stride)
+        rows = rows[inner[rows]]
+        out[rows] = _barycentric_matrix(t[a:b + 1], tt[rows]) @ states[a:b + 1]
     return tt, out
 
 
@@ -230,13 +252,14 @@ def step_advance(result) -> float:
     return float(last.states[-1, 0] - first.states[0, 0])
 
 
-def leg_stance(result, refine: int = REFINE) -> LegStance:
+def leg_stance(result, refine: int = REFINE, phases=None) -> LegStance:
     """The left leg's stance: this step's phases 2-3, then the next step's 1-2.
 
     The next step is this one with legs swapped, shifted by :func:`step_advance`
-    in x and by the step time in t (periodicity).
+    in x and by the step time in t (periodicity). ``phases``: :func:`step_phases` of
+    the result, if already computed.
     """
-    phases = step_phases(result, refine)
+    phases = step_phases(result, refine) if phases is None else phases
     advance, period = step_advance(result), float(np.sum(result.phase_durations))
     k = result.stiffness
     parts = [_leg_part(phases[1], "l", 0.0, 0.0, k), _leg_part(phases[2], "l", 0.0, 0.0, k)]
@@ -322,19 +345,22 @@ def peak(t, values) -> float:
     largest sample and its neighbours (error O(dt^3) instead of O(dt^2))."""
     i = int(np.argmax(values))
     if 0 < i < len(t) - 1 and t[i - 1] < t[i] < t[i + 1]:
-        ta, tb, tc = t[i - 1] - t[i], 0.0, t[i + 1] - t[i]
-        a, b, c = values[i - 1], values[i], values[i + 1]
-        coeffs = np.polyfit([ta, tb, tc], [a, b, c], 2)
-        if coeffs[0] < 0:
-            tv = -coeffs[1] / (2 * coeffs[0])
-            if ta <= tv <= tc:
-                return float(np.polyval(coeffs, tv))
+        ha, hc = float(t[i - 1] - t[i]), float(t[i + 1] - t[i])
+        a, b, c = float(values[i - 1]), float(values[i]), float(values[i + 1])
+        # p(h) = A h^2 + B h + b through (ha, a), (0, b), (hc, c)
+        da, dc = (a - b) / ha, (c - b) / hc
+        A = (dc - da) / (hc - ha)
+        B = da - A * ha
+        if A < 0:
+            hv = -B / (2 * A)
+            if ha <= hv <= hc:
+                return float(b + hv * (B + A * hv))
     return float(values[i])
 
 
-def com_excursion(result, refine: int = REFINE) -> float:
+def com_excursion(result, refine: int = REFINE, phases=None) -> float:
     """Peak-to-peak vertical COM motion over the step (non-dimensional)."""
-    phases = step_phases(result, refine)
+    phases = step_phases(result, refine) if phases is None else phases
     t = np.concatenate([ph["t"] for ph in phases])
     y = np.concatenate([ph["y"] for ph in phases])
     return peak(t, y) + peak(t, -y)
@@ -352,7 +378,8 @@ def gait_metrics(result) -> dict:
     sc = scales_of(result)
     t1, t2, t3 = (float(v) for v in result.phase_durations)
     period = t1 + t2 + t3
-    stance = leg_stance(result)
+    phases = step_phases(result)
+    stance = leg_stance(result, phases=phases)
     m = {}
     m["apex_speed_mps"] = result.apex_speed * sc.speed_mps
     m["step_length_m"] = step_advance(result) * sc.leg_length_m
@@ -365,7 +392,7 @@ def gait_metrics(result) -> dict:
     m["swing_time_s"] = (t1 + t3) * sc.time_s
     m["swing_stance_ratio"] = m["swing_time_s"] / m["stance_time_s"]
     m["double_support_fraction"] = 2 * t2 / (2 * period)
-    m["com_amplitude_m"] = com_excursion(result) * sc.leg_length_m
+    m["com_amplitude_m"] = com_excursion(result, phases=phases) * sc.leg_length_m
     m["vpp_factor"] = vpp_factor(stance)
     m["cop_distance_m"] = float(stance.f[-1] - stance.f[0]) * sc.leg_length_m
     m["cop_mean_speed_mps"] = m["cop_distance_m"] / m["stance_time_s"]
