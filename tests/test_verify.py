@@ -163,3 +163,37 @@ def test_early_event_time_is_the_crossing(table1_gaits):
     ver = verify(replace(g, phase_durations=durations))
     t = float(ver["message"].split("touchdown at t = ")[1].split()[0])
     assert t == pytest.approx(g.phase_durations[0], abs=1e-3)
+
+
+def test_verification_does_not_use_the_shooting_integrator(table1_gaits, monkeypatch):
+    """With scipy's solve_ivp (the shooting and simulate_step integrator) made unusable,
+    the verification runs unchanged."""
+    import slipcop_ocp.simulate as simulate
+
+    def broken(*args, **kwargs):
+        raise AssertionError("verify must not call the shooting integrator")
+
+    monkeypatch.setattr(simulate, "solve_ivp", broken)
+    ver = verify(table1_gaits["slipcop_mu1"])
+    assert ver["passed"] and ver["periodicity_residual"] <= 1e-9
+
+
+def test_a_bug_in_the_shooting_event_code_is_caught(monkeypatch):
+    """A touchdown event 1e-3 too high in the shooting's event code: the shooting solver
+    converges on its own (wrong) step map, and the independent verification, with its
+    own event location, rejects the gait."""
+    import slipcop_ocp.simulate as simulate
+    from slipcop_ocp import load_config
+    from slipcop_ocp.shooting import ShootingSolver
+
+    real = simulate._phase_events
+
+    def shifted(phase, sin_td):
+        return real(phase, sin_td + 1e-3)
+
+    monkeypatch.setattr(simulate, "_phase_events", shifted)
+    cfg = load_config(TABLE1["slip"])
+    g = ShootingSolver(cfg).solve(cfg)
+    assert g.solver_status == "Converged"  # Newton solved the buggy equations
+    assert not g.verification["passed"]
+    assert g.status == "failed" and "verification" in g.failure
