@@ -10,7 +10,7 @@ relative to the stance COP matters, so the section is
 
 and a gait is a fixed point ``z* = (0, apex_speed, apex_height[, fd_apex])``. Its
 Jacobian ``M = dP/dz`` comes from the variational equations of one simulated step
-(:mod:`slipcop_ocp.sensitivity`, event-time corrected, exact to the integration
+(:func:`slipcop_ocp.simulate.simulate_step` with sensitivities, event-time corrected, exact to the integration
 tolerance; no finite-difference step to choose). The Floquet multipliers are the
 eigenvalues of ``M``.
 
@@ -46,7 +46,7 @@ from __future__ import annotations
 import numpy as np
 
 from .problem import conditions_of
-from .sensitivity import simulate_step_sensitivity
+from .simulate import simulate_step_sensitivity
 from .verify import tolerances_of
 
 # section coordinates z -> columns of the sensitivity matrix (initial x, xd, y, fd_r)
