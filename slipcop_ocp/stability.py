@@ -9,10 +9,11 @@ relative to the stance COP matters, so the section is
     z = (x - f, xd, y, fd)    for SLIP_COP  (f, fd: the stance leg's COP)
 
 and a gait is a fixed point ``z* = (0, apex_speed, apex_height[, fd_apex])``. Its
-Jacobian ``M = dP/dz`` comes from the variational equations of one simulated step
-(:func:`slipcop_ocp.simulate.simulate_step` with sensitivities, event-time corrected, exact to the integration
-tolerance; no finite-difference step to choose). The Floquet multipliers are the
-eigenvalues of ``M``.
+Jacobian ``M = dP/dz`` comes, for the collocation, from the implicit function theorem on
+its collocated step map (:mod:`slipcop_ocp.solver`), and otherwise from the variational
+equations of one simulated step (:func:`slipcop_ocp.simulate.simulate_step` with
+sensitivities, event-time corrected, exact to the integration tolerance). The Floquet
+multipliers are the eigenvalues of ``M``.
 
 Trivial multipliers (they say nothing about stability, and ``stable`` ignores them):
 
