@@ -180,8 +180,8 @@ def test_verification_does_not_use_the_shooting_integrator(table1_gaits, monkeyp
 
 def test_a_bug_in_the_shooting_event_code_is_caught(monkeypatch):
     """A touchdown event 1e-3 too high in the shooting's event code: the shooting solver
-    converges on its own (wrong) step map, and the independent verification, with its
-    own event location, rejects the gait."""
+    converges on its own (wrong) step map; the judge rejects the gait, and the independent
+    verification, with its own event location, rejects it on its own as well."""
     import slipcop_ocp.simulate as simulate
     from slipcop_ocp import load_config
     from slipcop_ocp.shooting import ShootingSolver
@@ -195,5 +195,7 @@ def test_a_bug_in_the_shooting_event_code_is_caught(monkeypatch):
     cfg = load_config(TABLE1["slip"])
     g = ShootingSolver(cfg).solve(cfg)
     assert g.solver_status == "Converged"  # Newton solved the buggy equations
-    assert not g.verification["passed"]
-    assert g.status == "failed" and "verification" in g.failure
+    assert g.status == "failed"
+    ver = verify(g)  # whatever the judge rejected it on first
+    assert not ver["passed"]
+    assert ver["periodicity_residual"] > 1e-6
