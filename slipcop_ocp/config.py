@@ -198,6 +198,52 @@ class OutputConfig:
                            types=(str, type(None)))
 
 
+
+def _finite(v):
+    return isinstance(v, float) and math.isfinite(v)
+
+
+def _scale(v):
+    return _finite(v) and 0 < v <= 2
+
+
+def _angle_or_table2(v):
+    return v == TABLE2 or (_finite(v) and 0 < v < 90)
+
+
+@dataclass(frozen=True)
+class LegConfig:
+    """Parameters of one leg that may differ from the right (reference) leg."""
+
+    stiffness_scale: float = _key(
+        1.0, "This leg's stiffness relative to the right leg's: k_l = scale * k_r. Not 1: the "
+        "legs differ and the gait is periodic over a stride (docs/formulation.md, 'The "
+        "stride'). Above 2 the legs are not legs of one walker; 0 has no stance.",
+        "a number in (0, 2]", _scale)
+    mu: int | None = _key(
+        None, "COP mode of this leg (SLIP_COP only); null: as `mu`.",
+        "null, 0 or 1 (slip_cop); null (slip)", lambda v: v in (0, 1), types=(int, type(None)))
+    touchdown_angle_deg: float | str | None = _key(
+        None, "This leg's touchdown angle theta0, degrees, or the Table 2 relation; null: as "
+        "`touchdown_angle_deg`.", "null, 'table2' or a number in (0, 90)", _angle_or_table2,
+        types=(float, str, type(None)))
+    cop_lower_bound: float | None = _key(
+        None, "Lower bound on this leg's touchdown COP speed; null: as `cop.lower_bound`.",
+        "null or a finite number >= 0", lambda v: _finite(v) and v >= 0,
+        types=(float, type(None)))
+    cop_upper_bound: float | None = _key(
+        None, "Upper bound on this leg's touchdown COP speed; null: as `cop.upper_bound`.",
+        "null or a finite number > 0", lambda v: _finite(v) and v > 0,
+        types=(float, type(None)))
+
+
+@dataclass(frozen=True)
+class LegsConfig:
+    """Per-leg parameters: the right leg is the reference (the top-level keys)."""
+
+    left: LegConfig = field(default_factory=LegConfig)
+
+
 SWEEP_METHODS = ("collocation", "shooting")
 SWEEP_MODEL_KEYS = ("model", "mu", "branch", "stiffness_guess", "touchdown_speed_guess", "set",
                     "seed_walking_speed_mps", "height_lines")
@@ -289,6 +335,7 @@ class Config:
     physical: PhysicalConfig = field(default_factory=PhysicalConfig)
     output: OutputConfig = field(default_factory=OutputConfig)
     sweep: SweepConfig = field(default_factory=SweepConfig)
+    legs: LegsConfig = field(default_factory=LegsConfig)
     source: str = field(default="<dict>", compare=False, metadata={"internal": True})
 
     # -- derived quantities, all from one place -------------------------------------
@@ -299,6 +346,37 @@ class Config:
     @property
     def cop_bounds(self) -> tuple:
         return cop_bounds_at(self, self.apex.speed)
+
+    @property
+    def left_touchdown_angle_rad(self) -> float:
+        """theta0 of the left leg (``legs.left.touchdown_angle_deg``, null: as the right)."""
+        a = self.legs.left.touchdown_angle_deg
+        if a is None:
+            return self.touchdown_angle_rad
+        if a == TABLE2:
+            return walking_domain.touchdown_angle_rad(self.apex.speed,
+                                                      self.walking_domain.touchdown_angle_coeffs)
+        return math.radians(a)
+
+    @property
+    def left_mu(self) -> int | None:
+        return self.mu if self.legs.left.mu is None else self.legs.left.mu
+
+    @property
+    def left_cop_bounds(self) -> tuple:
+        lo, hi = self.cop_bounds
+        left = self.legs.left
+        return (lo if left.cop_lower_bound is None else left.cop_lower_bound,
+                hi if left.cop_upper_bound is None else left.cop_upper_bound)
+
+    @property
+    def stride(self) -> bool:
+        """True when the legs differ: the gait is periodic over a stride, not a step."""
+        same = (self.legs.left.stiffness_scale == 1.0 and self.left_mu == self.mu
+                and self.left_touchdown_angle_rad == self.touchdown_angle_rad)
+        if self.model == "slip_cop":
+            same = same and self.left_cop_bounds == tuple(self.cop_bounds)
+        return not same
 
     @property
     def intervals(self) -> tuple:
@@ -358,8 +436,8 @@ def _build(cls, raw, source, prefix):
     values = {}
     for name, f in known.items():
         key = prefix + name
-        if cls is Config and name in _SECTIONS:
-            values[name] = _build(_SECTIONS[f.name], raw.get(name), source, key + ".")
+        if name in _sections_of(cls):
+            values[name] = _build(_sections_of(cls)[name], raw.get(name), source, key + ".")
             continue
         if name not in raw:
             continue
@@ -378,8 +456,14 @@ _SECTIONS = {
     "walking_domain": WalkingDomainConfig, "transcription": TranscriptionConfig,
     "solver": SolverConfig, "verification": VerificationConfig, "shooting": ShootingConfig,
     "physical": PhysicalConfig,
-    "output": OutputConfig, "sweep": SweepConfig,
+    "output": OutputConfig, "sweep": SweepConfig, "legs": LegsConfig,
 }
+# sections inside sections
+_SUBSECTIONS = {LegsConfig: {"left": LegConfig}}
+
+
+def _sections_of(cls) -> dict:
+    return _SECTIONS if cls is Config else _SUBSECTIONS.get(cls, {})
 
 
 def _check_numbers(seq, source, key, length=None):
@@ -432,7 +516,32 @@ def _validate(cfg: Config) -> None:
                           f"a number in [{st.lower}, {st.upper}]")
     if cfg.model == "slip_cop":
         _validate_cop(cfg)
+    _validate_legs(cfg)
     _validate_sweep(cfg)
+
+
+def _validate_legs(cfg: Config) -> None:
+    """Cross-key checks of ``legs.left`` (its keys passed on their own)."""
+    s, left = cfg.source, cfg.legs.left
+    if cfg.model == "slip" and left.mu is not None:
+        raise ConfigError(s, "legs.left.mu", f"got {left.mu!r}; SLIP has a fixed pivot",
+                          "null (or omit it) for slip")
+    theta = cfg.left_touchdown_angle_rad
+    if not 0 < theta < math.pi / 2:
+        raise ConfigError(s, "legs.left.touchdown_angle_deg", f"theta0 = "
+                          f"{math.degrees(theta):.3f} deg", "a touchdown angle in (0, 90) deg")
+    if not math.sin(theta) < cfg.apex.height:
+        raise ConfigError(s, "legs.left.touchdown_angle_deg", f"sin(theta0) = "
+                          f"{math.sin(theta):.6f} >= apex.height {cfg.apex.height}",
+                          "an angle whose touchdown height is below the apex")
+    if cfg.model == "slip_cop":
+        lo, hi = cfg.left_cop_bounds
+        if not 0 <= lo < hi:
+            raise ConfigError(s, "legs.left.cop_lower_bound", f"left bounds ({lo:.6g}, "
+                              f"{hi:.6g})", "0 <= lower < upper")
+    elif left.cop_lower_bound is not None or left.cop_upper_bound is not None:
+        raise ConfigError(s, "legs.left.cop_lower_bound", "set for SLIP (no COP motion)",
+                          "null (or omit it) for slip")
 
 
 def _validate_cop(cfg: Config) -> None:
@@ -632,8 +741,8 @@ def config_reference() -> str:
         for f in fields(cls):
             if f.metadata.get("internal"):
                 continue
-            if cls is Config and f.name in _SECTIONS:
-                walk(_SECTIONS[f.name], prefix + f.name + ".")
+            if f.name in _sections_of(cls):
+                walk(_sections_of(cls)[f.name], prefix + f.name + ".")
                 continue
             default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
             lines.append(f"| `{prefix}{f.name}` | `{default!r}` | {f.metadata['allowed']} | "
