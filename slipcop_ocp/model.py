@@ -68,6 +68,11 @@ STEP_PHASES = (
 )
 
 
+def per_leg(value, leg):
+    """``value[leg]`` for a per-leg mapping (unequal legs), else ``value`` (one for both)."""
+    return value[leg] if isinstance(value, dict) else value
+
+
 def stance_dynamics(phase: Phase, state, k, mu, cop_moves: bool):
     """Right-hand side ``d state / dt`` of a phase (paper eqs 3-6).
 
@@ -76,11 +81,11 @@ def stance_dynamics(phase: Phase, state, k, mu, cop_moves: bool):
     phase : Phase
     state : sequence
         Phase state, ordered as ``phase.state_names``.
-    k : float or symbolic
-        Relative leg stiffness ``k L0 / (m g)``.
-    mu : float
-        COP mode: 0 constant COP speed, 1 COP accelerated by the fore-aft GRF
-        (``fdd = mu F (x - f) / L``).
+    k : float, symbolic, or dict
+        Relative leg stiffness ``k L0 / (m g)``; ``{"r": k_r, "l": k_l}`` for unequal legs.
+    mu : float or dict
+        COP mode (``{"r": .., "l": ..}`` per leg): 0 constant COP speed, 1 COP
+        accelerated by the fore-aft GRF (``fdd = mu F (x - f) / L``).
     cop_moves : bool
         False for SLIP (fixed pivot, ``fd = 0`` and ``fdd = 0``).
 
@@ -93,21 +98,34 @@ def stance_dynamics(phase: Phase, state, k, mu, cop_moves: bool):
     xdd = 0
     ydd = -1
     cop_rates = []
-    for i, _leg in enumerate(phase.stance):
+    for i, leg in enumerate(phase.stance):
         f, fd = state[4 + 2 * i], state[5 + 2 * i]
         length = leg_length(x, y, f)
-        force = k * (1 - length)
+        force = per_leg(k, leg) * (1 - length)
         fx = force * (x - f) / length
         xdd = xdd + fx
         ydd = ydd + force * y / length
-        fdd = mu * fx if cop_moves else 0 * fx
+        fdd = per_leg(mu, leg) * fx if cop_moves else 0 * fx
         cop_rates += [fd, fdd]
     return [xd, xdd, yd, ydd] + cop_rates
 
 
 def leg_forces(phase: Phase, state, k):
-    """Leg force magnitudes ``{leg: F}`` of the legs in stance."""
+    """Leg force magnitudes ``{leg: F}`` of the legs in stance (``k`` one or per leg)."""
     x, y = state[0], state[2]
     return {
-        leg: leg_force(k, x, y, state[4 + 2 * i]) for i, leg in enumerate(phase.stance)
+        leg: leg_force(per_leg(k, leg), x, y, state[4 + 2 * i])
+        for i, leg in enumerate(phase.stance)
     }
+
+
+# A stride (unequal legs): apex of right single stance -> left touchdown -> right lift-off
+# -> (left apex, no event) -> right touchdown -> left lift-off -> next right apex. In
+# double stance the trailing leg comes first, so its COP is at state[4] in both.
+STRIDE_PHASES = (
+    Phase("single_stance_r", ("r",)),
+    Phase("double_stance_rl", ("r", "l")),
+    Phase("single_stance_l", ("l",)),
+    Phase("double_stance_lr", ("l", "r")),
+    Phase("single_stance_r_end", ("r",)),
+)

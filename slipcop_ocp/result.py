@@ -32,6 +32,12 @@
 ``branch``                    label of the continuation branch (null for single solves)
 ``judge_time_s``              wall time of the judge (apex-error check, re-simulation,
                               Floquet multipliers, metrics), seconds
+``period``                    ``"step"`` (equal legs, the symmetric step) or ``"stride"``
+                              (unequal legs: 5 phases, :mod:`slipcop_ocp.stride`)
+``legs``                      null for a step; for a stride: ``stiffness_scale``,
+                              ``apex_offset``, ``right`` / ``left`` (stiffness, mu,
+                              touchdown angle, touchdown COP speed, per-leg metrics) and
+                              ``symmetry_index`` / ``ratio`` per metric (docs/metrics.md)
 ``package_version``           slipcop_ocp version
 ``library_versions``          {casadi, numpy, scipy, python}
 ``config``                    the full validated config the gait was computed with
@@ -114,6 +120,8 @@ class GaitResult:
     metrics: dict | None = None
     branch: str | None = None
     judge_time_s: float | None = None
+    period: str = "step"  # "step" (equal legs) or "stride" (unequal legs)
+    legs: dict | None = None  # per-leg parameters and metrics, symmetry indices (strides)
     package_version: str = field(default_factory=package_version)
     library_versions: dict = field(default_factory=library_versions)
     trajectory: list = field(default_factory=list, repr=False)  # PhaseTrajectory per phase

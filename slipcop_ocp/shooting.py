@@ -331,6 +331,11 @@ def shoot(config: Config, warm_start: dict | None = None,
     >>> gait.method, gait.status, round(gait.stiffness, 4)       # doctest: +SKIP
     ('shooting', 'converged', 28.5619)
     """
+    if config.stride:  # unequal legs: periodic over a stride (slipcop_ocp.stride_shooting)
+        from .stride_shooting import shoot_stride
+
+        return shoot_stride(config, warm_start=warm_start,
+                            solver=solver if getattr(solver, "stride", False) else None)
     solver = solver or ShootingSolver(config)
     return solver.solve(config, warm_start=warm_start)
 

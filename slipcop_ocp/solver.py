@@ -350,7 +350,8 @@ def _excess(values, lower, upper) -> np.ndarray:
 def solve(config: Config, warm_start: dict | None = None,
           solver: GaitSolver | None = None) -> GaitResult:
     """Solve one gait of a config: build the gait system (unless ``solver`` is given),
-    solve, judge.
+    solve, judge. With unequal legs (``config.stride``) the stride problem is solved
+    instead (:func:`slipcop_ocp.stride.solve_stride`).
 
     Examples
     --------
@@ -359,6 +360,11 @@ def solve(config: Config, warm_start: dict | None = None,
     >>> gait.status, round(gait.stiffness, 3)                # doctest: +SKIP
     ('converged', 28.562)
     """
+    if config.stride:  # unequal legs: periodic over a stride (slipcop_ocp.stride)
+        from .stride import solve_stride
+
+        return solve_stride(config, warm_start=warm_start,
+                            solver=solver if getattr(solver, "stride", False) else None)
     solver = solver or GaitSolver(config)
     return solver.solve(config, warm_start=warm_start)
 

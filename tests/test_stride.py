@@ -1,0 +1,135 @@
+"""The stride problem (unequal legs): independent properties of its roots.
+
+- equal legs: the stride is two copies of the step gait (all three Table 1 configs);
+- collocation and shooting agree on the stride with ``legs.left.stiffness_scale = 0.8``;
+- SLIP conserves energy, so the un-imposed ``xd`` component of the stride error vanishes;
+- the equations are square and regular (Jacobian rank = rows) at a solution;
+- the symmetry indices vanish for equal legs and not for unequal ones.
+"""
+
+import json
+
+import numpy as np
+import pytest
+from conftest import TABLE1, run_cli
+
+from slipcop_ocp import load_config
+from slipcop_ocp.shooting import shoot
+from slipcop_ocp.solver import solve
+from slipcop_ocp.stride import StrideSolver, stride_unknowns
+from slipcop_ocp.symmetry import LEG_METRICS
+
+TWO_COPIES_TOL = 1e-8
+METHODS_TOL = 1e-8
+
+
+@pytest.fixture(scope="module")
+def equal_leg_strides(table1_gaits):
+    out = {}
+    for name, path in TABLE1.items():
+        cfg = load_config(path)
+        assert not cfg.stride
+        out[name] = (StrideSolver(cfg).solve(cfg, step=table1_gaits[name]),
+                     table1_gaits[name])
+    return out
+
+
+@pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
+def test_equal_legs_stride_is_two_copies_of_the_step(equal_leg_strides, name):
+    stride, step = equal_leg_strides[name]
+    assert stride.converged, stride.failure
+    assert stride.period == "stride" and len(stride.phase_durations) == 5
+    T1, T2, T3 = step.phase_durations
+    np.testing.assert_allclose(stride.phase_durations, [T1, T2, T3 + T1, T2, T3], rtol=0,
+                               atol=TWO_COPIES_TOL)
+    legs = stride.legs
+    assert abs(legs["right"]["stiffness"] - step.stiffness) < TWO_COPIES_TOL
+    assert abs(legs["left"]["stiffness"] - step.stiffness) < TWO_COPIES_TOL
+    assert abs(legs["apex_offset"]) < TWO_COPIES_TOL
+    for side in ("right", "left"):
+        assert abs(legs[side]["cop_speed_touchdown"] - step.cop_speed_touchdown) < \
+            TWO_COPIES_TOL
+    assert abs(stride.cop_speed_apex - step.cop_speed_apex) < TWO_COPIES_TOL
+
+
+@pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
+def test_equal_legs_have_zero_symmetry_indices(equal_leg_strides, name):
+    stride, _ = equal_leg_strides[name]
+    for metric in LEG_METRICS:
+        assert stride.legs["symmetry_index"][metric] < 1e-7, metric
+
+
+@pytest.fixture(scope="module")
+def slip_08():
+    cfg = load_config(TABLE1["slip"], ["legs.left.stiffness_scale=0.8"])
+    return cfg, solve(cfg), shoot(cfg)
+
+
+def test_unequal_slip_stride_is_verified_and_asymmetric(slip_08):
+    cfg, col, _ = slip_08
+    assert cfg.stride and col.converged, col.failure
+    assert col.verification["passed"] and col.verification["periodicity_residual"] < 1e-8
+    assert abs(col.legs["left"]["stiffness"] - 0.8 * col.stiffness) < 1e-12
+    si = col.legs["symmetry_index"]
+    assert si["step_length_m"] > 1e-3 and si["peak_vertical_grf_bw"] > 1e-2
+    assert abs(col.legs["apex_offset"]) > 1e-6  # the COM is not above the COP at the apex
+
+
+def test_unequal_slip_shooting_agrees_with_collocation(slip_08):
+    _, col, sh = slip_08
+    assert sh.method == "shooting" and sh.converged, sh.failure
+    for side in ("right", "left"):
+        assert abs(col.legs[side]["stiffness"] - sh.legs[side]["stiffness"]) < METHODS_TOL
+    assert abs(col.legs["apex_offset"] - sh.legs["apex_offset"]) < METHODS_TOL
+    np.testing.assert_allclose(col.phase_durations, sh.phase_durations, atol=1e-7)
+
+
+def test_slip_energy_makes_the_speed_periodic(slip_08):
+    """xd is not imposed for SLIP: it returns by energy conservation alone."""
+    _, col, sh = slip_08
+    assert abs(col.periodicity_error[0]) < 1e-9
+    assert abs(sh.periodicity_error[0]) < 1e-9
+
+
+@pytest.mark.parametrize("name", ["slipcop_mu0", "slipcop_mu1"], ids=["mu0", "mu1"])
+def test_unequal_slipcop_stride_collocation_and_shooting_agree(name):
+    cfg = load_config(TABLE1[name], ["legs.left.stiffness_scale=0.8"])
+    col, sh = solve(cfg), shoot(cfg)
+    assert col.converged and sh.converged, (col.failure, sh.failure)
+    for side in ("right", "left"):
+        assert abs(col.legs[side]["stiffness"] - sh.legs[side]["stiffness"]) < METHODS_TOL
+        assert abs(col.legs[side]["cop_speed_touchdown"] -
+                   sh.legs[side]["cop_speed_touchdown"]) < METHODS_TOL
+    assert col.legs["symmetry_index"]["stance_time_s"] > 1e-3
+
+
+@pytest.mark.parametrize("name,scale", [("slip", 0.8), ("slip", 1.0), ("slipcop_mu1", 0.8),
+                                        ("slipcop_mu1", 1.0)],
+                         ids=["slip-0.8", "slip-1", "mu1-0.8", "mu1-1"])
+def test_the_stride_system_is_square_and_regular(name, scale):
+    cfg = load_config(TABLE1[name], [f"legs.left.stiffness_scale={scale}"])
+    solver = StrideSolver(cfg)
+    res = solver.solve(cfg)
+    assert res.converged, res.failure
+    rank, rows = solver.jacobian_rank(res.warm_start["x"], cfg)
+    assert rank == rows == solver.transcription.layout.size
+    assert len(stride_unknowns(cfg.model)) == len(solver.structure.imposed)
+
+
+def test_defaults_still_solve_the_step(table1_gaits):
+    g = table1_gaits["slip"]
+    assert g.period == "step" and g.legs is None and len(g.phase_durations) == 3
+
+
+def test_cli_solve_writes_a_stride(tmp_path):
+    out = tmp_path / "run"
+    proc = run_cli("solve", TABLE1["slip"], "--set", "legs.left.stiffness_scale=0.8",
+                   "--out", out)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    data = json.loads((out / "solution.json").read_text())
+    assert data["period"] == "stride" and data["status"] == "converged"
+    assert data["legs"]["symmetry_index"]["step_length_m"] > 1e-3
+    table = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
+    assert sorted(set(table[:, 1].astype(int))) == [1, 2, 3, 4, 5]
+    left = table[:, 11][np.isin(table[:, 1], [2, 3, 4])]
+    assert left.max() > 0.5  # the left leg carries the body in its stance
