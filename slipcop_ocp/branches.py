@@ -529,7 +529,9 @@ def trace(config: Config, parameter: str, lo: float, hi: float, *, direction: st
     ----------
     config : Config
     parameter : str
-        One of :data:`PARAMETERS` (config units).
+        One of :data:`PARAMETERS` (config units), or ``legs.left.stiffness_scale``: the
+        branch of stride gaits (unequal legs, :func:`slipcop_ocp.stride_branches.
+        trace_stride`).
     lo, hi : float
         The branch stops where it leaves [lo, hi]; the start value must lie inside.
     direction : ``"up"``, ``"down"`` or ``"both"``
@@ -557,6 +559,15 @@ def trace(config: Config, parameter: str, lo: float, hi: float, *, direction: st
         ``cop.apex_speed`` on SLIP.
     """
     source = config.source
+    if parameter == "legs.left.stiffness_scale":  # unequal legs: the stride branch
+        from .stride_branches import trace_stride
+
+        if method != "collocation":
+            raise ConfigError(source, "--method", f"{method!r} for {parameter}",
+                              "collocation (the stride branch)")
+        return trace_stride(config, lo, hi, direction=direction, max_points=max_points,
+                            targets=targets, progress=progress, ds=ds, ds_max=ds_max,
+                            **options)
     if parameter not in PARAMETERS:
         raise ConfigError(source, "--parameter", f"unknown key {parameter!r}",
                           " | ".join(PARAMETERS))

@@ -33,6 +33,7 @@ Newton step fails or the left COP mode differs.
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 from functools import cached_property
@@ -219,6 +220,7 @@ class StrideTranscription:
                                  f"{lay.size} unknowns")
         G = g[np.flatnonzero(self.equality).tolist()]
         self.square = ca.Function("stride_square", [w, p], [G, ca.jacobian(G, w)])
+        self.parameter_jacobian = ca.Function("stride_G_p", [w, p], [ca.jacobian(G, p)])
 
     @cached_property
     def newton_system(self) -> SparseSystem:
@@ -389,14 +391,21 @@ class StrideSolver:
     method = "collocation"
     stride = True
 
-    def __init__(self, config: Config):
+    def __init__(self, config: Config, unequal_rows: bool = False):
         check_square(config)
-        self.structure = stride_structure(config)
+        self.unequal_rows = unequal_rows
+        self.structure = self._structure(config)
         t0 = time.perf_counter()
         self.transcription = StrideTranscription(self.structure)
         self._ipopt = None
         self._config = config
         self.build_time_s = time.perf_counter() - t0
+
+    def _structure(self, config):
+        """The config's structure; ``unequal_rows``: the unequal-legs rows even at equal
+        legs (regular there for SLIP, singular for SLIP_COP; continuation in the scale)."""
+        s = stride_structure(config)
+        return dataclasses.replace(s, equal_legs=False) if self.unequal_rows else s
 
     def ipopt(self):
         if self._ipopt is None:
@@ -467,7 +476,7 @@ class StrideSolver:
         step gait, if already solved).
         """
         check_square(config)
-        if stride_structure(config) != self.structure:
+        if self._structure(config) != self.structure:
             raise ValueError("config has another structure; build a new StrideSolver")
         tr = self.transcription
         p = stride_parameters(config)

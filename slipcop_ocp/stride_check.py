@@ -208,9 +208,33 @@ def verify_stride(result, tolerances: VerificationConfig | None = None) -> dict:
     return out
 
 
+def stride_trivial_multipliers(model: str, mu, equal_legs: bool) -> tuple:
+    """Multipliers of the stride map that its structure fixes.
+
+    SLIP: 1 (energy). SLIP_COP mu = 0: 0 (the right COP speed is set anew at touchdown).
+    With equal legs SLIP_COP also has the step's 1 (the conserved quantities of
+    :mod:`slipcop_ocp.stability`); with unequal legs those are not conserved (measured:
+    0.9967 for mu = 1 and 0.9984 for mu = 0 at scale 0.8), so that multiplier counts.
+    """
+    if model == "slip":
+        return (1.0,)
+    if equal_legs:
+        return (1.0, 0.0) if mu == 0 else (1.0,)
+    return (0.0,) if mu == 0 else ()
+
+
+def stride_floquet(M, model, mu, equal_legs) -> tuple:
+    """``(multipliers as [re, im] by decreasing modulus, stable)`` of a stride map."""
+    eig = np.linalg.eigvals(np.asarray(M, float))
+    eig = eig[np.argsort(-np.abs(eig), kind="stable")]
+    rest = list(eig)
+    for value in stride_trivial_multipliers(model, mu, equal_legs):
+        rest.pop(int(np.argmin([abs(e - value) for e in rest])))
+    return [[float(e.real), float(e.imag)] for e in eig], bool(all(abs(e) < 1 for e in rest))
+
+
 def judge_stride(result, success: bool):
     """Set a stride result's status: converged only if every check passes."""
-    from .stability import floquet
     from .stride_shooting import stride_return_map
     from .symmetry import leg_metrics
 
@@ -235,11 +259,13 @@ def judge_stride(result, success: bool):
             result.status, result.failure = "converged", None
             M = stride_return_map(result)
             if M is not None:
-                result.floquet_multipliers, result.stable = floquet(M, result.model,
-                                                                    result.mu)
+                equal = (result.legs["stiffness_scale"] == 1.0
+                         and result.legs["left"]["mu"] == result.legs["right"]["mu"])
+                result.floquet_multipliers, result.stable = stride_floquet(
+                    M, result.model, result.mu, equal)
             result.legs = {**result.legs, **leg_metrics(result)}
     result.judge_time_s = time.perf_counter() - t0
     return result
 
 
-__all__ = ["judge_stride", "verify_stride"]
+__all__ = ["judge_stride", "stride_floquet", "stride_trivial_multipliers", "verify_stride"]

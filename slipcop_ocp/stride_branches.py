@@ -1,0 +1,287 @@
+"""Branches of stride gaits in ``legs.left.stiffness_scale`` (the asymmetry study).
+
+:class:`StrideBranchProblem` offers the square stride system (:class:`~slipcop_ocp.
+stride.StrideTranscription`, the unequal-legs rows) to the pseudo-arclength engine
+(:mod:`slipcop_ocp.arclength`) with ``lam = legs.left.stiffness_scale``; every other
+condition stays at the config's value. ``u`` is the decision vector with the stiffness
+divided by :data:`~slipcop_ocp.branches.STIFFNESS_SCALE`; ``G_lam = dG/dp e_scale``.
+Hooks: ``admissible`` (bounds and inequality rows), ``monitor`` (the stride's Floquet
+multipliers from the judge) and ``fallback`` (the stride solver at fixed lam).
+
+Start: SLIP at the config's scale. SLIP_COP: the unequal-legs system is singular at
+equal legs (a branch point, ``docs/formulation.md``), so a start at scale 1 is moved to
+``1 - START_OFFSET`` and the branch is traced from there (noted in the result).
+
+:func:`trace_stride` returns a :class:`~slipcop_ocp.branches.BranchResult` whose rows have
+:data:`STRIDE_BRANCH_COLUMNS` (per-leg stiffness, apex offset, the five durations and the
+symmetry indices of :mod:`slipcop_ocp.symmetry`); ``slipcop-ocp continue --parameter
+legs.left.stiffness_scale`` calls it. :func:`asymmetry_figure` draws the study.
+"""
+
+from __future__ import annotations
+
+import csv
+import time
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse as sp
+
+from . import arclength
+from .branches import LAM_TOL, STIFFNESS_SCALE, BranchResult
+from .config import Config
+from .stride import (
+    APEX_OFFSET_BOUNDS,
+    StrideSolver,
+    stride_parameters,
+    with_legs,
+)
+from .stride_check import stride_trivial_multipliers
+from .symmetry import LEG_METRICS
+from .transcription import DURATION_BOUNDS
+
+PARAMETER = "legs.left.stiffness_scale"
+START_OFFSET = 0.01
+DS_MAX = 0.05
+STRIDE_BRANCH_COLUMNS = (
+    ("index", "parameter", "parameter_value", "status", "special", "kind", "stiffness",
+     "stiffness_left", "apex_offset", "cop_speed_apex", "cop_speed_touchdown",
+     "cop_speed_touchdown_right", "t1", "t2", "t3", "t4", "t5", "periodicity_residual",
+     "max_floquet_modulus", "stable")
+    + tuple(f"si_{m}" for m in LEG_METRICS) + tuple(f"ratio_{m}" for m in LEG_METRICS)
+    + ("iterations", "ds", "gait_status", "note"))
+
+
+class StrideBranchProblem:
+    """The stride system of ``config`` with the left stiffness scale as lam."""
+
+    def __init__(self, config: Config, solver: StrideSolver | None = None):
+        self.config = config
+        self.solver = solver or StrideSolver(config)
+        tr = self.transcription = self.solver.transcription
+        if tr.structure.equal_legs:
+            raise ValueError("the branch needs the unequal-legs stride system")
+        self.n = tr.layout.size
+        self.scale = np.ones(self.n)
+        self.k_index = int(tr.layout.indices("stiffness"))
+        self.scale[self.k_index] = STIFFNESS_SCALE
+        self._col_scale = sp.diags(self.scale)
+        names = np.array(tr.constraint_names).astype(str)
+        self._ineq = ~tr.equality
+        # the trailing leg's last collocation point in double stance is its lift-off (L = 1
+        # by the event row when the end is collocated): no margin there
+        s = tr.structure
+        lift = {f"double_stance_rl[{s.intervals[1] - 1}].compressed{s.degree}.r",
+                f"double_stance_lr[{s.intervals[3] - 1}].compressed{s.degree}.l"}
+        self._over = np.array([i for i, n in enumerate(names)
+                               if ".compressed" in n and n not in lift], int)
+        self._early = np.flatnonzero(np.char.find(names, ".above_td") >= 0)
+        self._durations = tr.layout.indices("durations").ravel()
+        self.trivial_multipliers = stride_trivial_multipliers(config.model, config.mu, False)
+        self.gaits = {}
+        self._last = None
+
+    def config_at(self, lam) -> Config:
+        return with_legs(self.config, stiffness_scale=float(lam))
+
+    def p(self, lam):
+        p = stride_parameters(self.config)
+        p[4] = lam
+        return p
+
+    def w(self, u, lam=None):
+        return np.asarray(u, float) * self.scale
+
+    def u_of(self, w):
+        return np.asarray(w, float) / self.scale
+
+    def stiffness(self, u) -> float:
+        return float(u[self.k_index] * STIFFNESS_SCALE)
+
+    def residual(self, u, lam):
+        G, _ = self.transcription.square(self.w(u), self.p(lam))
+        return np.asarray(G).ravel()
+
+    def jacobian(self, u, lam):
+        w, p = self.w(u), self.p(lam)
+        _, J = self.transcription.square(w, p)
+        Jp = np.asarray(self.transcription.parameter_jacobian(w, p).full())
+        return sp.csc_matrix(sp.csc_matrix(J.sparse()) @ self._col_scale), Jp[:, 4]
+
+    def admissible(self, u, lam):
+        cfg, tr = self.config, self.transcription
+        w, p = self.w(u), self.p(lam)
+        vals = tr.layout.unpack(w)
+        k = vals["stiffness"]
+        out = [("stiffness_lower", k - cfg.stiffness.lower),
+               ("stiffness_upper", cfg.stiffness.upper - k),
+               ("left_stiffness_lower", lam * k - cfg.stiffness.lower),
+               ("apex_offset", APEX_OFFSET_BOUNDS[1] - abs(vals["apex_offset"]))]
+        T = w[self._durations]
+        out += [("duration_lower", float(T.min() - DURATION_BOUNDS[0])),
+                ("duration_upper", float(DURATION_BOUNDS[1] - T.max()))]
+        if cfg.model == "slip_cop":
+            for side, (lo, hi) in (("left", cfg.left_cop_bounds), ("right", cfg.cop_bounds)):
+                b = vals[f"cop_speed_touchdown_{side}"]
+                out += [(f"cop_speed_touchdown_{side}_lower", b - lo),
+                        (f"cop_speed_touchdown_{side}_upper", hi - b)]
+            out.append(("cop_speed_nonnegative",
+                        float(w[tr.cop_speed_state_index].min())))
+        g = np.asarray(tr.constraints(w, p)).ravel()
+        out.append(("leg_over_length", float(np.min(tr.ubg[self._over] - g[self._over]))))
+        if self._early.size:
+            out.append(("early_touchdown", float(np.min(g[self._early] - tr.lbg[self._early]))))
+        return [(n, float(m)) for n, m in out]
+
+    def gait(self, u, lam):
+        key = (np.asarray(u, float).tobytes(), float(lam))
+        if key not in self.gaits:
+            cfg = self.config_at(lam)
+            self.gaits[key] = self.solver.judged(cfg, self.w(u), self.p(lam),
+                                                 "Newton_Converged", 0, 0.0, True)
+        return self.gaits[key]
+
+    def monitor(self, u, lam, Ju):
+        mu = self.gait(u, lam).floquet_multipliers or self._last
+        self._last = mu
+        return np.array([complex(re, im) for re, im in mu])
+
+    def fallback(self, u_pred, lam):
+        res = self.solver.solve(self.config_at(lam), x0=self.w(u_pred))
+        if res.warm_start is None or res.status != "converged":
+            return None
+        return self.u_of(res.warm_start["x"])
+
+
+class StrideBranchResult(BranchResult):
+    """A branch of strides; rows carry :data:`STRIDE_BRANCH_COLUMNS`."""
+
+    def write_csv(self, path) -> Path:
+        path = Path(path)
+        with open(path, "w", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=STRIDE_BRANCH_COLUMNS)
+            writer.writeheader()
+            for row in self.rows:
+                writer.writerow({k: row.get(k, "") for k in STRIDE_BRANCH_COLUMNS})
+        return path
+
+
+def _row(problem, i, point, gait) -> dict:
+    legs = gait.legs or {}
+    ver = gait.verification or {}
+    mods = [abs(complex(*m)) for m in (gait.floquet_multipliers or [])]
+    row = {"index": i, "parameter": PARAMETER, "parameter_value": point.lam,
+           "status": point.status, "special": point.special or "",
+           "kind": point.data.get("kind", ""), "stiffness": gait.stiffness,
+           "stiffness_left": legs.get("left", {}).get("stiffness"),
+           "apex_offset": legs.get("apex_offset"), "cop_speed_apex": gait.cop_speed_apex,
+           "cop_speed_touchdown": gait.cop_speed_touchdown,
+           "cop_speed_touchdown_right": legs.get("right", {}).get("cop_speed_touchdown"),
+           "periodicity_residual": ver.get("periodicity_residual", ""),
+           "max_floquet_modulus": max(mods) if mods else float("nan"),
+           "stable": gait.stable if gait.stable is not None else "",
+           "iterations": point.iterations, "ds": point.ds, "gait_status": gait.status,
+           "note": point.data.get("note", "") if gait.converged else
+           f"gait not verified: {gait.failure}"}
+    row.update({f"t{j + 1}": float(v) for j, v in enumerate(gait.phase_durations)})
+    for m in LEG_METRICS:
+        row[f"si_{m}"] = legs.get("symmetry_index", {}).get(m, float("nan"))
+        row[f"ratio_{m}"] = legs.get("ratio", {}).get(m, float("nan"))
+    return row
+
+
+def trace_stride(config: Config, lo: float, hi: float, *, direction: str = "down",
+                 max_points: int = 100, targets=None, progress=None, ds: float = 0.01,
+                 ds_max: float | None = None, **options) -> StrideBranchResult:
+    """Trace the stride branch through ``config``'s gait in the left stiffness scale."""
+    t0 = time.perf_counter()
+    scale0 = config.legs.left.stiffness_scale
+    notes = []
+    if config.model == "slip_cop" and scale0 == 1.0 and config.left_mu == config.mu:
+        scale0 = 1.0 - START_OFFSET
+        notes.append(f"SLIP_COP: the stride system is singular at equal legs (a branch "
+                     f"point); the branch starts at scale {scale0:g}")
+    if not lo <= scale0 <= hi:
+        from .config import ConfigError
+
+        raise ConfigError(config.source, "--range", f"the start {PARAMETER}={scale0:g} lies "
+                          f"outside [{lo:g}, {hi:g}]", "a range containing the start value")
+    base = with_legs(config, stiffness_scale=scale0)
+    solver = StrideSolver(base, unequal_rows=True)
+    if base.stride:
+        start = solver.solve(base)
+    else:  # SLIP at equal legs: the unequal-legs rows are regular there
+        start = StrideSolver(base).solve(base)
+        if start.converged:
+            start = solver.solve(base, x0=start.warm_start["x"])
+    result = StrideBranchResult(parameter=PARAMETER, start=start, config=base, notes=notes)
+    if not start.converged:
+        result.notes.append(f"the start gait failed: {start.failure}")
+        result.wall_time_s = time.perf_counter() - t0
+        return result
+    problem = StrideBranchProblem(base, solver)
+    u0 = problem.u_of(start.warm_start["x"])
+    kwargs = dict(lam_range=(lo, hi), ds=ds, ds_max=ds_max or DS_MAX, max_points=max_points,
+                  targets=targets, lam_tol=LAM_TOL, progress=progress, **options)
+    if direction == "both":
+        branch = arclength.continuation_both(problem, u0, scale0, **kwargs)
+    else:
+        branch = arclength.continuation(problem, u0, scale0,
+                                        direction=+1 if direction == "up" else -1, **kwargs)
+    result.branch = branch
+    result.notes += branch.notes
+    for i, point in enumerate(branch.points):
+        gait = problem.gait(point.u, point.lam)
+        gait.branch = f"{PARAMETER}[{i}]"
+        result.rows.append(_row(problem, i, point, gait))
+        result.gaits.append(gait)
+    result.wall_time_s = time.perf_counter() - t0
+    return result
+
+
+def asymmetry_figure(results: dict, fig=None):
+    """Per-leg stiffness and symmetry indices against the left stiffness scale.
+
+    ``results``: ``{label: StrideBranchResult}``, one per model. Stable stretches solid,
+    unstable dashed; special points marked. Returns the Figure.
+    """
+    import matplotlib.pyplot as plt
+
+    fig = fig or plt.figure(figsize=(11, 7.5), layout="constrained")
+    axes = fig.subplots(2, 2)
+    shown = (("step_length_m", "step length"), ("stance_time_s", "stance time"),
+             ("peak_vertical_grf_bw", "peak vertical GRF"))
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for c, (label, res) in zip(colors, results.items()):
+        rows = [r for r in res.rows if r["gait_status"] == "converged"]
+        if not rows:
+            continue
+        x = np.array([r["parameter_value"] for r in rows])
+        stable = np.array([r["stable"] is True for r in rows])
+        kr = np.array([r["stiffness"] for r in rows])
+        kl = np.array([r["stiffness_left"] for r in rows])
+        ax = axes[0, 0]
+        ax.plot(x, kr, "-", color=c, label=f"{label}: k_r")
+        ax.plot(x, kl, ":", color=c, label=f"{label}: k_l")
+        ax.plot(x[~stable], kr[~stable], ".", color=c, ms=3)
+        for ax, (m, title) in zip((axes[0, 1], axes[1, 0], axes[1, 1]), shown):
+            y = np.array([r[f"si_{m}"] for r in rows], float)
+            ax.plot(x, y, "-", color=c, label=label)
+            ax.set_title(f"symmetry index: {title}")
+        for r in res.rows:
+            if r["special"] in ("fold", "stability", "branch_point"):
+                axes[0, 0].plot(r["parameter_value"], r["stiffness"], "o", mfc="none",
+                                color="tab:red")
+                axes[0, 0].annotate(r["special"], (r["parameter_value"], r["stiffness"]),
+                                    fontsize=7)
+    axes[0, 0].set_title("leg stiffness (dots: unstable strides)")
+    axes[0, 0].set_ylabel("k")
+    for ax in axes.ravel():
+        ax.set_xlabel("legs.left.stiffness_scale")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    return fig
+
+
+__all__ = ["PARAMETER", "STRIDE_BRANCH_COLUMNS", "StrideBranchProblem", "StrideBranchResult",
+           "asymmetry_figure", "trace_stride"]
