@@ -36,12 +36,12 @@ from .stride import (
     stride_parameters,
     with_legs,
 )
-from .stride_check import stride_trivial_multipliers
+from .stride_check import equal_cop_speeds, stride_trivial_multipliers
 from .symmetry import LEG_METRICS
 from .transcription import DURATION_BOUNDS
 
 PARAMETER = "legs.left.stiffness_scale"
-START_OFFSET = 0.01
+START_OFFSETS = (0.01, 0.02, 0.05, 0.1)  # SLIP_COP: tried in turn until the start solves
 DS_MAX = 0.05
 STRIDE_BRANCH_COLUMNS = (
     ("index", "parameter", "parameter_value", "status", "special", "kind", "stiffness",
@@ -197,29 +197,39 @@ def trace_stride(config: Config, lo: float, hi: float, *, direction: str = "down
     t0 = time.perf_counter()
     scale0 = config.legs.left.stiffness_scale
     notes = []
-    if config.model == "slip_cop" and scale0 == 1.0 and config.left_mu == config.mu:
-        scale0 = 1.0 - START_OFFSET
+    singular = config.model == "slip_cop" and scale0 == 1.0 and config.left_mu == config.mu
+    offsets = START_OFFSETS if singular else (0.0,)
+    for offset in offsets:
+        start_scale = scale0 - offset
+        base = with_legs(config, stiffness_scale=start_scale)
+        solver = StrideSolver(base, unequal_rows=True)
+        if base.stride:
+            start = solver.solve(base)
+        else:  # SLIP at equal legs: the unequal-legs rows are regular there
+            start = StrideSolver(base).solve(base)
+            if start.converged:
+                start = solver.solve(base, x0=start.warm_start["x"])
+        if start.converged:
+            break
+    if singular:
         notes.append(f"SLIP_COP: the stride system is singular at equal legs (a branch "
-                     f"point); the branch starts at scale {scale0:g}")
-    if not lo <= scale0 <= hi:
+                     f"point); the branch starts at scale {start_scale:g} and is traced both "
+                     "ways")
+        direction = "both"
+    if not lo <= start_scale <= hi:
         from .config import ConfigError
 
-        raise ConfigError(config.source, "--range", f"the start {PARAMETER}={scale0:g} lies "
-                          f"outside [{lo:g}, {hi:g}]", "a range containing the start value")
-    base = with_legs(config, stiffness_scale=scale0)
-    solver = StrideSolver(base, unequal_rows=True)
-    if base.stride:
-        start = solver.solve(base)
-    else:  # SLIP at equal legs: the unequal-legs rows are regular there
-        start = StrideSolver(base).solve(base)
-        if start.converged:
-            start = solver.solve(base, x0=start.warm_start["x"])
+        raise ConfigError(config.source, "--range", f"the start {PARAMETER}={start_scale:g} "
+                          f"lies outside [{lo:g}, {hi:g}]", "a range containing the start")
+    scale0 = start_scale
     result = StrideBranchResult(parameter=PARAMETER, start=start, config=base, notes=notes)
     if not start.converged:
         result.notes.append(f"the start gait failed: {start.failure}")
         result.wall_time_s = time.perf_counter() - t0
         return result
     problem = StrideBranchProblem(base, solver)
+    problem.trivial_multipliers = stride_trivial_multipliers(
+        base.model, base.mu, False, equal_cop_speeds(start.legs))
     u0 = problem.u_of(start.warm_start["x"])
     kwargs = dict(lam_range=(lo, hi), ds=ds, ds_max=ds_max or DS_MAX, max_points=max_points,
                   targets=targets, lam_tol=LAM_TOL, progress=progress, **options)
@@ -284,4 +294,69 @@ def asymmetry_figure(results: dict, fig=None):
 
 
 __all__ = ["PARAMETER", "STRIDE_BRANCH_COLUMNS", "StrideBranchProblem", "StrideBranchResult",
+           "asymmetry_study",
            "asymmetry_figure", "trace_stride"]
+
+
+STUDY_RANGE = (0.6, 1.0)
+
+
+def asymmetry_study(config: Config, out, *, max_points: int = 80, progress=None) -> dict:
+    """Trace the stride branch in the left stiffness scale for every ``sweep.models``
+    entry of ``config`` over :data:`STUDY_RANGE`; write ``asymmetry.png``,
+    ``asymmetry.md`` (the special points) and ``<model>/branch.csv`` into ``out``."""
+    from .sweep import entry_config
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    results = {}
+    for i in range(len(config.sweep.models)):
+        cfg = entry_config(config, i)
+        label = cfg.model.upper() + ("" if cfg.mu is None else f" mu={cfg.mu}")
+        res = trace_stride(cfg, *STUDY_RANGE, direction="down", max_points=max_points,
+                           progress=progress)
+        results[label] = res
+        folder = out / (cfg.model + ("" if cfg.mu is None else f"_mu{cfg.mu}"))
+        folder.mkdir(exist_ok=True)
+        res.write_csv(folder / "branch.csv")
+    fig = asymmetry_figure(results)
+    fig.savefig(out / "asymmetry.png", dpi=120)
+    lines = ["# Asymmetry study: stride branches in legs.left.stiffness_scale", "",
+             "| model | scale | special | k_r | k_l | apex offset | stable | note |",
+             "|---|---|---|---|---|---|---|---|"]
+    for label, res in results.items():
+        for r in res.rows:
+            if r["special"]:
+                lines.append(f"| {label} | {r['parameter_value']:.6f} | {r['special']} | "
+                             f"{r['stiffness']:.6f} | {r['stiffness_left'] or float('nan'):.6f}"
+                             f" | {r['apex_offset'] or 0:.3e} | {r['stable']} | {r['note']} |")
+    lines += ["", "Notes:", ""] + [f"- {label}: {n}" for label, res in results.items()
+                                   for n in res.notes]
+    (out / "asymmetry.md").write_text("\n".join(lines) + "\n")
+    return results
+
+
+def main(argv=None) -> int:
+    import argparse
+
+    from .config import load_config
+
+    parser = argparse.ArgumentParser(prog="python -m slipcop_ocp.stride_branches",
+                                     description=asymmetry_study.__doc__)
+    parser.add_argument("config")
+    parser.add_argument("--out", default=None)
+    parser.add_argument("--max-points", type=int, default=80)
+    args = parser.parse_args(argv)
+    config = load_config(args.config)
+    out = args.out or config.output.dir or "runs/asymmetry"
+    results = asymmetry_study(config, out, max_points=args.max_points)
+    for label, res in results.items():
+        specials = [(r["special"], round(r["parameter_value"], 6)) for r in res.rows
+                    if r["special"]]
+        print(f"{label}: {len(res.rows)} points, special points {specials}")
+    print(f"wrote {out}/asymmetry.png and {out}/asymmetry.md")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -208,27 +208,38 @@ def verify_stride(result, tolerances: VerificationConfig | None = None) -> dict:
     return out
 
 
-def stride_trivial_multipliers(model: str, mu, equal_legs: bool) -> tuple:
+def stride_trivial_multipliers(model: str, mu, equal_legs: bool,
+                               equal_cop_speeds: bool = False) -> tuple:
     """Multipliers of the stride map that its structure fixes.
 
     SLIP: 1 (energy). SLIP_COP mu = 0: 0 (the right COP speed is set anew at touchdown).
     With equal legs SLIP_COP also has the step's 1 (the conserved quantities of
     :mod:`slipcop_ocp.stability`); with unequal legs those are not conserved (measured:
-    0.9967 for mu = 1 and 0.9984 for mu = 0 at scale 0.8), so that multiplier counts.
+    0.9967 for mu = 1 at scale 0.8), so that multiplier counts, except for mu = 0 on the
+    branch with both touchdown COP speeds equal (``equal_cop_speeds``): there the energy in
+    the frame moving with the COPs is conserved (multiplier 1 to 1e-9).
     """
     if model == "slip":
         return (1.0,)
-    if equal_legs:
+    if equal_legs or (mu == 0 and equal_cop_speeds):
         return (1.0, 0.0) if mu == 0 else (1.0,)
     return (0.0,) if mu == 0 else ()
 
 
-def stride_floquet(M, model, mu, equal_legs) -> tuple:
+EQUAL_COP_SPEEDS = 1e-6  # |b_l - b_r| below this: the mu = 0 branch with equal COP speeds
+
+
+def equal_cop_speeds(legs) -> bool:
+    return abs(legs["left"]["cop_speed_touchdown"]
+               - legs["right"]["cop_speed_touchdown"]) < EQUAL_COP_SPEEDS
+
+
+def stride_floquet(M, model, mu, equal_legs, equal_cops=False) -> tuple:
     """``(multipliers as [re, im] by decreasing modulus, stable)`` of a stride map."""
     eig = np.linalg.eigvals(np.asarray(M, float))
     eig = eig[np.argsort(-np.abs(eig), kind="stable")]
     rest = list(eig)
-    for value in stride_trivial_multipliers(model, mu, equal_legs):
+    for value in stride_trivial_multipliers(model, mu, equal_legs, equal_cops):
         rest.pop(int(np.argmin([abs(e - value) for e in rest])))
     return [[float(e.real), float(e.imag)] for e in eig], bool(all(abs(e) < 1 for e in rest))
 
@@ -262,7 +273,7 @@ def judge_stride(result, success: bool):
                 equal = (result.legs["stiffness_scale"] == 1.0
                          and result.legs["left"]["mu"] == result.legs["right"]["mu"])
                 result.floquet_multipliers, result.stable = stride_floquet(
-                    M, result.model, result.mu, equal)
+                    M, result.model, result.mu, equal, equal_cop_speeds(result.legs))
             result.legs = {**result.legs, **leg_metrics(result)}
     result.judge_time_s = time.perf_counter() - t0
     return result
