@@ -541,6 +541,30 @@ def solve_stride(config: Config, warm_start: dict | None = None,
     return solver.solve(config, warm_start=warm_start)
 
 
+def load_stride_result(path) -> StrideResult:
+    """Read a saved stride (``solution.json`` with ``period: "stride"`` and its
+    ``trajectory.csv``, phases 1..5)."""
+    import json
+    from pathlib import Path
+
+    from .result import CSV_COLUMNS
+
+    path = Path(path)
+    if path.is_dir():
+        path = path / "solution.json"
+    data = json.loads(path.read_text())
+    trajectory = []
+    csv = path.parent / "trajectory.csv"
+    if csv.exists():
+        table = np.atleast_2d(np.loadtxt(csv, delimiter=",", skiprows=1))
+        for ip, ph in enumerate(STRIDE_PHASES):
+            rows = table[table[:, 1] == ip + 1]
+            cols = [CSV_COLUMNS.index(n) for n in ph.state_names]
+            trajectory.append(StridePhaseTrajectory(ph.name, rows[:, 0], rows[:, cols]))
+    known = {k: v for k, v in data.items() if k in StrideResult.__dataclass_fields__}
+    return StrideResult(**known, trajectory=trajectory)
+
+
 def with_legs(config: Config, **left) -> Config:
     """A copy of ``config`` with ``legs.left`` keys replaced (validated)."""
     from .config import from_dict
@@ -551,6 +575,7 @@ def with_legs(config: Config, **left) -> Config:
 
 
 __all__ = ["IMPOSED", "STRIDE_PARAMETERS", "StrideResult", "StrideSolver", "StrideStructure",
+           "load_stride_result",
            "StrideTranscription", "doubled_step", "solve_stride", "step_config",
            "stride_error", "stride_intervals", "stride_parameters", "stride_unknowns",
            "with_legs"]

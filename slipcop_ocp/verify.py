@@ -334,6 +334,12 @@ def verify_saved(path) -> tuple:
     from .result import load_result
 
     result = load_result(path)
+    if result.period == "stride":  # unequal legs: the stride's own loader and check
+        from .stride import load_stride_result
+        from .stride_check import verify_stride
+
+        result = load_stride_result(path)
+        return result, verify_stride(result)
     if not all(np.isfinite(np.asarray(result.phase_durations, float))):
         return result, {"passed": False, "message": "failed: the saved phase durations are "
                         "not finite (a failed solve)"}

@@ -16,7 +16,7 @@ from conftest import TABLE1, run_cli
 from slipcop_ocp import load_config
 from slipcop_ocp.shooting import shoot
 from slipcop_ocp.solver import solve
-from slipcop_ocp.stride import StrideSolver, stride_unknowns
+from slipcop_ocp.stride import StrideSolver, stride_parameters, stride_unknowns
 from slipcop_ocp.symmetry import LEG_METRICS
 
 TWO_COPIES_TOL = 1e-8
@@ -133,3 +133,50 @@ def test_cli_solve_writes_a_stride(tmp_path):
     assert sorted(set(table[:, 1].astype(int))) == [1, 2, 3, 4, 5]
     left = table[:, 11][np.isin(table[:, 1], [2, 3, 4])]
     assert left.max() > 0.5  # the left leg carries the body in its stance
+
+
+@pytest.mark.parametrize("name", ["slipcop_mu0", "slipcop_mu1"], ids=["mu0", "mu1"])
+def test_unequal_rows_are_singular_at_equal_legs(name):
+    """docs/formulation.md: with equal legs the unequal-legs rows of SLIP_COP are dependent
+    (the xd row degenerates), so the solver imposes fd_td_l = fd_td_r in its place."""
+    cfg = load_config(TABLE1[name])
+    root = StrideSolver(cfg).solve(cfg)
+    assert root.converged
+    general = StrideSolver(cfg, unequal_rows=True)
+    sys_ = general.transcription.newton_system
+    sys_.evaluate(root.warm_start["x"], stride_parameters(cfg))
+    sv = np.linalg.svd(sys_.jacobian().toarray(), compute_uv=False)
+    assert sv[-1] < 1e-10 * sv[0] and sv[-2] > 1e-5 * sv[0]  # rank deficient by one
+    assert abs(root.periodicity_error[0]) < 1e-10  # xd returns though not imposed
+
+
+def test_saved_stride_reverifies(slip_08, tmp_path):
+    from slipcop_ocp.verify import verify_saved
+
+    _, col, _ = slip_08
+    col.save(tmp_path)
+    loaded, ver = verify_saved(tmp_path)
+    assert loaded.period == "stride" and len(loaded.trajectory) == 5
+    assert ver["passed"] and abs(ver["periodicity_residual"]
+                                 - col.verification["periodicity_residual"]) < 1e-12
+
+
+def test_stride_branch_in_the_stiffness_scale():
+    from slipcop_ocp.branches import trace
+
+    cfg = load_config(TABLE1["slip"])
+    res = trace(cfg, "legs.left.stiffness_scale", 0.8, 1.0, direction="down", max_points=40)
+    assert res.ok and res.rows[-1]["special"] == "end"
+    assert abs(res.rows[-1]["parameter_value"] - 0.8) < 1e-9
+    for row, gait in zip(res.rows, res.gaits):
+        assert gait.converged, gait.failure
+        assert abs(row["stiffness_left"] - row["parameter_value"] * row["stiffness"]) < 1e-9
+    si = [r["si_step_length_m"] for r in res.rows]
+    assert si[0] < 1e-9 and all(b > a for a, b in zip(si, si[1:]))
+    # the unstable equal-legs gait becomes stable: one located stability point
+    stab = res.specials("stability")
+    assert len(stab) == 1 and 0.8 < stab[0]["parameter_value"] < 0.84
+    assert abs(stab[0]["max_floquet_modulus"] - 1.0) < 1e-4
+    # the branch's gait at 0.8 is the direct solve's
+    direct = solve(load_config(TABLE1["slip"], ["legs.left.stiffness_scale=0.8"]))
+    assert abs(res.rows[-1]["stiffness"] - direct.stiffness) < 1e-8
