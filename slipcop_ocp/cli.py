@@ -39,6 +39,11 @@ def gait_summary(result) -> str:
     if result.model == "slip_cop":
         line += (f" fd_apex={result.cop_speed_apex:.6f} "
                  f"fd_touchdown={result.cop_speed_touchdown:.6f}")
+    if result.legs:  # a stride (unequal legs)
+        si = result.legs.get("symmetry_index", {}).get("step_length_m")
+        line += (f" k_left={result.legs['left']['stiffness']:.6f} "
+                 f"apex_offset={result.legs['apex_offset']:.3e}"
+                 + (f" SI_step_length={si:.4f}" if si is not None else ""))
     ver = result.verification or {}
     if ver.get("periodicity_residual") is not None:
         line += f" residual={ver['periodicity_residual']:.1e}"

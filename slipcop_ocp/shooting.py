@@ -164,6 +164,9 @@ class ShootingSolver:
         """
         if structure_of(config) != self.structure or unknown_names(config) != self.names:
             raise ValueError("config has another structure; build a new ShootingSolver")
+        if config.stride:
+            raise ValueError("the legs differ (legs.left.*): the gait is a stride; use "
+                             "slipcop_ocp.shoot or slipcop_ocp.stride_shooting")
         lb, ub = self.bounds(config)
         if warm_start is not None:
             start = np.asarray(warm_start["x"], float)

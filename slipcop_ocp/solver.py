@@ -188,6 +188,9 @@ class GaitSolver:
         """
         if transcription_structure(config) != self.structure:
             raise ValueError("config has another structure; build a new GaitSolver")
+        if config.stride:
+            raise ValueError("the legs differ (legs.left.*): the gait is a stride; use "
+                             "slipcop_ocp.solve or slipcop_ocp.stride.StrideSolver")
         p = self.parameters(config)
         lbx, ubx = self.bounds(config)
         t0 = time.perf_counter()

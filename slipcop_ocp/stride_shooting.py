@@ -15,7 +15,8 @@ search, integrating at ``shooting.rtol /`` :data:`TOLERANCE_FACTOR`. Converged:
 Guess: the collocation's homotopy start (the doubled step gait of the right leg's
 parameters, :meth:`slipcop_ocp.stride.StrideSolver.step_guess`) is not used; the shooting
 starts from the step gait found by step shooting, with ``a = 0``, and follows the same
-homotopy in the left leg's stiffness scale and touchdown angle.
+homotopy in the left leg's stiffness scale and touchdown angle (and its COP mode, which
+the equations take as a real number).
 """
 
 from __future__ import annotations
@@ -104,7 +105,9 @@ def simulate_stride(config: Config, params: dict, blend: float = 1.0, *, start=N
     if not cop:
         fd0 = 0.0
     k = {"r": params["stiffness"], "l": scale * params["stiffness"]}
-    mu = {"r": float(config.mu or 0), "l": float(config.left_mu or 0)} if cop else 0.0
+    mu_r = float(config.mu or 0)
+    # the homotopy blends the left COP mode too (the equations take any real mu)
+    mu = {"r": mu_r, "l": mu_r + blend * (float(config.left_mu or 0) - mu_r)} if cop else 0.0
     sin_r, cos_r, sin_l, cos_l = math.sin(th_r), math.cos(th_r), math.sin(th_l), math.cos(th_l)
     fd_l = params.get("cop_speed_touchdown_left", 0.0)
     fd_r = params.get("cop_speed_touchdown_right", 0.0)

@@ -180,3 +180,26 @@ def test_stride_branch_in_the_stiffness_scale():
     # the branch's gait at 0.8 is the direct solve's
     direct = solve(load_config(TABLE1["slip"], ["legs.left.stiffness_scale=0.8"]))
     assert abs(res.rows[-1]["stiffness"] - direct.stiffness) < 1e-8
+
+
+@pytest.mark.parametrize("override", ["legs.left.mu=0", "legs.left.touchdown_angle_deg=75"],
+                         ids=["left_mu0", "left_angle75"])
+def test_other_left_leg_parameters_agree_between_methods(override):
+    cfg = load_config(TABLE1["slipcop_mu1"], [override])
+    col, sh = solve(cfg), shoot(cfg)
+    assert col.converged and sh.converged, (col.failure, sh.failure)
+    assert abs(col.stiffness - sh.stiffness) < METHODS_TOL
+    for side in ("right", "left"):
+        assert abs(col.legs[side]["cop_speed_touchdown"]
+                   - sh.legs[side]["cop_speed_touchdown"]) < METHODS_TOL
+
+
+def test_the_step_solvers_refuse_a_stride_config():
+    from slipcop_ocp.shooting import ShootingSolver
+    from slipcop_ocp.solver import GaitSolver
+
+    base = load_config(TABLE1["slip"])
+    cfg = load_config(TABLE1["slip"], ["legs.left.stiffness_scale=0.9"])
+    for solver in (GaitSolver(base), ShootingSolver(base)):
+        with pytest.raises(ValueError, match="stride"):
+            solver.solve(cfg)
