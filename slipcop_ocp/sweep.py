@@ -468,6 +468,10 @@ def sweep(config: Config, out, jobs: int | None = None, resume: bool = False,
     jobs = (os.cpu_count() or 1) if jobs is None else jobs
     if jobs < 1:
         raise ConfigError("--jobs", "jobs", f"got {jobs}", "an integer >= 1")
+    if config.stride:  # the lines continue step gaits; strides go by the asymmetry study
+        raise ConfigError(config.source, "legs.left", "a sweep of stride gaits (unequal legs) "
+                          "is not offered", "equal legs (the legs section at its defaults); "
+                          "see docs/asymmetry.md for the stride study")
     lines = plan_lines(config)
     _check_out(out, config, resume)
     client = _dask_client(scheduler) if scheduler else None

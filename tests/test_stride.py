@@ -11,7 +11,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import TABLE1, run_cli
+from conftest import ROOT, TABLE1, run_cli
 
 from slipcop_ocp import load_config
 from slipcop_ocp.shooting import shoot
@@ -203,3 +203,13 @@ def test_the_step_solvers_refuse_a_stride_config():
     for solver in (GaitSolver(base), ShootingSolver(base)):
         with pytest.raises(ValueError, match="stride"):
             solver.solve(cfg)
+
+
+def test_a_sweep_refuses_unequal_legs(tmp_path):
+    from slipcop_ocp.config import ConfigError
+    from slipcop_ocp.sweep import sweep
+
+    cfg = load_config(ROOT / "configs" / "quick_sweep.yaml", ["legs.left.stiffness_scale=0.9"])
+    with pytest.raises(ConfigError, match="legs.left"):
+        sweep(cfg, tmp_path / "out", jobs=1, progress=False)
+    assert not (tmp_path / "out").exists()
