@@ -15,7 +15,9 @@ apex. The stride runs from the apex of right single stance to the next one
 The configured apex speed and height are those of the apex of right single stance; the
 apex offset ``a = x - f_r`` there is an unknown. Periodicity of every root: SLIP imposes
 ``x - f_r = a`` and ``y = y0`` at the end (energy conservation makes ``xd = xd0`` follow);
-SLIP_COP imposes ``x - f_r = a``, ``xd = xd0``, ``y = y0`` and ``fd_r = fd0``. Unknowns:
+SLIP_COP imposes ``x - f_r = a``, ``xd = xd0``, ``y = y0`` and ``fd_r = fd0``, except at
+equal legs and for mu = 0, where ``fd_td_l = fd_td_r`` takes the place of ``xd = xd0``
+(:attr:`StrideStructure.equal_cop_rows`). Unknowns:
 ``k_r`` (``k_l = scale k_r``), ``a``, for SLIP_COP both touchdown COP speeds, the five
 durations and the collocation states: the system is square (a fixed apex COP speed).
 
@@ -87,11 +89,20 @@ class StrideStructure:
     degree: int
     intervals: tuple  # five, one per stride phase
     equal_legs: bool = False  # SLIP_COP: impose fd_td_l = fd_td_r in place of xd = xd0
+    xd_row: bool = False  # SLIP_COP: impose xd = xd0 whatever the legs (the general rows)
+
+    @property
+    def equal_cop_rows(self) -> bool:
+        """SLIP_COP rows with ``fd_td_l = fd_td_r`` in place of ``xd = xd0``: at equal legs,
+        and for mu = 0 on both legs at any scale (there the energy in the frame moving
+        with the COPs is conserved, so ``xd`` follows; docs/formulation.md)."""
+        return self.cop_moves and not self.xd_row and (
+            self.equal_legs or (self.mu == 0 and self.mu_left == 0))
 
     @property
     def imposed(self) -> tuple:
         """Names of the imposed rows at the end of the stride (docs/formulation.md)."""
-        if self.cop_moves and self.equal_legs:
+        if self.equal_cop_rows:
             return ("x_minus_f", "y", "fd", "equal_touchdown_cop_speeds")
         return IMPOSED[self.model]
 

@@ -8,9 +8,10 @@ divided by :data:`~slipcop_ocp.branches.STIFFNESS_SCALE`; ``G_lam = dG/dp e_scal
 Hooks: ``admissible`` (bounds and inequality rows), ``monitor`` (the stride's Floquet
 multipliers from the judge) and ``fallback`` (the stride solver at fixed lam).
 
-Start: SLIP at the config's scale. SLIP_COP: the unequal-legs system is singular at
-equal legs (a branch point, ``docs/formulation.md``), so a start at scale 1 is moved to
-``1 - START_OFFSET`` and the branch is traced from there (noted in the result).
+Start: SLIP and SLIP_COP mu = 0 at the config's scale. SLIP_COP mu = 1: the stride rows of
+unequal legs are singular at equal legs (a branch point, ``docs/formulation.md``), so a
+start at scale 1 is moved below it (:data:`START_OFFSETS`) and the branch is traced both
+ways from there (noted in the result).
 
 :func:`trace_stride` returns a :class:`~slipcop_ocp.branches.BranchResult` whose rows have
 :data:`STRIDE_BRANCH_COLUMNS` (per-leg stiffness, apex offset, the five durations and the
@@ -60,7 +61,7 @@ class StrideBranchProblem:
         self.solver = solver or StrideSolver(config)
         tr = self.transcription = self.solver.transcription
         if tr.structure.equal_legs:
-            raise ValueError("the branch needs the unequal-legs stride system")
+            raise ValueError("the branch needs the stride rows of unequal legs")
         self.n = tr.layout.size
         self.scale = np.ones(self.n)
         self.k_index = int(tr.layout.indices("stiffness"))
@@ -197,7 +198,10 @@ def trace_stride(config: Config, lo: float, hi: float, *, direction: str = "down
     t0 = time.perf_counter()
     scale0 = config.legs.left.stiffness_scale
     notes = []
-    singular = config.model == "slip_cop" and scale0 == 1.0 and config.left_mu == config.mu
+    # the unequal-legs rows of SLIP_COP mu = 1 are singular at equal legs (mu = 0 uses the
+    # equal-COP-speed rows, regular at every scale)
+    singular = (config.model == "slip_cop" and scale0 == 1.0 and config.mu == 1
+                and config.left_mu == 1)
     offsets = START_OFFSETS if singular else (0.0,)
     for offset in offsets:
         start_scale = scale0 - offset

@@ -7,6 +7,7 @@
 - the symmetry indices vanish for equal legs and not for unequal ones.
 """
 
+import dataclasses
 import json
 
 import numpy as np
@@ -16,7 +17,13 @@ from conftest import ROOT, TABLE1, run_cli
 from slipcop_ocp import load_config
 from slipcop_ocp.shooting import shoot
 from slipcop_ocp.solver import solve
-from slipcop_ocp.stride import StrideSolver, stride_parameters, stride_unknowns
+from slipcop_ocp.stride import (
+    StrideSolver,
+    StrideTranscription,
+    stride_parameters,
+    stride_structure,
+    stride_unknowns,
+)
 from slipcop_ocp.symmetry import LEG_METRICS
 
 TWO_COPIES_TOL = 1e-8
@@ -91,6 +98,18 @@ def test_slip_energy_makes_the_speed_periodic(slip_08):
     assert abs(sh.periodicity_error[0]) < 1e-9
 
 
+def test_mu0_moving_frame_energy_makes_the_speed_periodic():
+    """SLIP_COP mu = 0 imposes fd_td_l = fd_td_r instead of xd = xd0: with both COPs at one
+    speed the energy in their frame is conserved and xd returns on its own."""
+    cfg = load_config(TABLE1["slipcop_mu0"], ["legs.left.stiffness_scale=0.7"])
+    col = solve(cfg)
+    assert col.converged, col.failure
+    assert "xd" not in StrideSolver(cfg).structure.imposed
+    assert abs(col.periodicity_error[0]) < 1e-9
+    assert abs(col.verification["periodicity_error"][0]) < 1e-8
+    assert col.legs["symmetry_index"]["step_length_m"] > 1e-2
+
+
 @pytest.mark.parametrize("name", ["slipcop_mu0", "slipcop_mu1"], ids=["mu0", "mu1"])
 def test_unequal_slipcop_stride_collocation_and_shooting_agree(name):
     cfg = load_config(TABLE1[name], ["legs.left.stiffness_scale=0.8"])
@@ -103,9 +122,10 @@ def test_unequal_slipcop_stride_collocation_and_shooting_agree(name):
     assert col.legs["symmetry_index"]["stance_time_s"] > 1e-3
 
 
-@pytest.mark.parametrize("name,scale", [("slip", 0.8), ("slip", 1.0), ("slipcop_mu1", 0.8),
+@pytest.mark.parametrize("name,scale", [("slip", 0.8), ("slip", 1.0), ("slipcop_mu0", 0.8),
+                                        ("slipcop_mu0", 1.0), ("slipcop_mu1", 0.8),
                                         ("slipcop_mu1", 1.0)],
-                         ids=["slip-0.8", "slip-1", "mu1-0.8", "mu1-1"])
+                         ids=["slip-0.8", "slip-1", "mu0-0.8", "mu0-1", "mu1-0.8", "mu1-1"])
 def test_the_stride_system_is_square_and_regular(name, scale):
     cfg = load_config(TABLE1[name], [f"legs.left.stiffness_scale={scale}"])
     solver = StrideSolver(cfg)
@@ -137,13 +157,14 @@ def test_cli_solve_writes_a_stride(tmp_path):
 
 @pytest.mark.parametrize("name", ["slipcop_mu0", "slipcop_mu1"], ids=["mu0", "mu1"])
 def test_unequal_rows_are_singular_at_equal_legs(name):
-    """docs/formulation.md: with equal legs the unequal-legs rows of SLIP_COP are dependent
+    """docs/formulation.md: with equal legs the rows with xd = xd0 of SLIP_COP are dependent
     (the xd row degenerates), so the solver imposes fd_td_l = fd_td_r in its place."""
     cfg = load_config(TABLE1[name])
     root = StrideSolver(cfg).solve(cfg)
     assert root.converged
-    general = StrideSolver(cfg, unequal_rows=True)
-    sys_ = general.transcription.newton_system
+    general = StrideTranscription(dataclasses.replace(stride_structure(cfg), equal_legs=False,
+                                                      xd_row=True))
+    sys_ = general.newton_system
     sys_.evaluate(root.warm_start["x"], stride_parameters(cfg))
     sv = np.linalg.svd(sys_.jacobian().toarray(), compute_uv=False)
     assert sv[-1] < 1e-10 * sv[0] and sv[-2] > 1e-5 * sv[0]  # rank deficient by one
