@@ -165,7 +165,8 @@ def _add_continue_args(p):
     _add_config_args(p)
     p.add_argument("--parameter", required=True, metavar="KEY",
                    help="config key to continue in: apex.speed | apex.height | "
-                        "touchdown_angle_deg | cop.apex_speed (docs/continue.md)")
+                        "touchdown_angle_deg | cop.apex_speed | legs.left.stiffness_scale "
+                        "(stride gaits; docs/continue.md)")
     p.add_argument("--range", required=True, nargs=2, type=float, metavar=("LO", "HI"),
                    help="the branch stops where the parameter leaves [LO, HI]")
     p.add_argument("--direction", default="up", help="up | down | both (default: up)")

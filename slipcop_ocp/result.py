@@ -45,7 +45,8 @@
 
 ``trajectory.csv`` columns: ``t, phase, x, xd, y, yd, f_r, fd_r, f_l, fd_l, F_r, F_l``
 (time from the starting apex; COP states of a leg in swing are ``nan``; leg force
-magnitudes are 0 for a leg in swing).
+magnitudes are 0 for a leg in swing); a stride, ``period: "stride"``, has phases 1..5,
+:data:`slipcop_ocp.model.STRIDE_PHASES`, and each leg's force uses its own stiffness).
 """
 
 from __future__ import annotations
