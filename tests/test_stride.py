@@ -197,7 +197,10 @@ def test_stride_branch_in_the_stiffness_scale():
     # the unstable equal-legs gait becomes stable: one located stability point
     stab = res.specials("stability")
     assert len(stab) == 1 and 0.8 < stab[0]["parameter_value"] < 0.84
-    assert abs(stab[0]["max_floquet_modulus"] - 1.0) < 1e-4
+    lam_s = stab[0]["parameter_value"]
+    for row in res.rows:  # the judge's flag (trivial multiplier 1 excluded) switches there
+        if abs(row["parameter_value"] - lam_s) > 1e-3:
+            assert row["stable"] is (row["parameter_value"] < lam_s), row["parameter_value"]
     # the branch's gait at 0.8 is the direct solve's
     direct = solve(load_config(TABLE1["slip"], ["legs.left.stiffness_scale=0.8"]))
     assert abs(res.rows[-1]["stiffness"] - direct.stiffness) < 1e-8
