@@ -4,6 +4,8 @@
 # writes asymmetry.png, asymmetry.md and one branch.csv per model. One model alone:
 #   slipcop-ocp continue configs/table1_slip.yaml --parameter legs.left.stiffness_scale \
 #       --range 0.6 1 --direction down
+# In a sweep config, sweep.asymmetry_range: [0.6, 1.0] runs the same study (and the
+# report includes it).
 # Non-dimensional (lengths / L0, time / sqrt(L0/g)); the base below is Table 1's SLIP.
 model: slip
 apex:

@@ -310,6 +310,14 @@ class SweepConfig:
         "an integer in [0, 10]", lambda v: 0 <= v <= 10, types=(int,))
     method: str = _key("collocation", "Gait solver along the lines.",
                        " | ".join(SWEEP_METHODS), lambda v: v in SWEEP_METHODS, types=(str,))
+    asymmetry_range: list = _key(
+        [], "Also run the asymmetry study (docs/asymmetry.md) into SWEEP_DIR/asymmetry: the "
+        "stride branch of every `models` entry in legs.left.stiffness_scale over [low, high] "
+        "from equal legs; the report then includes it. []: no study.",
+        "[] or [low, high] with 0 < low < high <= 2 and low <= 1 <= high",
+        lambda v: v == [] or (len(v) == 2 and all(
+            isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+            for x in v) and 0 < v[0] < v[1] <= 2 and v[0] <= 1 <= v[1]), types=(list,))
 
 
 @dataclass(frozen=True)

@@ -455,6 +455,9 @@ def write_report(sweep_dir, out_dir=None, table1=None) -> Path:
                             for k, _ in ERROR_METRICS])
     md += [_md_table(["model", "speed [m/s]", "gaits"] + [t for _, t in ERROR_METRICS], table),
            ""]
+    from .stride_branches import asymmetry_section
+
+    md += asymmetry_section(sweep_dir / "asymmetry", out)  # when the sweep ran the study
     path = out / "report.md"
     path.write_text("\n".join(md))
     return path

@@ -298,17 +298,19 @@ def asymmetry_figure(results: dict, fig=None):
 
 
 __all__ = ["PARAMETER", "STRIDE_BRANCH_COLUMNS", "StrideBranchProblem", "StrideBranchResult",
-           "asymmetry_study",
+           "asymmetry_section", "asymmetry_study",
            "asymmetry_figure", "trace_stride"]
 
 
 STUDY_RANGE = (0.6, 1.0)
 
 
-def asymmetry_study(config: Config, out, *, max_points: int = 80, progress=None) -> dict:
+def asymmetry_study(config: Config, out, *, scale_range=STUDY_RANGE, max_points: int = 80,
+                    progress=None) -> dict:
     """Trace the stride branch in the left stiffness scale for every ``sweep.models``
-    entry of ``config`` over :data:`STUDY_RANGE`; write ``asymmetry.png``,
-    ``asymmetry.md`` (the special points) and ``<model>/branch.csv`` into ``out``."""
+    entry of ``config`` over ``scale_range`` (from the config's scale, equal legs by
+    default, down); write ``asymmetry.png``, ``asymmetry.md`` (the special points) and
+    ``<model>/branch.csv`` into ``out``."""
     from .sweep import entry_config
 
     out = Path(out)
@@ -317,7 +319,7 @@ def asymmetry_study(config: Config, out, *, max_points: int = 80, progress=None)
     for i in range(len(config.sweep.models)):
         cfg = entry_config(config, i)
         label = cfg.model.upper() + ("" if cfg.mu is None else f" mu={cfg.mu}")
-        res = trace_stride(cfg, *STUDY_RANGE, direction="down", max_points=max_points,
+        res = trace_stride(cfg, *scale_range, direction="down", max_points=max_points,
                            progress=progress)
         results[label] = res
         folder = out / (cfg.model + ("" if cfg.mu is None else f"_mu{cfg.mu}"))
@@ -338,6 +340,23 @@ def asymmetry_study(config: Config, out, *, max_points: int = 80, progress=None)
                                    for n in res.notes]
     (out / "asymmetry.md").write_text("\n".join(lines) + "\n")
     return results
+
+
+def asymmetry_section(study_dir, out) -> list:
+    """Markdown lines of the report's asymmetry section from a study folder (its figure is
+    copied into ``out``); [] if the folder holds no study."""
+    import shutil
+
+    study_dir, out = Path(study_dir), Path(out)
+    table = study_dir / "asymmetry.md"
+    if not table.exists():
+        return []
+    shutil.copyfile(study_dir / "asymmetry.png", out / "asymmetry.png")
+    body = table.read_text().split("\n", 2)[2]
+    return ["## Unequal legs: the asymmetry study", "",
+            "Stride gaits (docs/asymmetry.md) along `legs.left.stiffness_scale` "
+            "(k_l / k_r) from equal legs, one branch per model; special points below.", "",
+            "![asymmetry](asymmetry.png)", "", body]
 
 
 def main(argv=None) -> int:

@@ -537,6 +537,10 @@ def sweep(config: Config, out, jobs: int | None = None, resume: bool = False,
             client.close()
     rows = [r for r in table.rows]
     summary = summary_table(rows)
+    if config.sweep.asymmetry_range:  # the asymmetry study (docs/asymmetry.md)
+        from .stride_branches import asymmetry_study
+
+        asymmetry_study(config, out / "asymmetry", scale_range=config.sweep.asymmetry_range)
     wall = time.perf_counter() - t0
     (out / SUMMARY_NAME).write_text(summary + f"wall time {wall:.1f} s\n")
     return SweepReport(out, rows, wall, summary, errors)

@@ -237,3 +237,35 @@ def test_a_sweep_refuses_unequal_legs(tmp_path):
     with pytest.raises(ConfigError, match="legs.left"):
         sweep(cfg, tmp_path / "out", jobs=1, progress=False)
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("value,ok", [("[0.6, 1.0]", True), ("[]", True), ("[1.2, 1.5]", False),
+                                      ("[0.6]", False), ("[0.6, .nan]", False),
+                                      ("[0.9, 0.7]", False)],
+                         ids=["study", "none", "above1", "one", "nan", "reversed"])
+def test_sweep_asymmetry_range_is_validated(value, ok):
+    from slipcop_ocp.config import ConfigError
+
+    args = (ROOT / "configs" / "asymmetry.yaml", [f"sweep.asymmetry_range={value}"])
+    if ok:
+        assert load_config(*args).sweep.asymmetry_range == json.loads(value)
+    else:
+        with pytest.raises(ConfigError, match="sweep.asymmetry_range"):
+            load_config(*args)
+
+
+def test_asymmetry_study_and_its_report_section(tmp_path):
+    from slipcop_ocp.stride_branches import asymmetry_section, asymmetry_study
+
+    cfg = load_config(ROOT / "configs" / "asymmetry.yaml",
+                      ["sweep.models=[{model: slip, branch: t, stiffness_guess: 28.67}]"])
+    results = asymmetry_study(cfg, tmp_path / "asymmetry", scale_range=(0.9, 1.0),
+                              max_points=20)
+    (res,) = results.values()
+    assert res.ok and abs(res.rows[-1]["parameter_value"] - 0.9) < 1e-9
+    assert (tmp_path / "asymmetry" / "slip" / "branch.csv").exists()
+    (tmp_path / "report").mkdir()
+    md = "\n".join(asymmetry_section(tmp_path / "asymmetry", tmp_path / "report"))
+    assert "asymmetry.png" in md and "| SLIP | 0.900000 | end |" in md
+    assert (tmp_path / "report" / "asymmetry.png").stat().st_size > 10000
+    assert asymmetry_section(tmp_path / "nothing", tmp_path / "report") == []
