@@ -1,5 +1,5 @@
-"""`slipcop-ocp compare`: the shipped external CSV against collocation, sweep tables,
-coexisting gaits at one condition, bad input."""
+"""`slipcop-ocp compare`: the shipped CSV of this package's shooting baseline against
+collocation, sweep tables, coexisting gaits at one condition, bad input."""
 
 import csv
 import math
@@ -9,7 +9,8 @@ from conftest import ROOT, run_cli
 
 from slipcop_ocp.compare import MINIMAL_COLUMNS, compare, format_table, load_records
 
-EXAMPLE = ROOT / "examples" / "external_shooting_results.csv"
+# computed by this package's own shooting baseline (its header and method column say so)
+EXAMPLE = ROOT / "examples" / "shooting_baseline_results.csv"
 
 
 
@@ -24,7 +25,7 @@ def gaits_dir(tmp_path, table1_gaits):
 def test_example_csv_has_the_documented_columns():
     with open(EXAMPLE) as fh:
         header = next(ln for ln in fh if not ln.startswith("#")).strip().split(",")
-    assert tuple(header) == MINIMAL_COLUMNS
+    assert tuple(header) == (*MINIMAL_COLUMNS, "method")
     recs = load_records(EXAMPLE)
     assert {(r["model"], r["mu"]) for r in recs} == {("slip", None), ("slip_cop", 0),
                                                      ("slip_cop", 1)}
@@ -40,11 +41,12 @@ def test_cli_compare_example_csv_against_collocation(gaits_dir, tmp_path):
         rows = list(csv.DictReader(fh))
     assert len(rows) == 3
     for row in rows:
-        # the CSV came from the shooting code, the folder from the collocation: the
-        # acceptance tolerance of the two methods, on the CSV's 10 printed decimals
+        # the CSV came from this package's shooting baseline, the folder from the
+        # collocation: the acceptance tolerance of the two methods, on the CSV's 10
+        # printed decimals
         for q in ("stiffness", "cop_speed_apex", "cop_speed_touchdown"):
             assert abs(float(row[f"d_{q}"])) < 1e-6, (q, row)
-        assert row["method_a"] == "external" and row["method_b"] == "collocation"
+        assert row["method_a"] == "shooting" and row["method_b"] == "collocation"
         assert row["solve_time_s_a"] == "" and float(row["solve_time_s_b"]) > 0
     assert (out / "compare.png").stat().st_size > 1000
 

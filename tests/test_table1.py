@@ -1,10 +1,14 @@
-"""Paper Table 1 reproduced, checked against an independent shooting integration.
+"""Paper Table 1 reproduced, checked against values computed independently of this package.
 
-Reference values: the issue's independent event-driven shooting code (rtol 1e-10)
-at apex speed 0.335, apex height 0.986, theta0 = 76.33 deg; the paper's own values
-(28.67, 13.39, 11.48) differ by its optimiser's tolerance. The tests' own
-re-implementation (tests/reference_step.py, implicit Radau) re-simulates every
-collocated gait.
+Where the numbers come from: ``EXPECTED`` and ``OTHER_GAITS`` are regression values,
+copied (with the digits printed there) from the text of issue 2, which states them as the
+results of an independent event-driven shooting code (rtol 1e-10) at apex speed 0.335,
+apex height 0.986, theta0 = 76.33 deg. That code is not part of this repository, so the
+tests cannot re-run it: they pin this package to those printed values. The paper's own
+Table 1 values (28.67, 13.39, 11.48) are not used here; how far they lie from these is
+reported by ``slipcop-ocp report`` under its declared tolerance. The tests' own
+re-implementation (tests/reference_step.py, implicit Radau) re-simulates every collocated
+gait.
 """
 
 import pytest
@@ -13,7 +17,10 @@ from conftest import TABLE1
 
 from slipcop_ocp import load_config, solve
 
-# name -> (stiffness, touchdown COP speed or None) of the gait nearest the paper's
+# Regression values from issue 2's independent shooting code (see the module docstring):
+# name -> (stiffness, touchdown COP speed or None) of the gait nearest the paper's.
+# Tolerance on k 1e-3: wider than the rounding of the printed digits (5e-5), so that the
+# test survives solver upgrades; on the touchdown COP speed 1e-5 (printed rounding 5e-6).
 EXPECTED = {
     "slip": (28.5619, None),
     "slipcop_mu0": (13.4358, None),
@@ -43,8 +50,11 @@ def test_table1_gait_closes_under_independent_resimulation(table1_gaits, name):
     assert g.verification["periodicity_residual"] < 1e-6
 
 
+# Regression values from issue 2's independent shooting code, the other coexisting gaits
+# at the Table 1 conditions: config, overrides, k and touchdown COP speed as printed in
+# the issue, tolerance on k (1e-3, or 2e-3 for the gaits printed with three decimals,
+# whose rounding is 5e-4).
 OTHER_GAITS = [
-    # config, overrides, expected k, expected touchdown COP speed, tolerance on k
     ("slip", ["stiffness.guess=53"], 53.1182, None, 1e-3),
     ("slipcop_mu0", ["stiffness.guess=55"], 55.8081, None, 1e-3),
     ("slipcop_mu1", ["stiffness.guess=10", "cop.touchdown_speed_guess=0.42"], 10.1153, 0.42323,
@@ -70,7 +80,7 @@ def test_default_stiffness_guess_finds_the_low_stiffness_branch():
     # no stiffness guess: the bounds are scanned by simulation and the lowest branch taken
     gait = solve(load_config(TABLE1["slip"], ["stiffness.guess=null"]))
     assert gait.status == "converged"
-    assert gait.stiffness == pytest.approx(28.5619, abs=1e-3)
+    assert gait.stiffness == pytest.approx(EXPECTED["slip"][0], abs=1e-3)
 
 
 def test_symmetric_gait(table1_gaits):
