@@ -261,6 +261,9 @@ def format_table(comp: Comparison) -> str:
 def plot_comparison(comp: Comparison, fig=None):
     """|B - A| of the compared quantities against apex speed (log scale).
 
+    Differences that are exactly zero have no place on a log axis: they are drawn as
+    open markers on the axis floor, named in the legend, instead of at a made-up value.
+
     Returns
     -------
     matplotlib.figure.Figure
@@ -273,25 +276,44 @@ def plot_comparison(comp: Comparison, fig=None):
               ("metrics", [q for q in comp.quantities if q in METRIC_NAMES])]
     groups = [(t, [q for q in qs if q in comp.quantities]) for t, qs in groups]
     groups = [(t, qs) for t, qs in groups if qs]
-    fig = fig or plt.figure(figsize=(4.2 * len(groups), 3.6))
+    fig = fig or plt.figure(figsize=(4.2 * len(groups), 3.8))
     axes = fig.subplots(1, len(groups), squeeze=False)[0]
     conditions = sorted({(r["model"], r["mu"]) for r in comp.rows}, key=str)
     for ax, (title, qs) in zip(axes, groups):
+        series = []  # (label, speeds, |d|)
         for model, mu in conditions:
             rows = sorted((r for r in comp.rows if (r["model"], r["mu"]) == (model, mu)),
                           key=lambda r: r["apex_speed"])
-            speed = [r["apex_speed"] for r in rows]
+            speed = np.array([r["apex_speed"] for r in rows], float)
             label = "SLIP" if model == "slip" else f"SLIP_COP mu={mu}"
             if title == "metrics":
                 d = [max(abs(r[f"d_{q}"]) / max(abs(r[f"{q}_a"]), 1e-300) for q in qs)
                      for r in rows]
-                ax.semilogy(speed, np.maximum(d, 1e-16), "o-", label=label)
+                series.append((label, speed, np.asarray(d, float)))
                 continue
             for q in qs:
-                d = np.maximum(np.abs([r[f"d_{q}"] for r in rows]), 1e-16)
-                ax.semilogy(speed, d, "o-", label=f"{label}: {q}" if len(qs) > 1 else label)
+                d = np.abs(np.array([r[f"d_{q}"] for r in rows], float))
+                series.append((f"{label}: {q}" if len(qs) > 1 else label, speed, d))
+        zeros = []
+        for label, speed, d in series:
+            pos = d > 0
+            line, = ax.semilogy(speed[pos], d[pos], "o-", ms=4, label=label)
+            if (~pos & np.isfinite(d)).any():
+                zeros.append((speed[~pos & np.isfinite(d)], line.get_color()))
+        if not any((d > 0).any() for _, _, d in series):
+            ax.set_ylim(1e-16, 1.0)  # nothing positive: a plain decade range for the floor
+        elif zeros:
+            lo, hi = ax.get_ylim()
+            ax.set_ylim(lo / 10, hi)  # a decade of room so the floor is not a data point
+        for speed, color in zeros:
+            # y in axes coordinates: the floor of whatever range the non-zero data set
+            ax.plot(speed, np.zeros(len(speed)), "x", color=color, ms=7, mew=1.5,
+                    transform=ax.get_xaxis_transform(), clip_on=False)
+        if zeros:
+            ax.plot([], [], "x", color="0.3", ms=7, mew=1.5,
+                    label="exactly 0 (x on the axis floor)")
         ax.set_title(title if title != "metrics" else "metrics (max relative)")
-        ax.set_xlabel("apex speed (sqrt(g L0))")
+        ax.set_xlabel("apex speed [sqrt(g L0)]")
         ax.set_ylabel("|B - A|")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=6)

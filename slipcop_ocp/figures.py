@@ -32,6 +32,18 @@ def _color(label):
     return MODEL_COLORS.get(label, "0.3")
 
 
+def _conditions_title(gaits, what: str) -> str:
+    """A title naming the conditions of the gaits passed in: one set if they share it,
+    else one per gait."""
+    conds = [(g.apex_speed, g.apex_height, np.degrees(g.touchdown_angle_rad)) for g in gaits]
+    if not conds:
+        return f"no gaits ({what})"
+    texts = [f"apex speed {v:g}, apex height {y:g}, theta0 = {td:.2f} deg" for v, y, td in conds]
+    if len(set(texts)) == 1:
+        return f"Gaits at {texts[0]} (non-dimensional), {what}"
+    return f"Gaits at {'; '.join(texts)}, {what}"
+
+
 def fig4_gaits(gaits: dict):
     """Fig. 4 analogue: GRF per leg, COP speed and COM path over one stride.
 
@@ -71,13 +83,12 @@ def fig4_gaits(gaits: dict):
     handles += [Line2D([], [], color="0.3", ls="-", label="leg in stance at the first apex"),
                 Line2D([], [], color="0.3", ls="--", label="other leg")]
     fig.legend(handles=handles, loc="outside lower center", ncol=3, fontsize="small")
-    fig.suptitle("Gaits at the paper's Table 1 parameters (apex speed 0.335, apex height "
-                 "0.986, theta0 = 76.33 deg), one stride")
+    fig.suptitle(_conditions_title(gaits.values(), "one stride"))
     return fig
 
 
 FIG5_PANELS = (
-    ("stiffness", "relative stiffness k [k L0 / (m g)]", "(a) stiffness"),
+    ("stiffness", "relative stiffness k L0/(m g) [-]", "(a) stiffness"),
     ("com_amplitude_m", "COM amplitude [m]", "(b) vertical COM excursion"),
     ("step_length_m", "step length [m]", "(c) step length"),
     ("cadence_spm", "cadence [steps/min]", "(d) cadence"),
@@ -107,7 +118,7 @@ def fig5_apex_height(lines: dict, apex_speed: float, note: str | None = None):
                     marker=MODEL_MARKERS.get(model, "o"), ms=4, label=label)
         if col == "swing_stance_ratio":
             ax.axhline(0.4, color="0.4", ls=":", label="human walking, about 0.4")
-        ax.set(xlabel="apex height y0 [L0]", ylabel=ylabel, title=title)
+        ax.set(xlabel="apex height y0 / L0 [-]", ylabel=ylabel, title=title)
         ax.grid(alpha=0.3)
     if lines:
         handles, labels = axes.ravel()[-1].get_legend_handles_labels()
@@ -117,8 +128,23 @@ def fig5_apex_height(lines: dict, apex_speed: float, note: str | None = None):
         for ax in axes.ravel():
             ax.text(0.5, 0.5, note or "no data", ha="center", va="center",
                     transform=ax.transAxes, wrap=True)
-    fig.suptitle(f"Gait variables against apex height at apex speed {apex_speed:g}")
+    fig.suptitle(_fig5_title(lines, apex_speed))
     return fig
+
+
+def _fig5_title(lines, apex_speed):
+    """The conditions of the height lines as their rows give them (speed in both units,
+    theta0), lengths in m, times in s."""
+    mps = [float(d["apex_speed_mps"][0]) for d in lines.values()
+           if len(d.get("apex_speed_mps", ())) and np.isfinite(d["apex_speed_mps"][0])]
+    td = sorted({round(float(np.degrees(x)), 2) for d in lines.values()
+                 for x in d.get("touchdown_angle_rad", ()) if np.isfinite(x)})
+    text = f"Gait variables against apex height\nat apex speed {apex_speed:g} sqrt(g L0)"
+    if mps:
+        text += f" = {mps[0]:.2f} m/s"
+    if td:
+        text += ", theta0 = " + ", ".join(f"{t:.2f}" for t in td) + " deg"
+    return text + " (lengths in m, L0 = 1 m as in the paper)"
 
 
 def shade_speed_classes(ax, classes=SPEED_CLASSES_MPS):
@@ -129,39 +155,73 @@ def shade_speed_classes(ax, classes=SPEED_CLASSES_MPS):
                 ha="center", va="top", fontsize=7, color="0.35")
 
 
+# SLIP's errors that follow from its fixed pivot, whatever the gait: no COP travel or
+# speed (error -100 %) and gamma = 1 (error 1/1.8 - 1). Shown as a label, not as a curve,
+# when the data are constant as the construction says.
+SLIP_BY_CONSTRUCTION = {
+    "cop_mean_speed_rel_error": "SLIP: {:.0f} % by construction (fixed COP)",
+    "cop_distance_rel_error": "SLIP: {:.0f} % by construction (fixed COP)",
+    "vpp_factor_rel_error": "SLIP: {:.0f} % by construction (gamma = 1)",
+}
+BRANCH_STYLES = ("-", "--", ":", "-.")
+
+
 def fig6_errors(means: dict):
-    """Fig. 6 analogue: mean model-experiment error against walking speed.
+    """Fig. 6 analogue: mean model-experiment error against walking speed, one curve per
+    model and branch (never pooled across branches).
 
     Parameters
     ----------
     means : dict
-        ``{model label: {"apex_speed_mps": array, <error metric>: array of mean
-        absolute relative errors (fractions), ...}}`` for the metrics of
-        :data:`~slipcop_ocp.metrics.ERROR_METRICS`.
+        ``{curve label: {"model": model label, "apex_speed_mps": array, <error metric>:
+        array of mean absolute relative errors (fractions), ...}}`` for the metrics of
+        :data:`~slipcop_ocp.metrics.ERROR_METRICS` (from
+        :func:`slipcop_ocp.report.mean_errors_by_speed`).
     """
-    fig, axes = plt.subplots(2, 3, figsize=(WIDTH_IN, 6.8), layout="constrained")
+    fig, axes = plt.subplots(2, 3, figsize=(WIDTH_IN, 7.6), layout="constrained")
     lo = min(c[1] for c in SPEED_CLASSES_MPS)
     hi = max(c[2] for c in SPEED_CLASSES_MPS)
+    styles, seen = {}, {}
+    for curve, d in means.items():
+        model = d.get("model", curve.split(" [")[0])
+        styles[curve] = BRANCH_STYLES[seen.get(model, 0) % len(BRANCH_STYLES)]
+        seen[model] = seen.get(model, 0) + 1
     for ax, (key, title) in zip(axes.ravel(), ERROR_METRICS):
-        top = 0.0
-        for label, d in means.items():
+        top, notes = 0.0, []
+        for curve, d in means.items():
+            model = d.get("model", curve.split(" [")[0])
             v = 100 * np.asarray(d[key], float)
-            ax.plot(d["apex_speed_mps"], v, color=_color(label),
-                    marker=MODEL_MARKERS.get(label, "o"), ms=4, label=label)
+            if (model == "SLIP" and key in SLIP_BY_CONSTRUCTION and np.isfinite(v).all()
+                    and len(v) and np.ptp(v) < 1e-6):
+                notes.append(SLIP_BY_CONSTRUCTION[key].format(v[0]))
+                ax.plot(d["apex_speed_mps"], v, color=_color(model), lw=0.8, ls=":",
+                        alpha=0.6)
+                top = max(top, float(v[0]))
+                continue
+            ax.plot(d["apex_speed_mps"], v, color=_color(model), ls=styles[curve],
+                    marker=MODEL_MARKERS.get(model, "o"), ms=3.5, label=curve)
             if np.isfinite(v).any():
                 top = max(top, float(np.nanmax(v)))
-        ax.set_ylim(0, 1.15 * top if top > 0 else 1.0)  # headroom for the class names
+        ax.set_ylim(0, 1.18 * top if top > 0 else 1.0)  # headroom for the class names
         shade_speed_classes(ax)
+        for i, text in enumerate(notes):
+            ax.text(0.03, 0.84 - 0.07 * i, text, transform=ax.transAxes, fontsize=7,
+                    color=_color("SLIP"), bbox={"fc": "white", "ec": "none", "alpha": 0.8})
         ax.set(title=title, ylabel="mean |error| [%]", xlim=(lo - 0.05, hi + 0.05),
-               xlabel="walking speed xd0 sqrt(g L0) [m/s]")
+               xlabel="apex speed [m/s]")
         ax.grid(alpha=0.3)
-    if means:
-        handles, labels = axes.ravel()[0].get_legend_handles_labels()
-        fig.legend(handles, labels, loc="outside lower center", ncol=len(labels),
-                   fontsize="small")
-    fig.suptitle("Mean error against human walking data (eqs 7-10), per walking speed")
+    handles = {}
+    for ax in axes.ravel():
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(lab, h)
+    if handles:
+        fig.legend(list(handles.values()), list(handles), loc="outside lower center", ncol=2,
+                   fontsize="x-small")
+    fig.suptitle("Mean |error| against human walking data (eqs 7-10) per apex speed, "
+                 "per model and branch (all apex heights)")
     return fig
 
 
 __all__ = ["fig4_gaits", "fig5_apex_height", "fig6_errors", "model_label",
-           "shade_speed_classes", "MODEL_LABELS", "MODEL_COLORS", "FIG5_PANELS"]
+           "shade_speed_classes", "MODEL_LABELS", "MODEL_COLORS", "FIG5_PANELS",
+           "SLIP_BY_CONSTRUCTION"]

@@ -9,9 +9,12 @@ import numpy as np
 import pytest
 from conftest import CONFIGS, ROOT, run_cli
 
+from slipcop_ocp.compare import compare, plot_comparison
 from slipcop_ocp.figures import fig4_gaits, fig5_apex_height, fig6_errors
 from slipcop_ocp.metrics import ERROR_METRICS, METRIC_NAMES
 from slipcop_ocp.report import (
+    TOLERANCES,
+    half_unit,
     height_lines,
     mean_errors_by_speed,
     paper_claims,
@@ -68,15 +71,41 @@ def synthetic(tmp_path):
 
 def test_mean_errors_are_means_of_absolute_errors_of_converged_speed_rows(synthetic):
     means = mean_errors_by_speed(read_sweep(synthetic))
-    slip = means["SLIP"]
+    slip = means["SLIP [b]"]
     assert slip["apex_speed_mps"] == pytest.approx([0.3 * math.sqrt(9.81),
                                                     0.33 * math.sqrt(9.81)])
     assert list(slip["count"]) == [2, 1]  # the failed point is not averaged
     for key, _ in ERROR_METRICS:
         # mean(|0.1|, |-0.3|) = 0.2; the only converged gait at 0.33: 0.5
         assert slip[key] == pytest.approx([0.2, 0.5])
-    assert means["SLIP_COP, mu = 1"]["cop_distance_rel_error"] == pytest.approx([0.03])
-    assert "SLIP_COP, mu = 0" not in means
+    mu1 = means["SLIP_COP, mu = 1 [b], apex COP speed 0.100"]
+    assert mu1["cop_distance_rel_error"] == pytest.approx([0.03])
+    assert {d["model"] for d in means.values()} == {"SLIP", "SLIP_COP, mu = 1"}
+
+
+def test_fig6_means_never_pool_branches(tmp_path):
+    """Two branches of one model at one speed: each keeps its own mean."""
+    rows = [_row("slip_cop", 0, 0.3, 0.98, err=0.1, branch="low"),
+            _row("slip_cop", 0, 0.3, 0.99, err=0.2, branch="low"),
+            _row("slip_cop", 0, 0.3, 0.98, err=4.0, branch="high", cop_speed_apex=0.2)]
+    means = mean_errors_by_speed(read_sweep(_write(tmp_path / "s", rows)))
+    assert sorted(means) == ["SLIP_COP, mu = 0 [high], apex COP speed 0.200",
+                             "SLIP_COP, mu = 0 [low], apex COP speed 0.100"]
+    low = means["SLIP_COP, mu = 0 [low], apex COP speed 0.100"]
+    high = means["SLIP_COP, mu = 0 [high], apex COP speed 0.200"]
+    assert low["com_amplitude_rel_error"] == pytest.approx([0.15])
+    assert high["com_amplitude_rel_error"] == pytest.approx([4.0])
+    fig = fig6_errors(means)
+    labels = {lab for ax in fig.axes for lab in ax.get_legend_handles_labels()[1]}
+    assert labels == set(means)  # one curve per branch, no pooled "SLIP_COP, mu = 0"
+
+
+def test_half_unit_is_the_printed_rounding():
+    assert half_unit("28.67") == pytest.approx(0.005)
+    assert half_unit("0.4") == pytest.approx(0.05)
+    assert half_unit("25.72") == pytest.approx(0.005)
+    assert half_unit("4") == pytest.approx(0.5)
+    assert half_unit("20") == pytest.approx(5.0)  # "approximately 20 %": one significant digit
 
 
 def test_height_lines_take_converged_rows_at_the_fig5_speed_sorted(synthetic):
@@ -88,18 +117,31 @@ def test_height_lines_take_converged_rows_at_the_fig5_speed_sorted(synthetic):
 
 def test_claims_compare_with_the_papers_numbers(synthetic):
     claims = {c.statement: c for c in paper_claims(read_sweep(synthetic))}
+    rules = {t.name for t in TOLERANCES}
+    for c in claims.values():  # every verdict names a declared rule
+        assert set(c.rule.split("+")) <= rules, c
     low = claims["SLIP stiffness at the lowest apex height (Fig. 5a)"]
     assert (low.paper, low.ours) == ("22.75", "23.000")
     assert low.difference.startswith("+0.250")
-    assert low.agrees  # 1.1 % within the 3 % the row allows
-    high = claims["SLIP stiffness at the highest apex height (Fig. 5a)"]
-    assert not high.agrees and "height grid spans y0 = 0.9750-0.9850" in high.why
+    # rule "printed": 22.75 allows 0.005, so 23.000 does not agree
+    assert low.tolerance == pytest.approx(0.005) and low.agrees is False
+    assert "height grid spans y0 = 0.9750-0.9850" in low.why
     ratio = next(c for s, c in claims.items() if s.startswith("SLIP swing/stance ratio"))
-    assert ratio.ours == "0.300" and not ratio.agrees
-    d_cop = claims["D_COP error, SLIP_COP mu = 1 at 0.75 m/s (Fig. 6f)"]
+    # 'around 0.4' allows 0.05: 0.3 is 0.1 away
+    assert ratio.ours == "0.300" and ratio.agrees is False
+    d_cop = next(c for s, c in claims.items() if s.startswith("D_COP error at 0.75 m/s"))
     assert d_cop.agrees is None and "nearest 0.940 m/s" in d_cop.why
-    rng = claims["SLIP: speeds with gaits"]
+    rng = claims["SLIP: speeds with gaits (all branches)"]
     assert "very slow to very slow" in rng.ours and not rng.agrees
+
+
+def test_a_value_within_the_printed_rounding_agrees(tmp_path):
+    # 22.7549 rounds to the paper's 22.75; 29.546 does not round to 29.54
+    rows = [_row("slip", None, 0.335, h, direction="height", stiffness=k)
+            for h, k in ((0.975, 22.7549), (0.985, 29.546))]
+    claims = {c.id: c for c in paper_claims(read_sweep(_write(tmp_path / "s", rows)))}
+    assert claims["fig5a_k_low"].agrees is True and claims["fig5a_k_low"].why == ""
+    assert claims["fig5a_k_high"].agrees is False and claims["fig5a_k_high"].why
 
 
 def test_report_without_height_rows_says_so(tmp_path):
@@ -129,6 +171,41 @@ def test_figures_have_labelled_axes_and_legends(table1_gaits, synthetic):
 
 
 
+def test_fig4_title_names_the_conditions_of_the_gaits_passed_in(table1_gaits):
+    from dataclasses import replace
+
+    g = table1_gaits["slip"]
+    same = fig4_gaits({"SLIP": g})
+    assert "apex speed 0.335, apex height 0.986, theta0 = 76.33 deg" in same._suptitle.get_text()
+    other = replace(g, apex_speed=0.35, apex_height=0.99)
+    title = fig4_gaits({"SLIP": other})._suptitle.get_text()
+    assert "apex speed 0.35, apex height 0.99" in title and "0.335" not in title
+
+
+def test_fig6_labels_slip_cop_errors_as_by_construction(tmp_path):
+    rows = [_row("slip", None, v, 0.98, err=0.3, cop_distance_rel_error=-1.0,
+                 cop_mean_speed_rel_error=-1.0) for v in (0.3, 0.33)]
+    fig = fig6_errors(mean_errors_by_speed(read_sweep(_write(tmp_path / "s", rows))))
+    titles = {ax.get_title(): ax for ax in fig.axes}
+    for name in ("COP distance", "COP speed"):
+        texts = [t.get_text() for t in titles[name].texts]
+        assert "SLIP: 100 % by construction (fixed COP)" in texts
+        assert not titles[name].get_legend_handles_labels()[1]  # not drawn as a data curve
+    # a SLIP error that varies is a curve, not a label
+    assert titles["COM amplitude"].get_legend_handles_labels()[1] == ["SLIP [b]"]
+
+
+def test_compare_figure_marks_exact_zeros_instead_of_plotting_them(table1_gaits, tmp_path):
+    g = table1_gaits["slip"]
+    g.save(tmp_path / "a" / "slip")
+    g.save(tmp_path / "b" / "slip")
+    fig = plot_comparison(compare(tmp_path / "a", tmp_path / "b"))
+    for ax in fig.axes:
+        assert "exactly 0 (x on the axis floor)" in ax.get_legend_handles_labels()[1]
+        for line in ax.get_lines():  # no made-up value stands in for the zeros
+            assert not np.any(np.isclose(line.get_ydata(), 1e-16, rtol=0, atol=1e-17))
+
+
 def test_report_of_a_missing_folder_is_bad_input(tmp_path):
     out = tmp_path / "rep"
     run = run_cli("report", str(tmp_path / "nope"), "--out", str(out), cwd=tmp_path)
@@ -153,9 +230,11 @@ def test_sweep_then_report_end_to_end(tmp_path):
         assert (rep / f"{stem}.png").stat().st_size > 10_000
         assert (rep / f"{stem}.pdf").stat().st_size > 0
     for statement in ("SLIP stiffness at the lowest apex height", "Table 1: stiffness of SLIP",
-                      "SLIP_COP mean VPP factor gamma", "D_COP error, SLIP_COP mu = 1",
-                      "SLIP: speeds with gaits"):
+                      "mean VPP factor gamma", "D_COP error at 0.75 m/s",
+                      "SLIP: speeds with gaits", "## Verdict policy"):
         assert statement in text
+    for t in TOLERANCES:  # the declared policy is shown in full
+        assert f"| {t.name} | {t.applies_to} | {t.tolerance} | {t.why} |" in text
     # the Fig. 6 table of the report against the sweep table read independently
     with open(sweep_dir / "sweep.csv", newline="") as fh:
         rows = [r for r in csv.DictReader(fh) if r["status"] == "converged"
@@ -164,7 +243,8 @@ def test_sweep_then_report_end_to_end(tmp_path):
     v = float(rows[0]["apex_speed_mps"])
     at = [r for r in rows if abs(float(r["apex_speed_mps"]) - v) < 1e-9]
     mean = np.mean([abs(float(r["cop_distance_rel_error"])) for r in at])
-    line = next(s for s in text.splitlines() if s.startswith(f"| SLIP_COP, mu = 0 | {v:.3f} |"))
+    line = next(s for s in text.splitlines() if s.startswith("| SLIP_COP, mu = 0 [")
+                and f"| {v:.3f} |" in s)
     assert line.split("|")[-2].strip() == f"{100 * mean:.1f} %"
     # the Table 1 stiffness row: the solved gait, next to the paper's 28.67
     row = next(s for s in text.splitlines() if s.startswith("| Table 1: stiffness of SLIP |"))
