@@ -202,11 +202,11 @@ def curve_labels(rows) -> dict:
         fr = [f for f in map(_cop_fraction, good) if f is not None]
         fd = [r["cop_speed_apex"] for r in good if isinstance(r.get("cop_speed_apex"), float)]
         if fr and max(fr) - min(fr) < 1e-6:
-            name += f", apex COP speed at {np.mean(fr):.2f} of the Table 2 interval"
+            name = f"{label} [{branch}: fd_apex = fd_LB + {np.mean(fr):.2f} (fd_UB - fd_LB)]"
         elif fd and max(fd) - min(fd) < 1e-9:
-            name += f", apex COP speed {fd[0]:.3f}"
+            name = f"{label} [{branch}: fd_apex = {fd[0]:.3f}]"
         elif fd:
-            name += f", apex COP speed {min(fd):.3f}-{max(fd):.3f}"
+            name = f"{label} [{branch}: fd_apex {min(fd):.3f}-{max(fd):.3f}]"
         out[key] = name
     return out
 
@@ -492,7 +492,7 @@ def table1_claims(table1, tolerances=None) -> list:
 def _slug(label):
     """An id from a model or curve label: the model and the branch, not the COP rule."""
     model = label.split(" [")[0]
-    branch = label.split("[")[1].split("]")[0] if "[" in label else ""
+    branch = label.split("[")[1].split("]")[0].split(":")[0] if "[" in label else ""
     return re.sub(r"[^a-z0-9]+", "_", f"{model} {branch}".lower()).strip("_")
 
 
@@ -617,7 +617,7 @@ def speed_range_claims(rows) -> list:
         per_branch = []
         for curve in _curves([r for r in good if r["label"] == label]):
             v = sorted({_apex_mps(r) for r in good if r["curve"] == curve})
-            br = curve.split("[")[1].split("]")[0] if "[" in curve else curve
+            br = curve.split("[")[1].split("]")[0].split(":")[0] if "[" in curve else curve
             per_branch.append(f"{br}: {v[0]:.2f}-{v[-1]:.2f}")
         span = sorted({_apex_mps(r) for r in tried})
         why = ""
@@ -765,6 +765,12 @@ def _gait_record(label, g, tol):
             "solve_line": gait_summary(g)}
 
 
+def _iterations(rows):
+    """IPOPT (or Newton) iterations of the final solve of the converged points."""
+    it = [r["iterations"] for r in rows if isinstance(r.get("iterations"), float)]
+    return {"max": max(it), "median": float(np.median(it))} if it else None
+
+
 def _jsonable(x):
     if isinstance(x, dict):
         return {str(k): _jsonable(v) for k, v in x.items()}
@@ -877,6 +883,7 @@ def write_report(sweep_dir, out_dir=None, table1=None) -> Path:
         "wall_time_s": _wall_time(sweep_dir),
         "sweep_meta": json.loads(meta.read_text()) if meta.is_file() else None,
         "grid_spacing_mps": grid_spacing_mps(rows),
+        "iterations_converged": _iterations(ok),
         "lines": line_counts(rows),
         "tolerances": [asdict(t) for t in TOLERANCES],
         "claims": [dict(asdict(c), verdict=c.verdict) for c in claims],

@@ -78,7 +78,7 @@ def test_mean_errors_are_means_of_absolute_errors_of_converged_speed_rows(synthe
     for key, _ in ERROR_METRICS:
         # mean(|0.1|, |-0.3|) = 0.2; the only converged gait at 0.33: 0.5
         assert slip[key] == pytest.approx([0.2, 0.5])
-    mu1 = means["SLIP_COP, mu = 1 [b], apex COP speed 0.100"]
+    mu1 = means["SLIP_COP, mu = 1 [b: fd_apex = 0.100]"]
     assert mu1["cop_distance_rel_error"] == pytest.approx([0.03])
     assert {d["model"] for d in means.values()} == {"SLIP", "SLIP_COP, mu = 1"}
 
@@ -89,10 +89,10 @@ def test_fig6_means_never_pool_branches(tmp_path):
             _row("slip_cop", 0, 0.3, 0.99, err=0.2, branch="low"),
             _row("slip_cop", 0, 0.3, 0.98, err=4.0, branch="high", cop_speed_apex=0.2)]
     means = mean_errors_by_speed(read_sweep(_write(tmp_path / "s", rows)))
-    assert sorted(means) == ["SLIP_COP, mu = 0 [high], apex COP speed 0.200",
-                             "SLIP_COP, mu = 0 [low], apex COP speed 0.100"]
-    low = means["SLIP_COP, mu = 0 [low], apex COP speed 0.100"]
-    high = means["SLIP_COP, mu = 0 [high], apex COP speed 0.200"]
+    assert sorted(means) == ["SLIP_COP, mu = 0 [high: fd_apex = 0.200]",
+                             "SLIP_COP, mu = 0 [low: fd_apex = 0.100]"]
+    low = means["SLIP_COP, mu = 0 [low: fd_apex = 0.100]"]
+    high = means["SLIP_COP, mu = 0 [high: fd_apex = 0.200]"]
     assert low["com_amplitude_rel_error"] == pytest.approx([0.15])
     assert high["com_amplitude_rel_error"] == pytest.approx([4.0])
     fig = fig6_errors(means)

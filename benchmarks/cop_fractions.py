@@ -1,0 +1,88 @@
+"""How far the SLIP_COP branches reach in walking speed, per COP selection rule.
+
+    python benchmarks/cop_fractions.py [--jobs N] [--out benchmarks/cop_fraction_study.json]
+
+Runs the paper sweep's speed line at one apex-height fraction (``--height``, default 0.5;
+no height lines) for SLIP_COP mu = 0 and mu = 1, once per selection rule: the apex COP
+speed at a fixed fraction of the Table 2 interval (0.05, 0.1, 0.3, 0.6) and the apex COP
+speed left free with minimum stiffness. Writes, per rule and mu, how many of the speeds
+have a converged gait, the lowest and highest such speed, and how many gaits sit on the
+stiffness bound, into ``benchmarks/cop_fraction_study.json``; docs/sweep.md's table is
+generated from it (``python docs/generate.py``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import datetime
+import json
+import sys
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from slipcop_ocp import load_config, sweep  # noqa: E402
+
+SELECTIONS = (
+    ("fraction 0.05", {"cop.apex_speed_fraction": 0.05}),
+    ("fraction 0.10", {"cop.apex_speed_fraction": 0.1}),
+    ("fraction 0.30", {"cop.apex_speed_fraction": 0.3}),
+    ("fraction 0.60", {"cop.apex_speed_fraction": 0.6}),
+    ("`min_stiffness` (fd free in the bounds)", {"cop.selection": "min_stiffness"}),
+)
+
+
+def _models(settings: dict) -> str:
+    """A ``sweep.models`` override: one SLIP_COP entry per mu with ``settings``."""
+    body = ", ".join(f"{k}: {v}" for k, v in settings.items())
+    return "[" + ", ".join(f"{{model: slip_cop, mu: {mu}, branch: mu{mu}, set: {{{body}}}}}"
+                           for mu in (0, 1)) + "]"
+
+
+def study(jobs: int, height: float) -> dict:
+    out = {"date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+           "command": "python benchmarks/cop_fractions.py", "height_fraction": height,
+           "selections": []}
+    for label, settings in SELECTIONS:
+        overrides = [f"sweep.models={_models(settings)}", f"sweep.heights=[{height}]",
+                     "sweep.height_lines=[]"]
+        config = load_config(ROOT / "configs" / "paper_sweep.yaml", overrides)
+        with tempfile.TemporaryDirectory() as tmp:
+            sweep(config, Path(tmp) / "s", jobs=jobs, progress=False)
+            with open(Path(tmp) / "s" / "sweep.csv", newline="") as fh:
+                rows = list(csv.DictReader(fh))
+        speeds = sorted({float(r["apex_speed_mps"]) for r in rows})
+        out.update(speeds=len(speeds), speed_min_mps=speeds[0], speed_max_mps=speeds[-1])
+        by_mu = {}
+        for mu in ("0", "1"):
+            mine = [r for r in rows if r["mu"] == mu]
+            good = [r for r in mine if r["status"] == "converged"]
+            v = sorted(float(r["apex_speed_mps"]) for r in good)
+            lower = config.stiffness.lower
+            by_mu[mu] = {"points": len(mine), "converged": len(good),
+                         "min_mps": v[0] if v else None, "max_mps": v[-1] if v else None,
+                         "stiffness_at_bound": sum(abs(float(r["stiffness"]) - lower) < 1e-6
+                                                   for r in good)}
+        out["selections"].append({"label": label, "settings": settings, "by_mu": by_mu})
+        print(label, json.dumps(by_mu), flush=True)
+    return out
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--jobs", type=int, default=2)
+    parser.add_argument("--height", type=float, default=0.5)
+    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" /
+                        "cop_fraction_study.json")
+    args = parser.parse_args()
+    data = study(args.jobs, args.height)
+    args.out.write_text(json.dumps(data, indent=1) + "\n")
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()

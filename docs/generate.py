@@ -1,0 +1,462 @@
+"""Write the measured numbers of README.md and docs/*.md from the files that hold them.
+
+    python docs/generate.py            # rewrite every generated block in place
+    python docs/generate.py --check    # exit 1 with a unified diff if a block is stale
+
+A generated block is the text between
+
+    <!-- generated: NAME -->
+    ...
+    <!-- end generated -->
+
+and NAME is one of :data:`BLOCKS`. Each block is produced from one or two source files,
+never typed in:
+
+- ``docs/paper_report/summary.json``: written by ``slipcop-ocp report`` (the shipped report
+  of the paper sweep: counts, Table 1 gaits, claims and verdicts);
+- ``benchmarks/results.json``: written by ``python benchmarks/run.py`` (times, the
+  shooting baseline, the paper sweep's wall time);
+- ``benchmarks/cop_fraction_study.json``: written by ``python benchmarks/cop_fractions.py``
+  (how far the SLIP_COP branches reach per COP rule).
+
+So after re-running a source (a new engine, a new machine) one command brings the docs in
+line: ``python docs/generate.py``. The paper sweep's wall time is taken from the benchmark
+only (its run records machine, date and load); the report's run gives the counts.
+
+Exit codes: 0 up to date (or rewritten), 1 ``--check`` found a stale block, 2 an unknown
+block name, an unclosed block or a missing source file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import difflib
+import json
+import re
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+BLOCK = re.compile(r"(<!-- generated: (?P<name>[\w.-]+) -->\n)(?P<body>.*?)"
+                   r"(<!-- end generated -->)", re.S)
+OPEN = re.compile(r"<!-- generated: ([\w.-]+) -->")
+SUMMARY = "docs/paper_report/summary.json"
+BENCH = "benchmarks/results.json"
+FRACTIONS = "benchmarks/cop_fraction_study.json"
+CLASSES = ("very slow", "slow", "normal", "fast", "very fast")
+TABLE1_KEYS = {"SLIP": "slip", "SLIP_COP, mu = 0": "slip_cop_mu0",
+               "SLIP_COP, mu = 1": "slip_cop_mu1"}
+
+
+class SourceError(Exception):
+    """A source file is missing or lacks what a block needs."""
+
+
+class Sources:
+    """The source files, read once, relative to a repository root."""
+
+    def __init__(self, root: Path):
+        self.root = Path(root)
+        self._cache = {}
+
+    def load(self, rel: str) -> dict:
+        if rel not in self._cache:
+            path = self.root / rel
+            if not path.is_file():
+                raise SourceError(f"{rel} is missing (see docs/generate.py for what writes it)")
+            self._cache[rel] = json.loads(path.read_text())
+        return self._cache[rel]
+
+    @property
+    def summary(self):
+        return self.load(SUMMARY)
+
+    @property
+    def bench(self):
+        return self.load(BENCH)
+
+
+# -- formatting -----------------------------------------------------------------------
+
+def _table(header, rows) -> str:
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def _e(x) -> str:
+    """An order of magnitude as prose gives it: 2.9e-10 -> '3e-10'."""
+    return f"{x:.0e}".replace("e-0", "e-")
+
+
+def _range(values, fmt="{:.0f}") -> str:
+    lo, hi = min(values), max(values)
+    a, b = fmt.format(lo), fmt.format(hi)
+    return a if a == b else f"{a}-{b}"
+
+
+def _median(d):
+    return d["median"] if isinstance(d, dict) else d
+
+
+def _paper_sweep_bench(b, method="collocation", jobs=2):
+    for e in b["sweeps"]:
+        if Path(e["config"]).name == "paper_sweep.yaml" and e["method"] == method \
+                and e["jobs"] == jobs:
+            return e
+    raise SourceError(f"{BENCH} has no paper_sweep.yaml {method} sweep on {jobs} processes")
+
+
+def _class_range(lo_mps, hi_mps):
+    a, b = f"{lo_mps:.2f}", f"{hi_mps:.2f}"
+    return f"{a} m/s" if a == b else f"{a}-{b} m/s"
+
+
+# -- blocks ---------------------------------------------------------------------------
+
+def block_solve_output(src: Sources) -> str:
+    """The one-line summary ``slipcop-ocp solve`` prints for the mu = 1 Table 1 config."""
+    g = next(t for t in src.summary["table1"] if t["label"] == "SLIP_COP, mu = 1")
+    return f"```\n{g['solve_line']}\n```\n"
+
+
+def block_table1(src: Sources) -> str:
+    """README's headline table: Table 1 by this package, its shooting baseline, the
+    independent values of issue 2 and the paper, with the report's verdict."""
+    s, b = src.summary, src.bench
+    claims = {c["id"]: c for c in s["claims"]}
+    rows = []
+    for g in s["table1"]:
+        key = TABLE1_KEYS[g["label"]]
+        shoot = b["single_gait"][key]["stiffness"]["shooting"]
+        mine = f"{g['stiffness']:.4f}"
+        if g["label"] != "SLIP" and g["cop_speed_touchdown"] is not None \
+                and g["label"].endswith("1"):
+            mine += f" (fd_TD {g['cop_speed_touchdown']:.5f})"
+        fd = "-" if g["label"] == "SLIP" else f"{g['cop_speed_apex']:.3f}"
+        ind = "-" if g["independent_stiffness"] is None else f"{g['independent_stiffness']:g}"
+        c = next((c for cid, c in claims.items() if cid.startswith("table1_k_")
+                  and c["statement"].endswith(g["label"])), None)
+        verdict = "n/a" if c is None else (
+            f"{c['verdict']} (within {c['tolerance']:.2f})" if c["tolerance"] is not None
+            else c["verdict"])
+        rows.append((f"`{g['config']}`", g["label"], fd, mine, f"{shoot:.4f}", ind,
+                     f"{g['paper_stiffness']:g}", verdict))
+    text = _table(["config", "model", "apex COP speed", "k (this package)",
+                   "k (this package's shooting baseline)",
+                   "k (independent: issue 2's shooting code)", "k (paper)",
+                   "paper agrees (rule table1)"], rows)
+    return (text + "\n\nThis package: `docs/paper_report/summary.json` (`slipcop-ocp report`); its "
+            "shooting baseline: `benchmarks/results.json`; the independent values: "
+            f"{s['table1_independent_source']}; the tolerance is the report's rule `table1` "
+            "(the paper's printed digits of k and of its inputs, see "
+            "[the report](docs/paper_report/report.md#verdict-policy)).\n")
+
+
+def block_table1_stability(src: Sources) -> str:
+    gaits = src.summary["table1"]
+    stable = [g["stable"] for g in gaits]
+    mult = ", ".join(f"{g['largest_multiplier']:.3f}" for g in gaits)
+    if not any(stable):
+        head = f"All {len(gaits)} Table 1 gaits are unstable"
+    elif all(stable):
+        head = f"All {len(gaits)} Table 1 gaits are stable"
+    else:
+        head = "Table 1 gaits: " + ", ".join(
+            f"{g['label']} {'stable' if g['stable'] else 'unstable'}" for g in gaits)
+    return f"{head} (largest multipliers {mult}).\n"
+
+
+def block_shooting_agreement(src: Sources) -> str:
+    sg = src.bench["single_gait"]
+    dk = max(abs(m["difference"]["stiffness"]) for m in sg.values())
+    dfd = max(max(abs(m["difference"]["cop_speed_apex"]),
+                  abs(m["difference"]["cop_speed_touchdown"])) for m in sg.values())
+    dt = max(abs(m["difference"]["phase_durations"]) for m in sg.values())
+    return (f"On the Table 1 configs it agrees with `solve` to {_e(dk)} in k, {_e(dfd)} in "
+            f"COP speeds and {_e(dt)} in phase durations (`benchmarks/results.json`).\n")
+
+
+def block_paper_sweep(src: Sources) -> str:
+    s = src.summary
+    bench = _paper_sweep_bench(src.bench)
+    m = src.bench["machine"]
+    speed = [ln for ln in s["lines"] if ln["direction"] == "speed"]
+    height = [ln for ln in s["lines"] if ln["direction"] == "height"]
+    rows = [(ln["curve"],) + tuple(
+        f"{ln['classes'][c]['converged']}/{ln['classes'][c]['points']}" for c in CLASSES)
+        for ln in speed]
+    text = (f"The shipped report's run (`docs/paper_report/`): {s['points']} points, "
+            f"{s['converged']} converged. Wall time on {m['cores']} cores "
+            f"(`benchmarks/results.json`, {m['date'][:10]}): {bench['wall_s']:.1f} s for "
+            f"{bench['points']} points ({bench['converged']} converged). Converged / points "
+            "per model, branch and speed class:\n\n"
+            + _table(["model [branch], COP rule", *CLASSES], rows) + "\n\n")
+    text += ("Height lines (Fig. 5): " + "; ".join(
+        f"{ln['label']} {ln['converged']}/{ln['points']}" for ln in height) + ".\n")
+    slip = next((c for c in s["claims"] if c["id"] == "speeds_slip"), None)
+    if slip and slip.get("extra"):
+        text += (f"SLIP has walking gaits with the Table 2 touchdown angle only up to "
+                 f"{slip['extra']['max_mps']:.2f} m/s ({slip['extra']['first_class']} to "
+                 f"{slip['extra']['last_class']}); the paper: very slow to slow.\n")
+    return text
+
+
+def block_paper_claims(src: Sources) -> str:
+    rows = [(c["statement"], c["paper"], c["ours"], c["rule"], c["verdict"])
+            for c in src.summary["claims"]]
+    return _table(["statement", "paper", "this package", "rule", "agrees"], rows) + "\n"
+
+
+def block_benchmark_command(src: Sources) -> str:
+    minutes = sum(src.bench["stage_s"].values()) / 60
+    return ("```bash\npython benchmarks/run.py          # about "
+            f"{max(1, round(minutes))} minutes on its last run; --quick for a short smoke run "
+            "(in the tests)\n```\n")
+
+
+def block_benchmark_machine(src: Sources) -> str:
+    m = src.bench["machine"]
+    load = src.bench.get("load_average_start")
+    text = (f"From its last run ({m['date'][:16].replace('T', ' ')} UTC, {m['cores']} cores, "
+            f"{m['cpu']}, casadi {m['libraries']['casadi']}")
+    if load:
+        text += f", load {load[0]:.1f} at the start"
+    return text + "):\n"
+
+
+def _ratios(b):
+    """shooting / collocation solver time per warm-continued gait, per (config, jobs)."""
+    by = {}
+    for e in b["sweeps"]:
+        w = e.get("warm_gait_solver_s")
+        if w:
+            by.setdefault((Path(e["config"]).name, e["jobs"]), {})[e["method"]] = _median(w)
+    return [d["shooting"] / d["collocation"] for d in by.values()
+            if "shooting" in d and "collocation" in d]
+
+
+def block_benchmark_table(src: Sources) -> str:
+    b = src.bench
+    sg = b["single_gait"]
+    keys = ("slip", "slip_cop_mu0", "slip_cop_mu1")
+    build = [_median(sg[k]["collocation"]["build_s"]) for k in keys]
+    cold = [_median(sg[k]["collocation"]["cold"]["wall_s"]) for k in keys]
+    warm = [_median(sg[k]["collocation"]["warm"]["solver_s"]) for k in keys]
+
+    def met(values, limit):
+        n = sum(v < limit for v in values)
+        return "met" if n == len(values) else ("missed" if n == 0 else
+                                                f"met for {n} of {len(values)}")
+
+    ratios = _ratios(b)
+    paper = _paper_sweep_bench(b)
+    rows = [
+        ("NLP build", *(f"{v:.2f} s" for v in build), f"< 1 s: {met(build, 1.0)}"),
+        ("cold solve, whole `solve()` (guess, IPOPT, verification, Floquet, metrics)",
+         *(f"{1e3 * v:.0f} ms" for v in cold), f"< 0.3 s: {met(cold, 0.3)}"),
+        ("warm re-solve, IPOPT call, median", *(f"{1e3 * v:.1f} ms" for v in warm),
+         f"< 20 ms: {met(warm, 0.020)}"),
+        ("shooting / collocation, solver time per warm-continued gait (sweeps)", "",
+         _range(ratios, "{:.1f}") + "x", "",
+         ">= 20x: " + ("met" if ratios and min(ratios) >= 20 else "missed")),
+        (f"paper sweep ({paper['points']} points), {paper['jobs']} cores", "",
+         f"{paper['wall_s']:.1f} s wall", "",
+         "< 60 s: " + ("met" if paper["wall_s"] < 60 else "missed")),
+    ]
+    return _table(["", "SLIP", "SLIP_COP mu=0", "SLIP_COP mu=1", "target"], rows) + "\n"
+
+
+def block_benchmark_notes(src: Sources) -> str:
+    b = src.bench
+    sg = b["single_gait"]
+    dk = max(abs(m["difference"]["stiffness"]) for m in sg.values())
+    res = [_median(m[meth]["warm"]["residual"]) for m in sg.values()
+           for meth in ("collocation", "shooting")]
+    s_it = [_median(m["shooting"]["warm"]["iterations"]) for m in sg.values()]
+    s_ms = [1e3 * _median(m["shooting"]["warm"]["solver_s"]) for m in sg.values()]
+    per_step = sum(t / i for t, i in zip(s_ms, s_it)) / len(s_it)
+    c_it = [_median(m["collocation"]["warm"]["iterations"]) for m in sg.values()]
+    c_ms = [1e3 * _median(m["collocation"]["warm"]["solver_s"]) for m in sg.values()]
+    per_it = sum(t / i for t, i in zip(c_ms, c_it)) / len(c_it)
+    needed = sum(s_ms) / len(s_ms) / 20
+    where = "below" if needed < 0.95 * per_it else ("about" if needed < 1.05 * per_it
+                                                    else "above")
+    text = (f"Both methods agree to {_e(dk)} in k at the Table 1 gaits, with periodicity "
+            f"residuals near {_e(sorted(res)[len(res) // 2])}. The shooting baseline is honest "
+            "(Newton with exact variational Jacobians, warm-started): a warm shooting solve is "
+            f"{_range(s_it)} Newton steps of about {per_step:.0f} ms each, so 20x would need a "
+            f"collocation re-solve of about {needed:.1f} ms, {where} the time of one IPOPT "
+            f"iteration here (about {per_it:.1f} ms")
+    prof = (b.get("profile") or {}).get("ipopt_timing_statistics") or {}
+    shares = [p["ComputeSearchDirection"] / p["OverallAlgorithm"] for p in prof.values()
+              if p.get("OverallAlgorithm")]
+    if shares:
+        text += (f", {100 * sum(shares) / len(shares):.0f} % of IPOPT's time in the search "
+                 "direction, i.e. the MUMPS solves")
+    text += ")."
+    lev = (b.get("levers") or {}).get("ipopt") or {}
+    ratio = []
+    for entries in lev.values():
+        d = {e["label"]: e["warm_solver_s"] for e in entries}
+        default = next((v for k, v in d.items() if k.startswith("package default")), None)
+        mumps = next((v for k, v in d.items() if k.startswith("IPOPT's MUMPS defaults")), None)
+        if default and mumps:
+            ratio.append(default / mumps)
+    if ratio:
+        text += (" The one lever that paid off was turning MUMPS's permutation and scaling "
+                 f"off (now the default, {_range(ratio, '{:.2f}')}x the warm time with IPOPT's "
+                 "MUMPS defaults).")
+    return text + "\n"
+
+
+def block_sweep_slip_range(src: Sources) -> str:
+    slip = next((c for c in src.summary["claims"] if c["id"] == "speeds_slip"), None)
+    if not slip or not slip.get("extra"):
+        return "The shipped report has no SLIP speed line.\n"
+    return (f"SLIP has no gaits above {slip['extra']['max_mps']:.2f} m/s with the Table 2 "
+            "touchdown angle in the shipped report's sweep (the paper: SLIP solutions only for "
+            "very slow to slow speeds); its rows there are `failed` with the branch end and "
+            "the failed re-seeds.\n")
+
+
+def block_sweep_cost(src: Sources) -> str:
+    b = src.bench
+    paper = _paper_sweep_bench(b)
+    cv = b["continuation_vs_cold"]
+    a = cv["by_model"]["all"]
+    s = src.summary
+    it = s.get("iterations_converged") or {}
+    text = (f"Measured by `python benchmarks/run.py` ({b['machine']['cores']} cores, load "
+            f"{b['load_average_start'][0]:.1f} at its start): the paper sweep, "
+            f"{paper['points']} points ({paper['converged']} converged), takes "
+            f"{paper['wall_s']:.1f} s wall on {paper['jobs']} processes, "
+            f"{paper['solver_s_on_failed_points']:.0f} s of its {paper['solver_s_total']:.0f} s "
+            "solver time on points without a gait. On "
+            f"{Path(cv['config']).name} ({a['gaits']} gaits reached warm) the continuation "
+            f"spends {a['warm_it']:.1f} IPOPT iterations ({a['warm_ms']:.0f} ms) per warm "
+            f"gait, a cold solve from the default guess {a['cold_it']:.1f} ({a['cold_ms']:.0f} "
+            f"ms IPOPT, {a['cold_all_ms']:.0f} ms with the default guess's stiffness scan and "
+            f"the checks), a cold solve from a guess at the seed's stiffness "
+            f"{a['fixed_it']:.1f}")
+    if a.get("fixed_other"):
+        text += f" (and {a['fixed_other']} times lands on another gait)"
+    text += (": the default guess is already a simulation-based near-solution, so warm "
+             "starts save time per gait and keep the branch more than they save iterations. "
+             "Most of a sweep's time goes to points without a gait (every re-seed beyond a "
+             "branch end fails after up to `solver.max_iter` iterations), which is why the "
+             "paper sweep caps `solver.max_iter`")
+    if it:
+        text += (f"; its converged gaits need at most {it['max']:.0f} iterations (median "
+                 f"{it['median']:.0f}, the shipped report's run)")
+    return text + ".\n"
+
+
+def block_cop_fractions(src: Sources) -> str:
+    d = src.load(FRACTIONS)
+    rows = []
+    for sel in d["selections"]:
+        cells = []
+        for mu in ("0", "1"):
+            r = sel["by_mu"].get(mu)
+            if not r or not r["converged"]:
+                cells.append("none")
+            elif r["converged"] == r["points"]:
+                cells.append(f"all {r['points']}, " + _class_range(r["min_mps"], r["max_mps"]))
+            else:
+                cells.append(f"{r['converged']}/{r['points']}: "
+                             + _class_range(r["min_mps"], r["max_mps"]))
+            if r and r.get("stiffness_at_bound"):
+                cells[-1] += f", {r['stiffness_at_bound']} at the stiffness bound"
+        rows.append((sel["label"], *cells))
+    return (f"Measured by `python benchmarks/cop_fractions.py` ({d['date'][:10]}; the speed "
+            f"line at height fraction {d['height_fraction']:g}, {d['speeds']} speeds "
+            f"{d['speed_min_mps']:.2f}-{d['speed_max_mps']:.2f} m/s, the paper sweep's other "
+            "settings; `benchmarks/cop_fraction_study.json`):\n\n"
+            + _table(["selection", "mu = 0: gaits at", "mu = 1: gaits at"], rows) + "\n")
+
+
+BLOCKS = {
+    "solve-output": block_solve_output,
+    "table1": block_table1,
+    "table1-stability": block_table1_stability,
+    "shooting-agreement": block_shooting_agreement,
+    "paper-sweep": block_paper_sweep,
+    "paper-claims": block_paper_claims,
+    "benchmark-command": block_benchmark_command,
+    "benchmark-machine": block_benchmark_machine,
+    "benchmark-table": block_benchmark_table,
+    "benchmark-notes": block_benchmark_notes,
+    "sweep-slip-range": block_sweep_slip_range,
+    "sweep-cost": block_sweep_cost,
+    "cop-fractions": block_cop_fractions,
+}
+
+
+# -- rewriting ------------------------------------------------------------------------
+
+def documents(root: Path) -> list:
+    """README.md and docs/*.md (the shipped report is itself generated: not here)."""
+    return [p for p in [root / "README.md", *sorted((root / "docs").glob("*.md"))]
+            if p.is_file()]
+
+
+def render(text: str, src: Sources, path="") -> str:
+    """``text`` with every generated block rewritten from the sources."""
+    opened = OPEN.findall(text)
+    closed = BLOCK.findall(text)
+    if len(opened) != len(closed):
+        raise SourceError(f"{path}: a '<!-- generated: NAME -->' without its "
+                          "'<!-- end generated -->'")
+
+    def one(m):
+        name = m.group("name")
+        if name not in BLOCKS:
+            raise SourceError(f"{path}: unknown generated block {name!r} (known: "
+                              + ", ".join(BLOCKS) + ")")
+        return m.group(1) + BLOCKS[name](src) + m.group(4)
+
+    return BLOCK.sub(one, text)
+
+
+def run(root: Path, check: bool) -> int:
+    src = Sources(root)
+    stale = 0
+    for path in documents(root):
+        old = path.read_text()
+        new = render(old, src, path.relative_to(root))
+        if new == old:
+            continue
+        rel = str(path.relative_to(root))
+        if check:
+            stale += 1
+            sys.stdout.writelines(difflib.unified_diff(
+                old.splitlines(True), new.splitlines(True), f"{rel} (as committed)",
+                f"{rel} (generated)"))
+        else:
+            path.write_text(new)
+            print(f"rewrote {rel}")
+    if check and stale:
+        print(f"\n{stale} file(s) with stale generated blocks: run python docs/generate.py",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--check", action="store_true",
+                        help="do not write; exit 1 with a diff if a block is stale")
+    parser.add_argument("--root", type=Path, default=ROOT,
+                        help="repository root (default: this file's repository)")
+    args = parser.parse_args(argv)
+    try:
+        return run(args.root, args.check)
+    except (SourceError, KeyError, StopIteration) as exc:
+        print(f"docs/generate.py: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
