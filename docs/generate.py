@@ -376,6 +376,47 @@ def block_cop_fractions(src: Sources) -> str:
             + _table(["selection", "mu = 0: gaits at", "mu = 1: gaits at"], rows) + "\n")
 
 
+def block_shooting_time(src: Sources) -> str:
+    """Shooting and collocation solve times at the Table 1 gaits (benchmarks)."""
+    b = src.bench
+    sg = b["single_gait"]
+
+    def ms(method, kind):
+        return [1e3 * _median(m[method][kind]["solver_s"]) for m in sg.values()]
+
+    def it(method, kind):
+        return [_median(m[method][kind]["iterations"]) for m in sg.values()]
+
+    m = b["machine"]
+    return (f"  on {m['cores']} cores ({m['date'][:10]}, load {b['load_average_start'][0]:.1f} at "
+            f"the start): shooting cold {_range(ms('shooting', 'cold'))} ms "
+            f"({_range(it('shooting', 'cold'))} Newton iterations), warm "
+            f"{_range(ms('shooting', 'warm'))} ms ({_range(it('shooting', 'warm'))} "
+            f"iterations); the collocation's IPOPT call cold {_range(ms('collocation', 'cold'))}"
+            f" ms, warm {_range(ms('collocation', 'warm'))} ms.\n")
+
+
+def block_transcription_accuracy(src: Sources) -> str:
+    """Accuracy of the default and the alternative transcriptions at the Table 1 gaits."""
+    lev = src.bench["levers"]["transcription"]
+    by_label = {}
+    for entries in lev.values():
+        for e in entries:
+            d = by_label.setdefault(e["label"], {"dk": [], "res": [], "n": e["variables"]})
+            d["dk"].append(abs(e["stiffness_error"]))
+            d["res"].append(e["residual"])
+    default = next(k for k in by_label if "(default)" in k)
+    text = (f"Measured by `python benchmarks/run.py` at the {len(lev)} Table 1 gaits against "
+            f"this package's shooting baseline: the default ({by_label[default]['n']} variables "
+            "for SLIP) reproduces k to "
+            f"{_e(max(by_label[default]['dk']))} with a re-simulated periodicity residual of at "
+            f"most {_e(max(by_label[default]['res']))}. The alternatives measured there: ")
+    text += "; ".join(f"{k} ({d['n']} variables for SLIP; k to {_e(max(d['dk']))}, residual "
+                      f"{_e(max(d['res']))})"
+                      for k, d in by_label.items() if k != default)
+    return text + ".\n"
+
+
 BLOCKS = {
     "solve-output": block_solve_output,
     "table1": block_table1,
@@ -390,6 +431,8 @@ BLOCKS = {
     "sweep-slip-range": block_sweep_slip_range,
     "sweep-cost": block_sweep_cost,
     "cop-fractions": block_cop_fractions,
+    "shooting-time": block_shooting_time,
+    "transcription-accuracy": block_transcription_accuracy,
 }
 
 
