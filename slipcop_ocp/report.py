@@ -771,6 +771,20 @@ def _iterations(rows):
     return {"max": max(it), "median": float(np.median(it))} if it else None
 
 
+def _provenance(sweep_dir: Path) -> str:
+    """When and with what the sweep ran, from its ``sweep_meta.json`` (or nothing)."""
+    meta = sweep_dir / "sweep_meta.json"
+    if not meta.is_file():
+        return ""
+    d = json.loads(meta.read_text())
+    runs = d.get("runs") or [{}]
+    libs = d.get("library_versions") or {}
+    text = f" (sweep started {runs[0].get('started', '?')}"
+    if libs.get("casadi"):
+        text += f", casadi {libs['casadi']}"
+    return text + f", slipcop_ocp {d.get('package_version', '?')})"
+
+
 def _jsonable(x):
     if isinstance(x, dict):
         return {str(k): _jsonable(v) for k, v in x.items()}
@@ -815,8 +829,9 @@ def write_report(sweep_dir, out_dir=None, table1=None) -> Path:
           "are also in `summary.json`.", ""]
     ok = converged(rows)
     md += ["## The sweep", "",
-           f"{len(rows)} points, {len(ok)} converged gaits. Per model and branch (the "
-           "branch's COP rule as its converged gaits show it):", "",
+           f"{len(rows)} points, {len(ok)} converged gaits{_provenance(sweep_dir)}. Per "
+           "model and branch (the branch's COP rule as its converged gaits show it), speed "
+           "and height lines together:", "",
            _md_table(["model [branch]", "speed class", "converged", "failed"],
                      status_counts(rows)), ""]
 

@@ -2,6 +2,7 @@
 a small real sweep run end to end through the CLI (sweep, then report)."""
 
 import csv
+import json
 import math
 
 import matplotlib.figure
@@ -249,3 +250,15 @@ def test_sweep_then_report_end_to_end(tmp_path):
     # the Table 1 stiffness row: the solved gait, next to the paper's 28.67
     row = next(s for s in text.splitlines() if s.startswith("| Table 1: stiffness of SLIP |"))
     assert "| 28.67 | 28.56" in row
+    assert "| table1: " in row  # judged by the declared Table 1 rule
+    # rule table1: the printed rounding of k plus the propagated rounding of every input
+    summary = json.loads((rep / "summary.json").read_text())
+    claims = {c["id"]: c for c in summary["claims"]}
+    for g in summary["table1"]:
+        parts = g["tolerance_inputs"]
+        assert set(parts) >= {"apex.speed", "apex.height", "touchdown_angle_deg"}
+        assert g["tolerance"] == pytest.approx(0.005 + sum(parts.values()))
+        c = next(c for c in claims.values() if c["statement"] == f"Table 1: stiffness of "
+                 f"{g['label']}")
+        assert c["agrees"] == (abs(g["stiffness"] - g["paper_stiffness"]) <= g["tolerance"])
+    assert summary["points"] == len(list(csv.DictReader(open(sweep_dir / "sweep.csv"))))
