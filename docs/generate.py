@@ -417,6 +417,17 @@ def block_transcription_accuracy(src: Sources) -> str:
     return text + ".\n"
 
 
+def block_floquet_cost(src: Sources) -> str:
+    """Time of the Floquet multipliers against the re-simulation (benchmarks)."""
+    sg = src.bench["single_gait"]
+    fl = [1e3 * _median(m["judge"]["floquet_s"]) for m in sg.values()]
+    ver = [1e3 * _median(m["judge"]["verify_s"]) for m in sg.values()]
+    ratio = [f / v for f, v in zip(fl, ver)]
+    return (f"measured by `python benchmarks/run.py` at the Table 1 gaits: {_range(fl)} ms per "
+            f"gait, {_range(ratio, '{:.1f}')}x the re-simulation of `verify` "
+            f"({_range(ver)} ms).\n")
+
+
 BLOCKS = {
     "solve-output": block_solve_output,
     "table1": block_table1,
@@ -433,6 +444,7 @@ BLOCKS = {
     "cop-fractions": block_cop_fractions,
     "shooting-time": block_shooting_time,
     "transcription-accuracy": block_transcription_accuracy,
+    "floquet-cost": block_floquet_cost,
 }
 
 
