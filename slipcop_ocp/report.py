@@ -463,13 +463,16 @@ def _gamma_text(mine):
 
 
 def table1_claims(table1, tolerances=None) -> list:
-    """Table 1 stiffness claims; ``tolerances`` from :func:`table1_tolerances`."""
+    """Table 1 stiffness claims; ``tolerances`` from :func:`table1_tolerances` (computed
+    here, by re-solving the shipped configs, when not given)."""
+    if tolerances is None:
+        tolerances = table1_tolerances(table1)
     out = []
     for label, g in table1.items():
         if label not in TABLE1_PAPER:
             continue
         printed = TABLE1_PAPER[label]["stiffness"]
-        tol = (tolerances or {}).get(label)
+        tol = tolerances.get(label)
         ours = g.stiffness if g.converged else None
         ind = TABLE1_INDEPENDENT.get(label, (None,))[0]
         why = ""

@@ -167,7 +167,12 @@ def test_figures_have_labelled_axes_and_legends(table1_gaits, synthetic):
               "slipcop_mu1": "SLIP_COP, mu = 1"}
     _labelled(fig4_gaits({labels[k]: g for k, g in table1_gaits.items()}))
     _labelled(fig5_apex_height(height_lines(rows), 0.335))
-    _labelled(fig6_errors(mean_errors_by_speed(rows)))
+    fig5 = fig5_apex_height(height_lines(rows), 0.335)
+    assert fig5.axes[0].get_ylabel() == "relative stiffness k L0/(m g) [-]"
+    assert "apex speed 0.335 sqrt(g L0) = 1.05 m/s" in fig5._suptitle.get_text()
+    fig6 = fig6_errors(mean_errors_by_speed(rows))
+    _labelled(fig6)
+    assert {ax.get_xlabel() for ax in fig6.axes if ax.get_title()} == {"apex speed [m/s]"}
 
 
 
