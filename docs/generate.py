@@ -428,6 +428,38 @@ def block_floquet_cost(src: Sources) -> str:
             f"({_range(ver)} ms).\n")
 
 
+def block_engine_table(src: Sources) -> str:
+    """The gait engine's warm steps, judged gaits, cold solves and builds (issue 9)."""
+    e = src.bench["engine"]
+    names = {"slip": "SLIP", "slip_cop_mu0": "SLIP_COP, mu = 0",
+             "slip_cop_mu1": "SLIP_COP, mu = 1"}
+    rows = []
+    for m, x in e.items():
+        c, sh = x["collocation"], x["shooting"]
+        step, shoot = _median(c["step_s"]), _median(sh["step_s"])
+        build = _median(x["build_s"]) + x["step_map_build_s"] + x["newton_system_build_s"]
+        rows.append((names.get(m, m), f"{x['equations']} / {x['free_variables']}",
+                     f"{1e3 * step:.2f}", f"{_median(c['iterations']):.0f}",
+                     f"{1e3 * shoot:.1f}", f"{shoot / step:.0f}x",
+                     f"{1e3 * _median(c['judged_s']):.1f}",
+                     f"{1e3 * _median(x['cold_solver_s']):.0f}", f"{build:.2f}"))
+    return _table(("model", "equations / free variables", "warm step [ms]", "Newton it.",
+                   "shooting warm step [ms]", "shooting / collocation",
+                   "judged gait [ms]", "cold solve [ms]", "build [s]"), rows)
+
+
+def block_engine_counts(src: Sources) -> str:
+    """Equations against free variables of the gait system, per model (from the engine
+    benchmark, which reads them off the built system)."""
+    e = src.bench["engine"]
+    names = {"slip": "SLIP", "slip_cop_mu0": "SLIP_COP with mu = 0",
+             "slip_cop_mu1": "SLIP_COP with mu = 1"}
+    parts = [f"{names.get(m, m)} {x['equations']} equations in {x['free_variables']} free "
+             "variables" for m, x in e.items()]
+    return ("With the default transcription (read off the built system by "
+            "`python benchmarks/run.py`): " + "; ".join(parts) + ".\n")
+
+
 BLOCKS = {
     "solve-output": block_solve_output,
     "table1": block_table1,
@@ -445,6 +477,8 @@ BLOCKS = {
     "shooting-time": block_shooting_time,
     "transcription-accuracy": block_transcription_accuracy,
     "floquet-cost": block_floquet_cost,
+    "engine-table": block_engine_table,
+    "engine-counts": block_engine_counts,
 }
 
 

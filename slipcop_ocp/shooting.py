@@ -2,17 +2,18 @@
 
 This is the paper's approach (Algorithm 1), tuned as a fair peer of the collocation:
 
-- **Step map**: one apex-to-apex step integrated by DOP853 with the touchdown, lift-off
-  and apex events located by the integrator, with its variational equations
-  (:func:`slipcop_ocp.simulate.simulate_step`, ``sensitivities=True``), at ``shooting.rtol`` /
-  ``shooting.atol`` (default 1e-10 / 1e-12).
-- **Unknowns and equations**, the same as the collocation NLP (see
-  ``docs/formulation.md``): ``k`` for SLIP; ``k, fd_touchdown`` for SLIP_COP when
-  ``cop.selection`` fixes the apex COP speed (``fixed_apex_speed``,
-  ``apex_speed_fraction``); ``k, fd_apex, fd_touchdown`` when it leaves it free. The
-  equations are the independent subset of the apex error, ``x - f_l = 0`` and (SLIP_COP)
-  ``fd_l(end) - fd_r(0) = 0``; the other components vanish with them on the symmetric
-  gaits and are checked by the verification, like the collocation's.
+- **Half-step map**: from the apex through touchdown into double stance up to its
+  symmetric point (the event ``yd = 0`` with the COM rising), integrated by DOP853 with
+  the events located by the integrator, with its variational equations
+  (:func:`slipcop_ocp.simulate.simulate_step`, ``sensitivities=True, half_step=True``), at
+  ``shooting.rtol`` / ``shooting.atol`` (default 1e-10 / 1e-12).
+- **Unknowns and equations**, the collocation's gait system (``docs/formulation.md``):
+  ``k`` for SLIP; ``k, fd_touchdown`` for SLIP_COP when ``cop.selection`` fixes the apex
+  COP speed (``fixed_apex_speed``, ``apex_speed_fraction``); ``k, fd_apex, fd_touchdown``
+  when it leaves it free. The equations are the symmetric-point conditions
+  ``2 x - f_r - f_l = 0`` and (SLIP_COP) ``fd_r - fd_l = 0`` (``yd = 0`` is the event), so
+  every root is a periodic gait. The full step is then simulated once at the root: its
+  trajectory and five-component apex error go into the result.
 - **Solver**: a square system (fixed apex COP speed, SLIP) is solved by Newton's method
   with an exact Jacobian from the variational equations (one augmented integration per
   iteration, no finite-difference integrations) and a backtracking line search on the
@@ -23,8 +24,9 @@ This is the paper's approach (Algorithm 1), tuned as a fair peer of the collocat
   from the returned point, the last one computed, below ``shooting.step_tol`` (1e-10,
   relative: ``max |dx| <= step_tol (1 + max |x|)``); with quadratic convergence the
   reported parameters are then accurate to about the integration error. A line search
-  that finds no decrease is a failure (``Line_Search_Failed``). SLSQP: success of SLSQP
-  (``ftol`` 1e-14) and max |equation| <= ``shooting.tol``, nothing looser.
+  that finds no decrease is a failure (``Line_Search_Failed``). SLSQP: max |equation| <=
+  ``shooting.tol`` and either SLSQP's success (``ftol`` 1e-14) or its line-search exit at a
+  point that meets the first-order (KKT) conditions to 1e-8.
 - **Guess**: the collocation's default (:mod:`slipcop_ocp.initial_guess`: ``stiffness.guess``,
   ``cop.touchdown_speed_guess``), so both methods start from the same point and return
   the same one of the coexisting gaits; or a warm start ``{"x": unknowns}``.
@@ -56,6 +58,12 @@ from .result import GaitResult, PhaseTrajectory
 from .simulate import FD_TOUCHDOWN_COLUMN, K_COLUMN, StepSensitivity, simulate_step
 
 SUCCESS = "Converged"
+# SLSQP's exit 8, "Positive directional derivative for linesearch": with ftol 1e-14 it
+# also ends there at an optimum on a bound (min_stiffness at k = 5); such an exit counts
+# only where the first-order (KKT) conditions hold to KKT_TOL.
+SLSQP_LINE_SEARCH_EXIT = 8
+KKT_TOL = 1e-8
+ACTIVE_BOUND_TOL = 1e-9
 TRAJECTORY_POINTS = 61  # samples per phase written to trajectory.csv (from dense output)
 LINE_SEARCH_HALVINGS = 10
 # columns of the sensitivity matrix that each unknown moves (q = initial state, k, fd_td)
@@ -125,24 +133,23 @@ class ShootingSolver:
     def evaluate(self, config: Config, x) -> _Evaluation:
         """Simulate the step at unknowns ``x``: the imposed equations and their Jacobian.
 
-        Equations: ``x - f_l`` at the next apex and, for SLIP_COP,
-        ``fd_l(end) - fd_r(0)``.
+        Equations at the symmetric point of double stance: ``2 x - f_r - f_l`` and, for
+        SLIP_COP, ``fd_r - fd_l``.
         """
         x = np.asarray(x, float)
         p = self.parameters(config, x)
         sh = config.shooting
         step = simulate_step(conditions_of(config), p["stiffness"], p["cop_speed_apex"],
                              p["cop_speed_touchdown"], rtol=sh.rtol, atol=sh.atol,
-                             sensitivities=True)
+                             sensitivities=True, half_step=True)
         ev = _Evaluation(x, p, step)
         if not step.ok:
             return ev
+        # at the symmetric point (yd = 0 is the event): 2 x - f_r - f_l = 0, fd_r = fd_l
         s, J = step.final_state, step.final_jacobian
-        rows = [(s[0] - s[4], J[0] - J[4])]
+        rows = [(2 * s[0] - s[4] - s[6], 2 * J[0] - J[4] - J[6])]
         if config.model == "slip_cop":
-            d = J[5].copy()
-            d[5] -= 1.0  # the equation subtracts fd_r(0) itself
-            rows.append((s[5] - p["cop_speed_apex"], d))
+            rows.append((s[5] - s[7], J[5] - J[7]))
         cols = [_Q_COLUMN[n] for n in self.names]
         ev.residual = np.array([r for r, _ in rows])
         ev.jacobian = np.array([g[cols] for _, g in rows])
@@ -275,34 +282,52 @@ class ShootingSolver:
             status = f"Not_A_Walking_Step: {ev.step.simulation.status}"
         elif sol.status == 9:
             status = "Maximum_Iterations_Exceeded"
-        elif not sol.success:
-            status = f"SLSQP: {sol.message}"
         elif np.max(np.abs(ev.residual)) > config.shooting.tol:
             status = "Constraint_Residual_Above_Tol"
-        else:
+        elif sol.success or (sol.status == SLSQP_LINE_SEARCH_EXIT
+                             and self._first_order_optimal(objective(sol.x)[1], ev, lb, ub)):
             status = SUCCESS
+        else:
+            status = f"SLSQP: {sol.message}"
         return ev, int(sol.nit), status
+
+    @staticmethod
+    def _first_order_optimal(grad, ev, lb, ub) -> bool:
+        """KKT conditions at a feasible point: the objective gradient on the free unknowns
+        is a combination of the equations' gradients (to :data:`KKT_TOL`), and at an
+        active bound the rest pushes outward (a minimum, not a saddle)."""
+        x, J = ev.x, ev.jacobian
+        at_lo = x - lb <= ACTIVE_BOUND_TOL * (1 + np.abs(lb))
+        at_hi = ub - x <= ACTIVE_BOUND_TOL * (1 + np.abs(ub))
+        free = ~(at_lo | at_hi)
+        lam = np.linalg.lstsq(J[:, free].T, grad[free], rcond=None)[0]
+        reduced = grad - J.T @ lam
+        return bool(np.max(np.abs(reduced[free]), initial=0.0) <= KKT_TOL
+                    and np.all(reduced[at_lo] >= -KKT_TOL) and np.all(reduced[at_hi] <= KKT_TOL))
 
     def _mean_cop_speed(self, config, ev) -> tuple:
         """Mean COP speed over one stance and its gradient (as the NLP's objective)."""
+        # by the symmetry, a stance (touchdown -> lift-off) travels 2 (2 x_mid - f_l(TD)) in
+        # 2 (T_1 + 2 T_half), as in the collocation's objective
         st = ev.step
         cos_td = math.cos(config.touchdown_angle_rad)
         cols = [_Q_COLUMN[n] for n in self.names]
-        f_l_apex, d_apex = st.end_states[2][4], st.end_jacobians[2][4]
+        x_mid, d_mid = st.end_states[1][0], st.end_jacobians[1][0]
         f_l_td, d_td = st.end_states[0][0] + cos_td, st.end_jacobians[0][0]
-        f_r_lo, d_lo = st.end_states[1][4], st.end_jacobians[1][4]
         T = st.simulation.phase_durations
         dT = st.duration_jacobians
-        travel = f_l_apex - f_l_td + f_r_lo
-        d_travel = d_apex - d_td + d_lo
-        time_ = T[0] + 2 * T[1] + T[2]
-        d_time = dT[0] + 2 * dT[1] + dT[2]
+        travel = 2 * x_mid - f_l_td
+        d_travel = 2 * d_mid - d_td
+        time_ = T[0] + 2 * T[1]
+        d_time = dT[0] + 2 * dT[1]
         grad = (d_travel / time_ - travel * d_time / time_**2)[cols]
         return travel / time_, grad
 
     # -- result ---------------------------------------------------------------------
     def _result(self, config, ev, iterations, status, elapsed) -> GaitResult:
-        sim = ev.step.simulation
+        p, sh = ev.params, config.shooting
+        sim = simulate_step(conditions_of(config), p["stiffness"], p["cop_speed_apex"],
+                            p["cop_speed_touchdown"], rtol=sh.rtol, atol=sh.atol)
         trajectory = []
         for ps in sim.phases:
             t = np.linspace(ps.t[0], ps.t[-1], TRAJECTORY_POINTS)
@@ -310,7 +335,6 @@ class ShootingSolver:
         durations = sim.phase_durations + [math.nan] * (3 - len(sim.phases))
         err = (sim.periodicity_error.tolist() if sim.periodicity_error is not None
                else [math.nan] * 5)
-        p = ev.params
         res = gait_result(
             config, "shooting", stiffness=p["stiffness"], cop_speed_apex=p["cop_speed_apex"],
             cop_speed_touchdown=p["cop_speed_touchdown"], phase_durations=durations,

@@ -178,13 +178,14 @@ def variational_rhs(phase, state, S, k, mu, cop_moves):
 
 
 @cache
-def _event_gradient(phase_index: int) -> ca.Function:
-    """Gradient of the walking event that ends a phase (touchdown, lift-off, apex)."""
+def _event_gradient(phase_index: int, half_step: bool = False) -> ca.Function:
+    """Gradient of the event that ends a phase (touchdown, lift-off or, in a half step,
+    the symmetric point ``yd = 0`` of double stance, apex)."""
     phase = STEP_PHASES[phase_index]
     s = ca.SX.sym("s", phase.n_states)
     sl = [s[i] for i in range(phase.n_states)]
     g = {"single_stance_1": lambda: gait.touchdown_event(sl, 0.0),
-         "double_stance": lambda: gait.liftoff_event(sl),
+         "double_stance": lambda: sl[3] if half_step else gait.liftoff_event(sl),
          "single_stance_2": lambda: gait.apex_event(sl)}[phase.name]()
     return ca.Function("event_gradient", [s], [ca.gradient(g, s)])
 
@@ -208,10 +209,21 @@ def _event(fun, terminal=True, direction=0.0):
     return fun
 
 
-def _phase_events(phase: Phase, sin_td: float):
-    """Terminal events of a phase as ``(name, function)``; the first one ends the phase."""
+def _phase_events(phase: Phase, sin_td: float, half_step: bool = False):
+    """Terminal events of a phase as ``(name, function)``; the first one ends the phase.
+
+    In a half step, double stance ends at its symmetric point: ``yd = 0`` with the COM
+    rising again (the lowest point), before either leg lifts off.
+    """
     def stance_liftoff(i):
         return lambda t, s: leg_length(s[0], s[2], s[4 + 2 * i]) - 1
+
+    if half_step and phase.name == "double_stance":
+        return [
+            ("symmetric_point", _event(lambda t, s: s[3], direction=1)),
+            ("liftoff_before_symmetric_point", _event(stance_liftoff(0), direction=1)),
+            ("front_leg_liftoff_first", _event(stance_liftoff(1), direction=1)),
+        ]
 
     if phase.name == "single_stance_1":
         return [
@@ -291,8 +303,9 @@ def simulate_step(
     method: str = "DOP853",
     initial_state=None,
     sensitivities: bool = False,
+    half_step: bool = False,
 ):
-    """Simulate one step from the apex with the given parameters.
+    """Simulate one step (or its first half) from the apex with the given parameters.
 
     Parameters
     ----------
@@ -311,6 +324,10 @@ def simulate_step(
         linearised return map).
     sensitivities : bool
         Also integrate the variational equations (see the module docstring).
+    half_step : bool
+        Stop at the symmetric point of double stance (``yd = 0``, the COM rising again):
+        the shooting's half step (see ``docs/formulation.md``). The periodicity error is
+        then None: the caller imposes the symmetric-point conditions.
 
     Returns
     -------
@@ -337,7 +354,7 @@ def simulate_step(
         return StepSensitivity(simulation, end_states, end_jacs,
                                np.array(dur_jacs).reshape(-1, N_Q))
 
-    for ip, phase in enumerate(STEP_PHASES):
+    for ip, phase in enumerate(STEP_PHASES[:2] if half_step else STEP_PHASES):
         if phase.name == "double_stance":
             state = np.array(gait.touchdown_reset(state, sin_td, cos_td, cop_speed_touchdown))
             S = None if S is None else _touchdown_reset_jacobian(S)
@@ -345,7 +362,7 @@ def simulate_step(
             state = np.array(gait.liftoff_reset(state))
             S = None if S is None else _liftoff_reset_jacobian(S)
         n = phase.n_states
-        names, events = zip(*_phase_events(phase, sin_td))
+        names, events = zip(*_phase_events(phase, sin_td, half_step))
         if S is None:
             def rhs(t, s, phase=phase):
                 return stance_dynamics(phase, s, stiffness, mu, c.cop_moves)
@@ -371,12 +388,14 @@ def simulate_step(
             S = z_end[n:].reshape(n, N_Q)
             f_end = np.asarray(stance_dynamics(phase, state, stiffness, mu, c.cop_moves),
                                float)
-            g_s = np.asarray(_event_gradient(ip)(state)).ravel()
+            g_s = np.asarray(_event_gradient(ip, half_step)(state)).ravel()
             dt = -(g_s @ S) / (g_s @ f_end)
             S = S + np.outer(f_end, dt)
             end_jacs.append(S.copy())
             dur_jacs.append(dt)
         end_states.append(state.copy())
+    if half_step:
+        return finish("ok", None)
     err = np.array(gait.periodicity_error(state, c.apex_speed, c.apex_height, cop_speed_apex))
     return finish("ok", err)
 

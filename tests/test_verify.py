@@ -188,8 +188,8 @@ def test_a_bug_in_the_shooting_event_code_is_caught(monkeypatch):
 
     real = simulate._phase_events
 
-    def shifted(phase, sin_td):
-        return real(phase, sin_td + 1e-3)
+    def shifted(phase, sin_td, *args):
+        return real(phase, sin_td + 1e-3, *args)
 
     monkeypatch.setattr(simulate, "_phase_events", shifted)
     cfg = load_config(TABLE1["slip"])
