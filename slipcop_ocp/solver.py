@@ -48,7 +48,10 @@ NEWTON_MAX_ITER = 20
 # max |equation| of a Newton root: the rows are O(1) sums of a few O(10) terms, so their
 # rounding floor is about 1e-14; 1e-12 costs at most one more step than 1e-10
 NEWTON_TOLERANCE = 1e-12
-REFINEMENT_STEPS = 2
+# iterative refinement of dW/dq with a kept factorisation: at most this many steps, to
+# a residual of REFINEMENT_TOLERANCE relative to G_q
+REFINEMENT_STEPS = 6
+REFINEMENT_TOLERANCE = 1e-13
 # Largest violation of a bound or inequality row accepted after Newton or IPOPT (the
 # inequalities are not part of the Newton system, so they are checked on their own):
 # IPOPT's own relaxation of bounds (bound_relax_factor 1e-8, relative to max(1, |bound|))
@@ -308,7 +311,8 @@ class GaitSolver:
         W0 = sm.guess_from_states(sample, durations)
         q = sm.inputs(config.apex.speed, config.apex.height, fd_apex, k, fd_td,
                       config.touchdown_angle_rad)
-        system.lu = None  # the guess is accurate: factorise at it, not at another gait
+        # along a branch the factorisation of the previous gait's step map is kept (a chord
+        # step; the corrector refactorises when it is far or slow)
         res = system.newton(W0, q, tol=NEWTON_TOLERANCE, max_iter=NEWTON_MAX_ITER)
         if not res.converged:
             return None
@@ -316,15 +320,23 @@ class GaitSolver:
         system.evaluate(W, q)
         J_W = system.jacobian()
         G_q, E, E_W, E_q = sensitivities(W, q)
-        # the factorisation at the guess is within the discretisation error of J_W at W:
-        # iterative refinement with J_W makes dW/dq exact without a new factorisation
-        lu = system.lu if system.lu is not None else system.factorize()
 
         def return_map():
-            dW = -lu.solve(G_q)
-            for _ in range(REFINEMENT_STEPS):
-                dW -= lu.solve(J_W @ dW + G_q)
-            return section_jacobian(E_q + E_W @ dW, config.model)
+            # dW/dq = -J_W^-1 G_q by iterative refinement on the kept factorisation; a fresh
+            # one only if the refinement does not converge
+            for attempt in range(2):
+                lu = system.lu if system.lu is not None and attempt == 0 else system.factorize()
+                dW = -lu.solve(G_q)
+                scale = REFINEMENT_TOLERANCE * max(1.0, float(np.max(np.abs(G_q))))
+                for _ in range(REFINEMENT_STEPS):
+                    r = J_W @ dW + G_q
+                    if np.max(np.abs(r)) <= scale:
+                        return section_jacobian(E_q + E_W @ dW, config.model)
+                    dW -= lu.solve(r)
+                if np.max(np.abs(J_W @ dW + G_q)) <= scale:
+                    return section_jacobian(E_q + E_W @ dW, config.model)
+                system.evaluate(W, q)  # the fresh factorisation must be at W
+            raise RuntimeError("the step map's Jacobian could not be solved")
 
         end = E.ravel()
         error = [end[1] - config.apex.speed, end[0] - end[4], end[2] - config.apex.height,
