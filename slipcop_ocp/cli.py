@@ -1,12 +1,16 @@
 """Command line: a thin layer over the Python API.
 
-Exit codes: 0 success, 1 a gait/check failed, 2 bad input (nothing written).
+Exit codes: 0 success, 1 a gait/check failed, 2 bad input (nothing written): a config,
+an output folder that cannot be written or holds results, a saved file that cannot be
+read. No user error ends in a traceback.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
+import warnings
 from pathlib import Path
 
 from .config import ConfigError, load_config
@@ -21,6 +25,47 @@ def _add_config_args(p):
                    help="override a config key, e.g. --set apex.height=0.99 (repeatable; "
                         "validated like the file)")
     p.add_argument("--out", help="output folder (default: output.dir or runs/<config name>)")
+
+
+def _add_solve_args(p):
+    _add_config_args(p)
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace solution.json and trajectory.csv of an existing run folder")
+
+
+def writable_dir(path, option="--out") -> Path:
+    """Create folder ``path`` if needed and check that a file can be written in it.
+
+    Raises
+    ------
+    ConfigError
+        ``path`` names an existing file, lies under one, or cannot be written.
+    """
+    path = Path(path)
+    allowed = "a folder that can be created and written"
+    if path.exists() and not path.is_dir():
+        raise ConfigError(path, option, "exists and is not a folder", allowed)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError as exc:
+        raise ConfigError(path, option, f"cannot be written: {exc.strerror or exc}",
+                          allowed) from None
+    return path
+
+
+RESULT_FILES = ("solution.json", "trajectory.csv")
+
+
+def _check_run_folder(out: Path, overwrite: bool) -> None:
+    """Refuse a run folder holding results (unless ``overwrite``), then check it is
+    writable; both before anything is solved."""
+    held = [name for name in RESULT_FILES if (out / name).exists()]
+    if held and not overwrite:
+        raise ConfigError(out, "--out", f"holds {' and '.join(held)} (a gait was saved "
+                          "here)", "another --out, or --overwrite to replace them")
+    writable_dir(out)
 
 
 def output_dir(args, config) -> Path:
@@ -50,6 +95,7 @@ def gait_summary(result) -> str:
 def _solve_and_save(args, solve_one) -> int:
     config = load_config(args.config, args.overrides)
     out = output_dir(args, config)
+    _check_run_folder(out, args.overwrite)
     result = solve_one(config)
     result.save(out)
     print(gait_summary(result))
@@ -75,20 +121,36 @@ def _add_verify_args(p):
 
 
 def cmd_verify(args) -> int:
+    """Exit 0 all passed, 1 some failed verification, 2 some file could not be read (every
+    file is still reported)."""
+    from .result import ResultFileError
     from .verify import saved_results, verification_report, verify_saved
 
     paths = saved_results(args.path)
     if not paths:
         raise ConfigError(args.path, "<path>", "no solution.json found",
                           "a solution.json or a folder holding them")
-    failed = 0
+    failed, unreadable = 0, []
     for path in paths:
-        result, ver = verify_saved(path)
         print(f"{path}:")
+        try:
+            result, ver = verify_saved(path)
+        except ResultFileError as exc:
+            print(f"  unreadable: {exc}")
+            unreadable.append((path, exc))
+            continue
         print(verification_report(result, ver))
         failed += not ver["passed"]
+    readable = len(paths) - len(unreadable)
     if len(paths) > 1:
-        print(f"{len(paths) - failed} of {len(paths)} passed")
+        print(f"{readable - failed} of {len(paths)} passed, {failed} failed, "
+              f"{len(unreadable)} unreadable")
+    if unreadable:
+        print(f"slipcop-ocp: error: {len(unreadable)} of {len(paths)} file(s) could not be "
+              "read:", file=sys.stderr)
+        for path, exc in unreadable:
+            print(f"  {path}: {exc.problem}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     return EXIT_OK if failed == 0 else EXIT_FAILED
 
 
@@ -106,6 +168,7 @@ def cmd_compare(args) -> int:
     from .compare import compare, format_table, write_comparison
 
     comp = compare(args.a, args.b, decimals=args.decimals)
+    writable_dir(args.out)
     print(format_table(comp))
     table, figure = write_comparison(comp, args.out)
     print(f"wrote {table}" + (f" and {figure}" if comp.rows else ""))
@@ -129,6 +192,9 @@ def cmd_sweep(args) -> int:
 
     config = load_config(args.config, args.overrides)
     out = output_dir(args, config)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(out, "--out", "exists and is not a folder",
+                          "a folder that can be created and written")
     try:
         report = sweep(config, out, jobs=args.jobs, resume=args.resume,
                        scheduler=args.scheduler, progress=not args.no_progress)
@@ -136,6 +202,9 @@ def cmd_sweep(args) -> int:
         print(f"slipcop-ocp: interrupted; finished rows are in {out / 'sweep.csv'}; "
               "continue with --resume", file=sys.stderr)
         return 130
+    if report.dropped_rows:
+        print(f"slipcop-ocp: resume: dropped {report.dropped_rows} damaged row(s) of "
+              f"{out / 'sweep.csv'} and solved those points again", file=sys.stderr)
     print(report.summary, end="")
     print(f"wall time {report.wall_time_s:.1f} s; wrote {out / 'sweep.csv'} "
           f"({len(report.rows)} rows) and {out / 'gaits'}")
@@ -149,18 +218,27 @@ def _add_report_args(p):
 
 
 def cmd_report(args) -> int:
-    from .report import write_report
+    from .report import PartialSweepWarning, write_report
 
-    path = write_report(args.sweep_dir, args.out)
+    if args.out and Path(args.sweep_dir).is_dir():  # a missing SWEEP_DIR: write nothing
+        writable_dir(args.out)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", PartialSweepWarning)
+        path = write_report(args.sweep_dir, args.out)
+    for w in caught:
+        if issubclass(w.category, PartialSweepWarning):
+            print(f"slipcop-ocp: warning: {w.message}", file=sys.stderr)
+        else:
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
     print(f"wrote {path} and its figures (PNG and PDF) in {path.parent}")
     return EXIT_OK
 
 
 COMMANDS = {
     "solve": (cmd_solve, "solve one periodic gait of a config by direct collocation",
-              _add_config_args),
+              _add_solve_args),
     "shoot": (cmd_shoot, "find one periodic gait of a config by shooting (the baseline)",
-              _add_config_args),
+              _add_solve_args),
     "verify": (cmd_verify, "re-simulate saved gaits and check that they are limit cycles",
                _add_verify_args),
     "compare": (cmd_compare, "compare two sets of gaits matched by condition",
@@ -193,6 +271,10 @@ def main(argv=None) -> int:
         return args.func(args)
     except ConfigError as exc:
         print(f"slipcop-ocp: error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except OSError as exc:  # a file or folder the user named that cannot be used
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"slipcop-ocp: error: {where}{exc.strerror or exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print("slipcop-ocp: interrupted", file=sys.stderr)

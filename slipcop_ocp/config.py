@@ -16,6 +16,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+import re
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
@@ -335,12 +336,44 @@ def cop_bounds_at(config: Config, apex_speed: float) -> tuple:
 
 # -- parsing ----------------------------------------------------------------------------
 
+class YamlLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, plus YAML 1.2 floats without a dot (``1e-8``, ``1E+3``).
+
+    YAML 1.1, which PyYAML follows, reads ``1e-8`` as a string; every config file and
+    ``--set`` value is read with this loader instead.
+    """
+
+
+YamlLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."))
+
+
+def yaml_load(text):
+    """Parse YAML text with :class:`YamlLoader`."""
+    return yaml.load(text, Loader=YamlLoader)  # noqa: S506 (a SafeLoader subclass)
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _finite_number(v) -> bool:
+    return _is_number(v) and math.isfinite(v)
+
+
 def _coerce(value, types, source, key, allowed):
     if float in types and isinstance(value, int) and not isinstance(value, bool):
-        return float(value)
+        value = float(value)
+    if (int in types and float not in types and isinstance(value, float)
+            and math.isfinite(value) and value.is_integer()):
+        value = int(value)  # mu: 1.0 is mu: 1
     if isinstance(value, bool) or not isinstance(value, types):
         raise ConfigError(source, key, f"wrong type {type(value).__name__} ({value!r})",
                           allowed)
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ConfigError(source, key, f"value {value!r} is not a finite number", allowed)
     return value
 
 
@@ -383,10 +416,9 @@ _SECTIONS = {
 
 
 def _check_numbers(seq, source, key, length=None):
-    ok = isinstance(seq, list) and all(
-        isinstance(v, (int, float)) and not isinstance(v, bool) for v in seq)
+    ok = isinstance(seq, list) and all(_finite_number(v) for v in seq)
     if not ok or (length is not None and len(seq) != length) or not seq:
-        want = f"a list of {length} numbers" if length else "a list of numbers"
+        want = f"a list of {length} finite numbers" if length else "a list of finite numbers"
         raise ConfigError(source, key, f"got {seq!r}", want)
 
 
@@ -489,13 +521,15 @@ def _validate_sweep(cfg: Config) -> None:
         key = f"sweep.models[{i}]"
         _check_entry_keys(s, key, entry, SWEEP_MODEL_KEYS)
         model, mu = entry.get("model"), entry.get("mu")
+        if isinstance(mu, float) and mu in (0, 1):
+            mu = entry["mu"] = int(mu)  # mu: 1.0 is mu: 1
         if model not in ("slip", "slip_cop"):
             raise ConfigError(s, f"{key}.model", f"got {model!r}", "slip | slip_cop")
         if model == "slip_cop" and mu not in (0, 1) or model == "slip" and mu is not None:
             raise ConfigError(s, f"{key}.mu", f"got {mu!r} for {model}",
                               "0 or 1 (slip_cop); null (slip)")
         seed = entry.get("seed_walking_speed_mps")
-        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, float))
+        if seed is not None and (not _finite_number(seed)
                                  or not sw.walking_speed_min_mps <= seed
                                  <= sw.walking_speed_max_mps):
             raise ConfigError(s, f"{key}.seed_walking_speed_mps", f"got {seed!r}",
@@ -506,8 +540,9 @@ def _validate_sweep(cfg: Config) -> None:
                               "true or false")
         for name in ("stiffness_guess", "touchdown_speed_guess"):
             v = entry.get(name)
-            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))):
-                raise ConfigError(s, f"{key}.{name}", f"wrong type ({v!r})", "null or a number")
+            if v is not None and not _finite_number(v):
+                raise ConfigError(s, f"{key}.{name}", f"wrong type or not finite ({v!r})",
+                                  "null or a finite number")
         k = entry.get("stiffness_guess")
         if k is not None and not cfg.stiffness.lower <= k <= cfg.stiffness.upper:
             raise ConfigError(s, f"{key}.stiffness_guess", f"value {k}",
@@ -529,10 +564,9 @@ def _validate_sweep(cfg: Config) -> None:
         key = f"sweep.height_lines[{i}]"
         _check_entry_keys(s, key, entry, SWEEP_HEIGHT_LINE_KEYS)
         speed, angle = entry.get("apex_speed"), entry.get("touchdown_angle_deg", TABLE2)
-        if isinstance(speed, bool) or not isinstance(speed, (int, float)) or speed <= 0:
+        if not _finite_number(speed) or speed <= 0:
             raise ConfigError(s, f"{key}.apex_speed", f"got {speed!r}", "a number > 0")
-        if angle != TABLE2 and (isinstance(angle, bool) or not isinstance(angle, (int, float))
-                                or not 0 < angle < 90):
+        if angle != TABLE2 and (not _finite_number(angle) or not 0 < angle < 90):
             raise ConfigError(s, f"{key}.touchdown_angle_deg", f"got {angle!r}",
                               "'table2' or a number in (0, 90)")
 
@@ -561,7 +595,7 @@ def parse_override(text: str, source="--set") -> tuple:
     if not key:
         raise ConfigError(source, text, "empty key", "dotted.key=value")
     try:
-        parsed = yaml.safe_load(value)
+        parsed = yaml_load(value)
     except yaml.YAMLError as exc:
         raise ConfigError(source, key, f"value is not valid YAML: {exc}") from None
     return key.split("."), parsed
@@ -593,7 +627,7 @@ def read_yaml(path) -> dict:
     except OSError as exc:
         raise ConfigError(path, "<file>", f"cannot read: {exc.strerror}") from None
     try:
-        raw = yaml.safe_load(text)
+        raw = yaml_load(text)
     except yaml.YAMLError as exc:
         raise ConfigError(path, "<file>", f"not valid YAML: {exc}") from None
     if raw is None:
@@ -601,6 +635,20 @@ def read_yaml(path) -> dict:
     if not isinstance(raw, dict):
         raise ConfigError(path, "<top>", "expected a mapping of keys")
     return raw
+
+
+def shipped_configs_dir() -> Path:
+    """The folder of the configs shipped with the package (``configs/``: Table 1, sweeps).
+
+    Found with :mod:`importlib.resources` (package data ``slipcop_ocp/configs``), so that a
+    non-editable install has it too; in a source checkout it is the top-level ``configs/``.
+    """
+    from importlib import resources
+
+    shipped = resources.files("slipcop_ocp").joinpath("configs")
+    if shipped.is_dir():
+        return Path(str(shipped))
+    return Path(__file__).resolve().parents[1] / "configs"
 
 
 def load_config(path, overrides=()) -> Config:

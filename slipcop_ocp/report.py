@@ -18,7 +18,9 @@ of ``solution.json``, the metrics of :mod:`slipcop_ocp.metrics`, ``line``,
 from __future__ import annotations
 
 import csv
+import json
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -362,7 +364,9 @@ def _class_edge(name, i):
 # -- the Table 1 gaits ------------------------------------------------------------------
 
 def table1_configs_dir() -> Path:
-    return Path(__file__).resolve().parents[1] / "configs"
+    from .config import shipped_configs_dir
+
+    return shipped_configs_dir()
 
 
 def solve_table1(configs_dir=None) -> dict:
@@ -372,6 +376,25 @@ def solve_table1(configs_dir=None) -> dict:
     folder = Path(configs_dir) if configs_dir else table1_configs_dir()
     return {label: solve(load_config(folder / name)) for label, name in TABLE1_CONFIGS.items()
             if (folder / name).exists()}
+
+
+# -- a partial sweep ----------------------------------------------------------------
+
+class PartialSweepWarning(UserWarning):
+    """The sweep folder has fewer rows than its sweep planned (interrupted?)."""
+
+
+def missing_points(sweep_dir, rows) -> tuple:
+    """``(missing, planned)``: planned points (``sweep_meta.json``) without a row;
+    ``(0, None)`` when the folder does not record its plan."""
+    try:
+        planned = json.loads((Path(sweep_dir) / "sweep_meta.json").read_text())["points"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return 0, None
+    if isinstance(planned, bool) or not isinstance(planned, int):
+        return 0, None
+    have = len({r.get("row_id") for r in rows} - {None}) or len(rows)
+    return max(planned - have, 0), planned
 
 
 # -- writing ----------------------------------------------------------------------
@@ -414,7 +437,15 @@ def write_report(sweep_dir, out_dir=None, table1=None) -> Path:
           "references: `docs/metrics.md`. Errors are relative: (model - experiment) / "
           "experiment; the figures show the mean of their absolute values.", ""]
     ok = converged(rows)
-    md += ["## The sweep", "",
+    missing, planned = missing_points(sweep_dir, rows)
+    partial = []
+    if missing:
+        text = (f"partial sweep: {missing} of the {planned} planned points have no row in "
+                f"{sweep_dir / 'sweep.csv'} (interrupted? continue it with slipcop-ocp sweep "
+                "--resume); the figures and claims use the rows present")
+        warnings.warn(text, PartialSweepWarning, stacklevel=2)
+        partial = [f"**Warning: {text}.**", ""]
+    md += ["## The sweep", "", *partial,
            f"{len(rows)} points, {len(ok)} converged gaits.", "",
            _md_table(["model", "speed class", "converged", "failed"], status_counts(rows)), ""]
 

@@ -38,6 +38,11 @@
 ``trajectory.csv`` columns: ``t, phase, x, xd, y, yd, f_r, fd_r, f_l, fd_l, F_r, F_l``
 (time from the starting apex; COP states of a leg in swing are ``nan``; leg force
 magnitudes are 0 for a leg in swing).
+
+Both files are described in ``docs/outputs.md``; the JSON Schema of ``solution.json``
+ships in the package (:func:`slipcop_ocp.schema.solution_schema`) and :func:`load_result`
+checks every file against it, raising :class:`ResultFileError` for a file that cannot be
+used.
 """
 
 from __future__ import annotations
@@ -51,10 +56,17 @@ from pathlib import Path
 
 import numpy as np
 
+from .config import ConfigError
 from .model import STEP_PHASES, leg_forces
 
 SCHEMA_VERSION = 1
 CSV_COLUMNS = ("t", "phase", "x", "xd", "y", "yd", "f_r", "fd_r", "f_l", "fd_l", "F_r", "F_l")
+
+
+class ResultFileError(ConfigError):
+    """A saved result that cannot be read: missing, truncated, not a JSON object, of an
+    unknown ``schema_version`` or not matching the schema. The message names the file,
+    the field and what is expected (the command line exits with code 2)."""
 
 
 def package_version() -> str:
@@ -120,6 +132,21 @@ class GaitResult:
     def converged(self) -> bool:
         return self.status == "converged"
 
+    def __repr__(self) -> str:
+        def num(v, spec):
+            try:
+                return format(float(v), spec)
+            except (TypeError, ValueError):
+                return repr(v)
+
+        cop = ""
+        if self.model == "slip_cop":
+            cop = (f", fd_apex={num(self.cop_speed_apex, '.6g')}, "
+                   f"fd_touchdown={num(self.cop_speed_touchdown, '.6g')}")
+        residual = (self.verification or {}).get("periodicity_residual")
+        return (f"GaitResult({self.method} {self.model}, mu={self.mu}, {self.status}, "
+                f"k={num(self.stiffness, '.6g')}{cop}, residual={num(residual, '.1e')})")
+
     # -- JSON -----------------------------------------------------------------------
     def to_json(self) -> dict:
         d = {"schema_version": SCHEMA_VERSION}
@@ -135,7 +162,8 @@ class GaitResult:
 
     # -- trajectory -----------------------------------------------------------------
     def trajectory_table(self) -> np.ndarray:
-        """Rows of :data:`CSV_COLUMNS` (phase as its index 1..3)."""
+        """Rows of :data:`CSV_COLUMNS` (phase as its index 1..3); the column names are
+        :data:`CSV_COLUMNS` (or use :meth:`trajectory_columns`)."""
         rows = []
         for ip, pt in enumerate(self.trajectory):
             ph = pt.phase
@@ -153,8 +181,38 @@ class GaitResult:
                 rows.append([row[c] for c in CSV_COLUMNS])
         return np.array(rows, float).reshape(-1, len(CSV_COLUMNS))
 
+    def trajectory_columns(self) -> dict:
+        """The trajectory as ``{column name: array}`` in :data:`CSV_COLUMNS` order."""
+        table = self.trajectory_table()
+        return {name: table[:, i] for i, name in enumerate(CSV_COLUMNS)}
+
+    def to_dataframe(self):
+        """The trajectory as a ``pandas.DataFrame`` (columns :data:`CSV_COLUMNS`).
+
+        Raises
+        ------
+        ImportError
+            pandas is not installed (it is not a dependency of the package).
+        """
+        try:
+            import pandas as pd
+        except ImportError:
+            raise ImportError("to_dataframe() needs pandas (pip install pandas); "
+                              "trajectory_columns() gives the same columns as a dict of "
+                              "arrays") from None
+        return pd.DataFrame(self.trajectory_columns())
+
     def sample(self, column: str) -> tuple:
-        """``(t, values)`` of one trajectory column over the whole step."""
+        """``(t, values)`` of one trajectory column over the whole step.
+
+        Raises
+        ------
+        ValueError
+            ``column`` is not one of :data:`CSV_COLUMNS`.
+        """
+        if column not in CSV_COLUMNS:
+            raise ValueError(f"unknown trajectory column {column!r} (allowed: "
+                             f"{', '.join(CSV_COLUMNS)})")
         table = self.trajectory_table()
         return table[:, 0], table[:, CSV_COLUMNS.index(column)]
 
@@ -174,18 +232,76 @@ class GaitResult:
         return directory / "solution.json"
 
 
+def read_solution(path) -> dict:
+    """The JSON object of a ``solution.json``, checked against the shipped schema.
+
+    Raises
+    ------
+    ResultFileError
+        The file cannot be read, is not JSON (e.g. truncated or empty), is not an object,
+        has an unknown ``schema_version`` or does not match the schema.
+    """
+    from .schema import solution_schema, validate
+
+    path = Path(path)
+    allowed = "a solution.json written by slipcop-ocp (docs/outputs.md)"
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ResultFileError(path, "<file>", f"cannot read: {exc.strerror}", allowed) from None
+    except UnicodeDecodeError:
+        raise ResultFileError(path, "<file>", "not a text file", allowed) from None
+    if not text.strip():
+        raise ResultFileError(path, "<file>", "empty file", allowed)
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ResultFileError(path, "<file>", f"not valid JSON (truncated?): {exc.msg} at "
+                              f"line {exc.lineno} column {exc.colno}", allowed) from None
+    if not isinstance(data, dict):
+        raise ResultFileError(path, "<top>", f"expected a JSON object, got "
+                              f"{type(data).__name__}", allowed)
+    version = data.get("schema_version")
+    if version != SCHEMA_VERSION or isinstance(version, bool):
+        raise ResultFileError(path, "schema_version", f"unknown schema version {version!r} "
+                              "(written by another slipcop_ocp version?)",
+                              f"{SCHEMA_VERSION}, the version this package reads")
+    errors = validate(data, solution_schema())
+    if errors:
+        more = f" (and {len(errors) - 1} more)" if len(errors) > 1 else ""
+        key = errors[0].split(":", 1)[0].removeprefix("$.").removeprefix("$") or "<top>"
+        raise ResultFileError(path, key, errors[0].split(": ", 1)[1] + more,
+                              "the solution.json schema (docs/outputs.md)")
+    return data
+
+
 def load_result(path) -> GaitResult:
-    """Read a ``solution.json`` (or a folder holding one) and its ``trajectory.csv``."""
+    """Read a ``solution.json`` (or a folder holding one) and its ``trajectory.csv``.
+
+    Raises
+    ------
+    ResultFileError
+        Either file is missing, unreadable, damaged or of an unknown schema version.
+    """
     path = Path(path)
     if path.is_dir():
         path = path / "solution.json"
-    data = json.loads(path.read_text())
+    if not path.exists():
+        raise ResultFileError(path, "<file>", "does not exist",
+                              "a solution.json or a run folder holding one")
+    data = read_solution(path)
     trajectory = []
     csv = path.parent / "trajectory.csv"
     if csv.exists():
-        table = np.atleast_2d(np.loadtxt(csv, delimiter=",", skiprows=1))
+        try:
+            table = np.atleast_2d(np.loadtxt(csv, delimiter=",", skiprows=1, ndmin=2))
+            if table.size and table.shape[1] != len(CSV_COLUMNS):
+                raise ValueError(f"{table.shape[1]} columns")
+        except (OSError, ValueError) as exc:
+            raise ResultFileError(csv, "<file>", f"cannot be read as a trajectory: {exc}",
+                                  "columns " + ", ".join(CSV_COLUMNS)) from None
         for ip, ph in enumerate(STEP_PHASES):
-            rows = table[table[:, 1] == ip + 1]
+            rows = table[table[:, 1] == ip + 1] if table.size else table.reshape(0, 12)
             cols = [CSV_COLUMNS.index(n) for n in ph.state_names]
             trajectory.append(PhaseTrajectory(ph.name, rows[:, 0], rows[:, cols]))
     return GaitResult.from_json(data, trajectory)
@@ -212,6 +328,7 @@ def _atomic_write(path: Path, write):
     """Write through a temporary file and rename, so a file is whole or absent."""
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
+        os.fchmod(fd, 0o666 & ~_umask())  # mkstemp makes 0600; an output respects the umask
         with os.fdopen(fd, "w") as fh:
             write(fh)
         os.replace(tmp, path)
@@ -219,3 +336,9 @@ def _atomic_write(path: Path, write):
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask

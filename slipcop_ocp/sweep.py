@@ -268,6 +268,16 @@ def _format(v) -> str:
     return str(v)
 
 
+def _number_or_empty(text) -> bool:
+    if not text:
+        return True
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 class SweepTable:
     """``sweep.csv``: rows appended, flushed and fsynced one by one.
 
@@ -279,19 +289,29 @@ class SweepTable:
         self.path = Path(path)
         self.header = list(COLUMNS)
         self.rows = []
+        self.dropped = 0
 
     def load(self) -> list:
-        """Read the rows of an existing table, dropping a last line cut by a kill."""
+        """Read the rows of an existing table, dropping damaged ones: a last line cut by a
+        kill, rows with too few or too many cells, a status other than converged/failed,
+        a stiffness that is not a number, repeated row ids. Their number is
+        :attr:`dropped`; those points have no row and are solved again."""
+        self.dropped = 0
         if not self.path.exists():
             return []
         text = self.path.read_text()
         if text and not text.endswith("\n"):
             text = text[:text.rfind("\n") + 1]
+            self.dropped += 1
         reader = csv.DictReader(io.StringIO(text))
         self.header = list(reader.fieldnames or COLUMNS)
         seen, rows = set(), []
         for r in reader:
-            if None in r or any(v is None for v in r.values()) or r["row_id"] in seen:
+            if (None in r or any(v is None for v in r.values()) or r["row_id"] in seen
+                    or r.get("status") not in ("converged", "failed")
+                    or not _number_or_empty(r.get("stiffness"))
+                    or not _number_or_empty(r.get("cop_speed_touchdown"))):
+                self.dropped += 1
                 continue
             seen.add(r["row_id"])
             rows.append(r)
@@ -348,6 +368,7 @@ class SweepReport:
     wall_time_s: float
     summary: str
     errors: int = 0
+    dropped_rows: int = 0  # damaged rows of sweep.csv dropped by a resume (solved again)
 
     @property
     def converged(self) -> int:
@@ -535,7 +556,7 @@ def sweep(config: Config, out, jobs: int | None = None, resume: bool = False,
     summary = summary_table(rows)
     wall = time.perf_counter() - t0
     (out / SUMMARY_NAME).write_text(summary + f"wall time {wall:.1f} s\n")
-    return SweepReport(out, rows, wall, summary, errors)
+    return SweepReport(out, rows, wall, summary, errors, dropped_rows=table.dropped)
 
 
 def _missing_rows(line, done, emitted_ids, scale, message) -> list:

@@ -1,4 +1,4 @@
-"""The sweep: continuation control, the CLI end to end, resume after a kill, Dask.
+"""The sweep: continuation control, the CLI end to end, resume of a damaged table, Dask.
 
 Number checks use the independent shooting values of the Table 1 gaits (brief of the
 core issue): SLIP k = 28.5619; SLIP_COP mu = 0 with apex COP speed 0.105, k = 13.4358;
@@ -9,12 +9,10 @@ apex height (the Table 1 point is not the seed of its line).
 from __future__ import annotations
 
 import csv
+import io
 import math
-import os
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -254,37 +252,36 @@ def test_cli_sweep_refuses_to_overwrite_and_bad_keys(small_sweep_run, tmp_path):
     assert not (tmp_path / "o").exists()
 
 
-def test_resume_after_kill_keeps_rows_and_completes(tmp_path):
-    raw = small_sweep(walking_speeds=(0.9, 1.0, 1.1, 1.2), heights=(0.4, 0.6))
-    raw["sweep"]["models"] = raw["sweep"]["models"][:2]  # SLIP and SLIP_COP mu = 0
-    path = write_config(tmp_path / "sweep.yaml", raw)
+def test_resume_of_a_damaged_table_keeps_good_rows_and_resolves_the_rest(small_sweep_run,
+                                                                        tmp_path):
+    # what a kill leaves, written deterministically: the first rows of a finished sweep,
+    # then a row with too few cells and a last line cut in the middle
+    import shutil
+
+    path, done_out, _ = small_sweep_run
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "slipcop_ocp", "sweep", str(path), "--out",
-                             str(out), "--jobs", "2", "--no-progress"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
-    table = out / "sweep.csv"
-    deadline = time.time() + 120
-    try:
-        while time.time() < deadline:
-            if table.exists() and len(table.read_text().splitlines()) >= 1 + 4:
-                break
-            time.sleep(0.05)
-        else:
-            pytest.fail("no rows appeared")
-    finally:
-        os.killpg(proc.pid, signal.SIGKILL)  # the CLI and its workers, without warning
-        proc.wait()
-    before = {r["row_id"]: r for r in read_table(out)}
+    shutil.copytree(done_out, out)
+    lines = (done_out / "sweep.csv").read_text().splitlines(keepends=True)
+    header, rows = lines[0], lines[1:]
+    # damage two points reached warm from a neighbour that stays: resumed from it
+    warm = [i for i, r in enumerate(csv.DictReader(io.StringIO("".join(lines))))
+            if r["continuation"] == "warm"][:2]
+    assert len(warm) == 2
+    kept = [r for i, r in enumerate(rows) if i not in warm]
+    short = ",".join(rows[warm[0]].split(",")[:5]) + "\n"
+    cut = rows[warm[1]][: len(rows[warm[1]]) // 2]
+    (out / "sweep.csv").write_text(header + "".join(kept) + short + cut)
+    before = {r["row_id"]: r for r in csv.DictReader(io.StringIO(header + "".join(kept)))}
     config = load_config(path)
-    assert 4 <= len(before) < len(planned_ids(config)), "kill came too late to test resume"
-    done = run_cli(path, "--out", out, "--resume", "--jobs", "2")
-    assert done.returncode == 0, done.stderr
-    rows = check_table(out, config)  # complete, no duplicates
-    after = {r["row_id"]: r for r in rows}
+    resumed = run_cli(path, "--out", out, "--resume", "--jobs", "1")
+    assert resumed.returncode == 0, resumed.stderr
+    assert "dropped 2 damaged row(s)" in resumed.stderr
+    rows_after = check_table(out, config)  # complete, no duplicates, files verified
+    after = {r["row_id"]: r for r in rows_after}
     for rid, r in before.items():
         assert after[rid] == r  # kept as they were: not solved again
-    assert any(r["continuation"] == "resume" for r in rows)
+    assert len(after) == len(rows)
+    assert any(r["continuation"] == "resume" for r in rows_after)
 
 
 def test_dask_local_cluster(tmp_path):
