@@ -13,9 +13,20 @@ A source is any of
   starting with ``#`` are comments). Durations, metrics, times may be added as
   further columns and are then compared too.
 
+An external CSV (one without the sweep table's ``row_id`` column) must be complete: a
+row with fewer or more cells than the header, or an empty or NaN value, is an error that
+names the row. It may have a ``cop_selection`` column (the ``cop.selection`` rule of the
+config, see ``docs/config.md``).
+
 Gaits are matched on ``(model, mu, apex_speed, apex_height)`` with speeds and heights
-rounded to ``decimals`` (6). When a condition holds several gaits (coexisting
-branches), each gait of A is paired with the gait of B nearest in stiffness. For every
+rounded to ``decimals`` (6), and on the COP selection rule where both sides record one
+(a gait made with the same rule is preferred). When a condition holds several gaits
+(coexisting branches), each gait of A is paired with the gait of B nearest in
+stiffness. Two kinds of match are reported as warnings (:attr:`Comparison.warnings`):
+candidates at one condition made by different methods (e.g. a collocation and a
+shooting gait of the same config: only one of them is paired; compare one method per
+source to choose), and a SLIP_COP pair whose COP selection rules differ (for mu = 1 they
+select different members of a gait family). For every
 pair the table has A's and B's values and the difference ``d_<q> = B - A`` of the
 stiffness, COP speeds, phase durations, touchdown angle and every metric both sides
 have, and solve times and iteration counts side by side.
@@ -24,7 +35,6 @@ have, and solve times and iteration counts side by side.
 from __future__ import annotations
 
 import csv
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -57,6 +67,7 @@ class Comparison:
     rows: list  # one dict per matched pair (see :meth:`columns`)
     unmatched_a: list = field(default_factory=list)
     unmatched_b: list = field(default_factory=list)
+    warnings: list = field(default_factory=list)  # ambiguous or questionable matches
 
     def columns(self) -> list:
         cols = ["model", "mu", "apex_speed", "apex_height"]
@@ -93,16 +104,20 @@ def _mu(value, model, source, row):
 
 
 def _from_solution(path: Path) -> dict:
-    d = json.loads(path.read_text())
+    from .result import read_solution
+
+    d = read_solution(path)  # ResultFileError (exit 2) for a damaged file
     rec = {k: d.get(k) for k in ("model", "mu", "apex_speed", "apex_height", "stiffness",
                                  "cop_speed_apex", "cop_speed_touchdown") + SIDE_BY_SIDE}
+    rec["cop_selection"] = (((d.get("config") or {}).get("cop") or {}).get("selection")
+                            if d["model"] == "slip_cop" else None)
     rec["touchdown_angle_deg"] = math.degrees(d["touchdown_angle_rad"])
     for name, v in zip(DURATIONS, d.get("phase_durations") or []):
         rec[name] = v
     rec.update({k: v for k, v in (d.get("metrics") or {}).items() if k in METRIC_NAMES})
     rec["source"] = str(path)
-    return {k: (math.nan if v is None and k not in ("mu", "method", "status") else v)
-            for k, v in rec.items()}
+    return {k: (math.nan if v is None and k not in ("mu", "method", "status", "cop_selection")
+                else v) for k, v in rec.items()}
 
 
 def _from_csv(path: Path) -> list:
@@ -121,7 +136,13 @@ def _from_csv(path: Path) -> list:
         "touchdown_angle_rad", "solve_time_s", "iterations"}
     numeric = [c for c in header if c not in ("model", "mu", "method", "status")
                and (c in known or c.removeprefix("metrics.") in known)]
+    external = "row_id" not in header  # a sweep table has empty cells where no value
     for i, raw in enumerate(reader, start=1):
+        if external and (None in raw or any(v is None for v in raw.values())):
+            cells = len(header) + len(raw.get(None) or []) - sum(v is None for v in
+                                                                 raw.values())
+            raise ConfigError(path, f"row {i}", f"{cells} cells, the header has "
+                              f"{len(header)}", "one value per column")
         if (raw.get("status") or "converged").strip() != "converged":
             continue
         model = (raw["model"] or "").strip().lower()
@@ -131,9 +152,15 @@ def _from_csv(path: Path) -> list:
         rec = {"model": model, "mu": _mu(raw["mu"], model, path, i),
                "method": (raw.get("method") or "external").strip(),
                "status": (raw.get("status") or "").strip() or None, "source": f"{path}:{i}"}
+        rec["cop_selection"] = ((raw.get("cop_selection") or "").strip() or None
+                                if model == "slip_cop" else None)
         for c in numeric:
             name = c[len("metrics."):] if c.startswith("metrics.") else c
             rec[name] = _number(raw[c], path, c, i)
+            if external and not math.isfinite(rec[name]):
+                raise ConfigError(path, f"{c} (row {i})", f"got {raw[c]!r}",
+                                  "a finite number (an external CSV has no empty or NaN "
+                                  "values)")
         if "touchdown_angle_deg" not in rec and "touchdown_angle_rad" in rec:
             rec["touchdown_angle_deg"] = math.degrees(rec.pop("touchdown_angle_rad"))
         out.append(rec)
@@ -187,7 +214,7 @@ def compare(a, b, decimals: int = DECIMALS) -> Comparison:
     by_key = {}
     for r in recs_b:
         by_key.setdefault(condition_key(r, decimals), []).append(r)
-    used, rows, unmatched_a = set(), [], []
+    used, rows, unmatched_a, warnings = set(), [], [], []
     def order(r):
         return (r["model"], -1 if r["mu"] is None else r["mu"], r["apex_speed"],
                 r["apex_height"], r["stiffness"])
@@ -197,8 +224,25 @@ def compare(a, b, decimals: int = DECIMALS) -> Comparison:
         if not free:
             unmatched_a.append(ra["source"])
             continue
+        same_rule = [rb for rb in free if ra.get("cop_selection")
+                     and rb.get("cop_selection") == ra["cop_selection"]]
+        free = same_rule or free
         rb = min(free, key=lambda r: abs(r["stiffness"] - ra["stiffness"]))
         used.add(id(rb))
+        where = _condition_text(ra)
+        methods = sorted({str(r.get("method")) for r in free})
+        if len(methods) > 1:
+            others = [r["source"] for r in free if r is not rb]
+            warnings.append(f"ambiguous match at {where}: B has gaits by {', '.join(methods)}; "
+                            f"{ra['source']} is paired with {rb['source']} ({rb.get('method')}, "
+                            f"nearest in stiffness), not with {', '.join(others)}; compare "
+                            "one method per source to choose")
+        rules = (ra.get("cop_selection"), rb.get("cop_selection"))
+        if ra["model"] == "slip_cop" and None not in rules and rules[0] != rules[1]:
+            family = " (for mu = 1 they select different gaits of a family)" if (
+                ra["mu"] == 1) else ""
+            warnings.append(f"different COP rules matched at {where}: A {rules[0]}, B "
+                            f"{rules[1]}{family}")
         row = {"model": ra["model"], "mu": ra["mu"], "apex_speed": ra["apex_speed"],
                "apex_height": ra["apex_height"]}
         for c in SIDE_BY_SIDE:
@@ -208,7 +252,14 @@ def compare(a, b, decimals: int = DECIMALS) -> Comparison:
             row[f"{q}_a"], row[f"{q}_b"], row[f"d_{q}"] = va, vb, vb - va
         rows.append(row)
     unmatched_b = [r["source"] for r in recs_b if id(r) not in used]
-    return Comparison(str(a), str(b), tuple(quantities), rows, unmatched_a, unmatched_b)
+    return Comparison(str(a), str(b), tuple(quantities), rows, unmatched_a, unmatched_b,
+                      warnings)
+
+
+def _condition_text(rec) -> str:
+    mu = "" if rec["mu"] is None else f" mu={rec['mu']}"
+    return (f"{rec['model']}{mu} apex_speed={rec['apex_speed']:g} "
+            f"apex_height={rec['apex_height']:g}")
 
 
 # -- output -------------------------------------------------------------------------------
@@ -255,6 +306,7 @@ def format_table(comp: Comparison) -> str:
     for side, missing in (("A", comp.unmatched_a), ("B", comp.unmatched_b)):
         if missing:
             lines.append(f"{len(missing)} gait(s) of {side} without a match")
+    lines += [f"warning: {w}" for w in comp.warnings]
     return "\n".join(lines)
 
 

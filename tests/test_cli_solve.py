@@ -2,8 +2,11 @@
 
 import csv
 import json
+import os
+import stat
 
-from conftest import TABLE1, run_cli
+import pytest
+from conftest import ROOT, TABLE1, run_cli
 
 REQUIRED = ["model", "mu", "method", "status", "solver_status", "iterations", "solve_time_s",
             "apex_speed", "apex_height", "touchdown_angle_rad", "stiffness", "cop_speed_apex",
@@ -48,15 +51,125 @@ def test_failed_solve_is_written_and_exits_1(tmp_path):
     assert sol["failure"].startswith("solver:")
 
 
-def test_nlp_is_built_once_and_resolved_warm():
+def test_nlp_is_built_once_and_resolved_warm(monkeypatch):
+    import casadi
+
     from slipcop_ocp import GaitSolver, load_config
 
+    built = []
+    real = casadi.nlpsol
+
+    def counting_nlpsol(*args, **kwargs):
+        built.append(args[:2])
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(casadi, "nlpsol", counting_nlpsol)
     cfg = load_config(TABLE1["slipcop_mu1"])
     solver = GaitSolver(cfg)
     first = solver.solve(cfg)
-    nlp = solver._solvers[False]
     neighbour = solver.solve(cfg.with_apex(speed=0.34), warm_start=first.warm_start)
-    assert solver._solvers[False] is nlp  # no rebuild
-    assert neighbour.status == "converged"
+    after_two = len(built)
+    assert 1 <= after_two <= 2  # one cold and at most one warm-start NLP
+    third = solver.solve(cfg.with_apex(speed=0.345), warm_start=neighbour.warm_start)
+    again = solver.solve(cfg)
+    assert len(built) == after_two  # no rebuild for further warm or cold solves
+    assert neighbour.status == third.status == again.status == "converged"
     assert neighbour.iterations <= first.iterations + 1
     assert abs(neighbour.stiffness - first.stiffness) < 2.0  # same branch, a nearby gait
+    assert again.stiffness == pytest.approx(first.stiffness, rel=1e-9)
+
+
+# -- issue 11: output folders ------------------------------------------------------------
+
+@pytest.fixture
+def no_solve(monkeypatch):
+    """Make solving fail loudly: the checks of the output folder must come first."""
+    import slipcop_ocp.shooting
+    import slipcop_ocp.solver
+
+    def refuse(config):
+        raise AssertionError("solved before the output folder was checked")
+
+    monkeypatch.setattr(slipcop_ocp.solver, "solve", refuse)
+    monkeypatch.setattr(slipcop_ocp.shooting, "shoot", refuse)
+
+
+@pytest.mark.parametrize("command", ["solve", "shoot"])
+def test_existing_run_folder_is_refused_before_solving(command, tmp_path, table1_gaits,
+                                                       no_solve, capsys):
+    from slipcop_ocp.cli import EXIT_BAD_INPUT, main
+
+    out = tmp_path / "run"
+    table1_gaits["slip"].save(out)
+    before = {n: (out / n).read_bytes() for n in ("solution.json", "trajectory.csv")}
+    code = main([command, str(TABLE1["slipcop_mu1"]), "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == EXIT_BAD_INPUT
+    assert "holds solution.json and trajectory.csv" in err and "--overwrite" in err
+    assert {n: (out / n).read_bytes() for n in before} == before
+
+
+def test_overwrite_replaces_the_run_folder(tmp_path, table1_gaits, capsys):
+    from slipcop_ocp.cli import EXIT_OK, main
+
+    out = tmp_path / "run"
+    table1_gaits["slip"].save(out)
+    assert main(["solve", str(TABLE1["slipcop_mu1"]), "--out", str(out), "--overwrite"]) \
+        == EXIT_OK
+    sol = json.loads((out / "solution.json").read_text())
+    assert sol["model"] == "slip_cop" and sol["mu"] == 1
+
+
+def _unwritable(tmp_path, kind):
+    if kind == "existing-file":
+        path = tmp_path / "afile"
+        path.write_text("x")
+        return path, "exists and is not a folder"
+    if kind == "under-a-file":
+        (tmp_path / "afile").write_text("x")
+        return tmp_path / "afile" / "run", "cannot be written"
+    if os.geteuid() == 0:
+        pytest.skip("root writes into read-only folders")
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    folder.chmod(0o500)
+    return folder / "run", "cannot be written"
+
+
+@pytest.mark.parametrize("kind", ["existing-file", "under-a-file", "read-only"])
+@pytest.mark.parametrize("command", ["solve", "shoot"])
+def test_unusable_out_is_bad_input_before_solving(command, kind, tmp_path, no_solve, capsys):
+    from slipcop_ocp.cli import EXIT_BAD_INPUT, main
+
+    out, words = _unwritable(tmp_path, kind)
+    code = main([command, str(TABLE1["slip"]), "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == EXIT_BAD_INPUT
+    assert str(out) in err and "key '--out'" in err and words in err
+
+
+def test_compare_and_sweep_out_naming_a_file_is_bad_input(tmp_path):
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    example = ROOT / "examples" / "external_shooting_results.csv"
+    r = run_cli("compare", example, example, "--out", afile, cwd=tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert "not a folder" in r.stderr
+    r = run_cli("sweep", ROOT / "configs" / "quick_sweep.yaml", "--out", afile, cwd=tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert afile.read_text() == "x"
+
+
+@pytest.mark.parametrize("umask", [0o022, 0o027, 0o077], ids=["022", "027", "077"])
+def test_saved_files_respect_the_umask(tmp_path, table1_gaits, umask):
+    old = os.umask(umask)
+    try:
+        table1_gaits["slip"].save(tmp_path / "run")
+        with open(tmp_path / "other.txt", "w") as fh:  # any other output
+            fh.write("x")
+    finally:
+        os.umask(old)
+    expected = 0o666 & ~umask
+    assert stat.S_IMODE((tmp_path / "other.txt").stat().st_mode) == expected
+    for name in ("solution.json", "trajectory.csv"):
+        assert stat.S_IMODE((tmp_path / "run" / name).stat().st_mode) == expected, name

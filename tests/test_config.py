@@ -83,3 +83,71 @@ def test_docs_list_every_key():
     doc = (ROOT / "docs" / "config.md").read_text()
     assert config_reference() in doc, \
         "docs/config.md is stale: paste slipcop_ocp.config.config_reference() into it"
+
+
+# -- issue 11: numbers as users write them, and only finite ones ---------------------------
+
+@pytest.mark.parametrize("text,key,value", [
+    ("solver:\n  tol: 1e-10\n", ("solver", "tol"), 1e-10),
+    ("solver:\n  tol: 1E-8\n", ("solver", "tol"), 1e-8),
+    ("stiffness:\n  upper: 1E+2\n", ("stiffness", "upper"), 100.0),
+    ("stiffness:\n  upper: 1e2\n", ("stiffness", "upper"), 100.0),
+    ("apex:\n  speed: 3.35e-1\n", ("apex", "speed"), 0.335),
+    ("mu: 1.0\n", ("mu",), 1),
+], ids=["1e-10", "1E-8", "1E+2", "1e2", "3.35e-1", "mu-1.0"])
+def test_scientific_notation_and_integral_floats_in_a_file(tmp_path, text, key, value):
+    path = tmp_path / "c.yaml"
+    path.write_text("model: slip_cop\nmu: 1\n" + text if key != ("mu",) else
+                    "model: slip_cop\n" + text)
+    cfg = load_config(path)
+    got = cfg
+    for part in key:
+        got = getattr(got, part)
+    assert got == value and type(got) is type(value)
+
+
+@pytest.mark.parametrize("override,key,value", [
+    ("solver.tol=1e-8", "tol", 1e-8),
+    ("verification.periodicity_tolerance=2E-7", "periodicity_tolerance", 2e-7),
+    ("shooting.tol=+1e-12", "tol", 1e-12),
+], ids=["solver.tol", "verification", "signed"])
+def test_scientific_notation_in_set(override, key, value):
+    cfg = load_config(TABLE1["slip"], [override])
+    section = getattr(cfg, override.split(".")[0])
+    assert getattr(section, key) == value
+
+
+def test_scientific_notation_in_a_sweep_entry_set(tmp_path):
+    raw = yaml.safe_load(Path(TABLE1["slipcop_mu1"]).read_text())
+    raw["sweep"] = {"models": [{"model": "slip_cop", "mu": 1.0, "branch": "b",
+                                "set": {"solver.tol": "1e-9"}}]}
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(raw).replace("'1e-9'", "1e-9"))
+    cfg = load_config(path)
+    assert cfg.sweep.models[0]["mu"] == 1 and type(cfg.sweep.models[0]["mu"]) is int
+    from slipcop_ocp.sweep import entry_config
+    assert entry_config(cfg, 0).solver.tol == 1e-9
+
+
+@pytest.mark.parametrize("override", [
+    "apex.speed=.inf", "apex.height=.nan", "physical.gravity_mps2=.inf",
+    "physical.leg_length_m=.inf", "stiffness.upper=.inf", "stiffness.guess=.nan",
+    "solver.tol=.nan", "cop.apex_speed_fraction=.nan", "touchdown_angle_deg=-.inf",
+    "walking_domain.touchdown_angle_coeffs=[0, 0, .inf, 1]", "sweep.walking_speed_max_mps=.inf",
+])
+def test_non_finite_numbers_are_refused(override):
+    key = override.split("=")[0]
+    with pytest.raises(ConfigError) as err:
+        load_config(TABLE1["slipcop_mu1"], [override, "stiffness.guess=null"]
+                    if "guess" not in override else [override])
+    assert err.value.key == key
+    assert "finite" in str(err.value) or "(0, 90)" in str(err.value)
+
+
+def test_infinite_stiffness_bound_with_a_scan_is_bad_input_on_the_command_line(tmp_path):
+    # used to hang for 10 minutes: the scan simulated k = inf
+    out = tmp_path / "o"
+    r = run_cli("solve", TABLE1["slipcop_mu1"], "--set", "stiffness.guess=null", "--set",
+                "stiffness.upper=.inf", "--out", out, cwd=tmp_path, timeout=60)
+    assert r.returncode == 2 and "key 'stiffness.upper'" in r.stderr
+    assert "Traceback" not in r.stderr and not out.exists()

@@ -58,3 +58,60 @@ def test_verify_missing_path_is_bad_input(tmp_path):
     r = run_cli("verify", tmp_path / "nothing", cwd=tmp_path)
     assert r.returncode == 2
     assert "no solution.json" in r.stderr
+
+
+# -- issue 11: damaged files are bad input (exit 2), reported one by one ----------------------
+
+DAMAGED = {
+    "truncated": lambda text: text[: len(text) // 2],
+    "empty": lambda text: "",
+    "list": lambda text: "[1, 2, 3]\n",
+    "version": lambda text: text.replace('"schema_version": 1', '"schema_version": 99'),
+    "no-stiffness": lambda text: json.dumps({k: v for k, v in json.loads(text).items()
+                                             if k != "stiffness"}),
+}
+
+
+@pytest.mark.parametrize("damage", list(DAMAGED), ids=list(DAMAGED))
+def test_damaged_solution_is_a_clear_load_error(saved, damage):
+    from slipcop_ocp.result import ResultFileError, load_result
+
+    path = saved["collocation-slip"]
+    path.write_text(DAMAGED[damage](path.read_text()))
+    with pytest.raises(ResultFileError) as err:
+        load_result(path)
+    assert str(path) in str(err.value)
+    expected = {"truncated": "not valid JSON", "empty": "empty file",
+                "list": "expected a JSON object", "version": "unknown schema version 99",
+                "no-stiffness": "missing required field 'stiffness'"}[damage]
+    assert expected in str(err.value)
+
+
+def test_verify_tree_reports_every_file_and_lists_the_unreadable(saved, tmp_path, capsys):
+    from slipcop_ocp.cli import EXIT_BAD_INPUT, main
+
+    bad = {}
+    for name in ("truncated", "empty", "list"):
+        folder = tmp_path / "bad" / name
+        folder.mkdir(parents=True)
+        text = saved["collocation-slip"].read_text()
+        bad[name] = folder / "solution.json"
+        bad[name].write_text(DAMAGED[name](text))
+    code = main(["verify", str(tmp_path)])
+    out, err = capsys.readouterr()
+    assert code == EXIT_BAD_INPUT
+    for path in list(saved.values()) + list(bad.values()):
+        assert f"{path}:" in out  # every file reported, the good ones verified
+    assert out.count("passed: periodicity residual") == 3
+    assert "3 of 6 passed, 0 failed, 3 unreadable" in out
+    assert "3 of 6 file(s) could not be read" in err
+    for path in bad.values():
+        assert str(path) in err
+
+
+def test_cli_verify_truncated_file_exits_2_without_traceback(saved, tmp_path):
+    path = saved["shooting-slip"]
+    path.write_text(path.read_text()[:100])
+    r = run_cli("verify", path, cwd=tmp_path)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "Traceback" not in r.stderr and "not valid JSON" in r.stderr
