@@ -2,12 +2,14 @@
 coexisting gaits at one condition, bad input."""
 
 import csv
+import json
 import math
 
 import pytest
 from conftest import ROOT, run_cli
 
 from slipcop_ocp.compare import MINIMAL_COLUMNS, compare, format_table, load_records
+from slipcop_ocp.config import ConfigError
 
 EXAMPLE = ROOT / "examples" / "external_shooting_results.csv"
 
@@ -107,3 +109,76 @@ def test_cli_compare_refuses_bad_tables(tmp_path, content, key):
     assert r.returncode == 2
     assert key in r.stderr
     assert not (tmp_path / "out").exists()
+
+
+# -- issue 11: matching on method and COP rule; strict external rows ---------------------------
+
+def test_collocation_and_shooting_at_one_condition_is_reported_as_ambiguous(tmp_path,
+                                                                            table1_gaits):
+    # the README's sequence: solve and shoot the same config into runs/, compare against
+    # the external CSV: one gait of A, two of B at its condition
+    from conftest import TABLE1
+
+    from slipcop_ocp import load_config, shoot
+
+    table1_gaits["slipcop_mu1"].save(tmp_path / "runs" / "t1")
+    shoot(load_config(TABLE1["slipcop_mu1"])).save(tmp_path / "runs" / "t1_shoot")
+    comp = compare(EXAMPLE, tmp_path / "runs")
+    assert len(comp.rows) == 1 and len(comp.unmatched_b) == 1
+    assert len(comp.warnings) == 1
+    text = format_table(comp)
+    assert "warning: ambiguous match at slip_cop mu=1 apex_speed=0.335" in text
+    assert "collocation, shooting" in text and comp.unmatched_b[0] in text
+
+
+def test_same_cop_rule_is_preferred_and_different_rules_warn(tmp_path, table1_gaits):
+    from conftest import TABLE1
+
+    from slipcop_ocp import load_config, solve
+
+    fixed = table1_gaits["slipcop_mu1"]  # cop.selection fixed_apex_speed (0.087)
+    assert fixed.config["cop"]["selection"] == "fixed_apex_speed"
+    fraction = solve(load_config(TABLE1["slipcop_mu1"], [
+        "cop.selection=apex_speed_fraction", "cop.apex_speed_fraction=0.06"]))
+    assert fraction.converged
+    fixed.save(tmp_path / "a" / "fixed")
+    fraction.save(tmp_path / "b" / "fraction")
+    comp = compare(tmp_path / "a", tmp_path / "b")
+    assert len(comp.rows) == 1
+    assert any("different COP rules matched" in w and "fixed_apex_speed" in w
+               and "apex_speed_fraction" in w and "mu = 1" in w for w in comp.warnings)
+    # with both rules in B, the gait of the same rule is the one paired, even when the
+    # other is nearer in stiffness (B's same-rule gait made 5 further away)
+    shifted = fixed.save(tmp_path / "b" / "fixed")
+    data = json.loads(shifted.read_text())
+    data["stiffness"] += 5.0
+    shifted.write_text(json.dumps(data))
+    assert abs(fraction.stiffness - fixed.stiffness) < 5.0
+    comp = compare(tmp_path / "a", tmp_path / "b")
+    assert len(comp.rows) == 1 and comp.unmatched_b == [str(tmp_path / "b" / "fraction" /
+                                                             "solution.json")]
+    assert not any("different COP rules" in w for w in comp.warnings)
+
+
+@pytest.mark.parametrize("row,key", [
+    ("slip,,0.335,0.986,76.33,28.56", "row 2"),  # short
+    ("slip,,0.335,0.986,76.33,28.56,0,0,7", "row 2"),  # long
+    ("slip,,0.335,0.986,76.33,nan,0,0", "stiffness (row 2)"),
+    ("slip,,0.335,,76.33,28.56,0,0", "apex_height (row 2)"),
+    ("slip_cop,1,0.335,0.986,76.33,11.6,NaN,0.18", "cop_speed_apex (row 2)"),
+], ids=["short", "long", "nan", "empty", "NaN"])
+def test_external_csv_short_rows_and_nan_are_errors_naming_the_row(tmp_path, row, key):
+    bad = tmp_path / "ext.csv"
+    bad.write_text(",".join(MINIMAL_COLUMNS) + "\n# a comment\nslip,,0.32,0.986,76.33,25.7,0,0\n"
+                   + row + "\n")
+    with pytest.raises(ConfigError) as err:
+        load_records(bad)
+    assert err.value.key == key and str(bad) in str(err.value)
+
+
+def test_damaged_solution_in_a_compare_source_is_bad_input(tmp_path, table1_gaits):
+    path = table1_gaits["slip"].save(tmp_path / "g" / "slip")
+    path.write_text(path.read_text()[:50])
+    r = run_cli("compare", EXAMPLE, tmp_path / "g", "--out", tmp_path / "out", cwd=tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert str(path) in r.stderr and "not valid JSON" in r.stderr

@@ -147,6 +147,7 @@ def test_sweep_then_report_end_to_end(tmp_path):
     assert run.returncode in (0, 1), run.stderr  # 1: some points of the grid have no gait
     run = run_cli("report", str(sweep_dir), "--out", str(rep), cwd=ROOT)
     assert run.returncode == 0, run.stderr
+    assert "partial sweep" not in run.stderr  # every planned point has its row
     text = (rep / "report.md").read_text()
     for stem in ("fig4_table1_gaits", "fig5_apex_height", "fig6_errors"):
         assert f"]({stem}.png)" in text
@@ -169,3 +170,20 @@ def test_sweep_then_report_end_to_end(tmp_path):
     # the Table 1 stiffness row: the solved gait, next to the paper's 28.67
     row = next(s for s in text.splitlines() if s.startswith("| Table 1: stiffness of SLIP |"))
     assert "| 28.67 | 28.56" in row
+
+
+def test_report_on_a_partial_sweep_warns_how_many_points_are_missing(synthetic, capsys):
+    import json
+
+    from slipcop_ocp.cli import EXIT_OK, main
+    from slipcop_ocp.report import PartialSweepWarning
+
+    rows = read_sweep(synthetic)
+    (synthetic / "sweep_meta.json").write_text(json.dumps({"points": len(rows) + 5}))
+    with pytest.warns(PartialSweepWarning, match=f"5 of the {len(rows) + 5} planned points"):
+        path = write_report(synthetic, synthetic / "rep1", table1={})
+    assert "**Warning: partial sweep: 5 of the" in path.read_text()
+    assert main(["report", str(synthetic), "--out", str(synthetic / "rep2")]) == EXIT_OK
+    err = capsys.readouterr().err
+    assert f"slipcop-ocp: warning: partial sweep: 5 of the {len(rows) + 5} planned" in err
+    assert "--resume" in err
