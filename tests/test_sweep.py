@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import math
 import subprocess
 import sys
@@ -22,6 +23,7 @@ import yaml
 from slipcop_ocp.config import ConfigError, from_dict, load_config, to_dict
 from slipcop_ocp.continuation import ContinuationLine, LineSpec
 from slipcop_ocp.result import load_result
+from slipcop_ocp.schema import solution_schema, validate
 from slipcop_ocp.sweep import plan_lines, row_id
 
 # the apex height 0.986 of Table 1 as a fraction of (sin(76.33 deg), 1)
@@ -227,6 +229,10 @@ def test_cli_sweep_writes_a_complete_table(small_sweep_run):
     assert len(rows) == 3 * (2 + 2)  # models x (speeds + heights of the height line)
     for name in ("sweep_config.yaml", "sweep_meta.json", "summary.txt"):
         assert (out / name).exists()
+    gaits = sorted((out / "gaits").rglob("solution.json"))
+    assert len(gaits) == sum(r["status"] == "converged" for r in rows) > 0
+    for g in gaits:  # the shipped schema (docs/outputs.md)
+        assert validate(json.loads(g.read_text()), solution_schema()) == [], g
     assert to_dict(from_dict(yaml.safe_load((out / "sweep_config.yaml").read_text()))) \
         == to_dict(config)
     assert "very slow" in proc.stdout and "gaits converged" in proc.stdout
