@@ -12,6 +12,9 @@ import sys
 import pytest
 from conftest import ROOT
 
+# the quick benchmark takes ~20 s of the 2-core machine: a study, out of the default run
+pytestmark = pytest.mark.slow
+
 # The collocation (tol 1e-10, default transcription) and the shooting (Newton to
 # 1e-11 on a DOP853 step map at rtol 1e-10) solve the same equations; the collocation's
 # discretisation error in k is ~1e-9 (core brief: 2e-9 against independent shooting).
