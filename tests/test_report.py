@@ -172,18 +172,21 @@ def test_sweep_then_report_end_to_end(tmp_path):
     assert "| 28.67 | 28.56" in row
 
 
-def test_report_on_a_partial_sweep_warns_how_many_points_are_missing(synthetic, capsys):
+def test_report_on_a_partial_sweep_warns_how_many_points_are_missing(synthetic, capsys,
+                                                                     monkeypatch):
     import json
 
+    import slipcop_ocp.report
     from slipcop_ocp.cli import EXIT_OK, main
-    from slipcop_ocp.report import PartialSweepWarning
 
+    monkeypatch.setattr(slipcop_ocp.report, "solve_table1", lambda: {})  # no Fig. 4 here
     rows = read_sweep(synthetic)
-    (synthetic / "sweep_meta.json").write_text(json.dumps({"points": len(rows) + 5}))
-    with pytest.warns(PartialSweepWarning, match=f"5 of the {len(rows) + 5} planned points"):
-        path = write_report(synthetic, synthetic / "rep1", table1={})
-    assert "**Warning: partial sweep: 5 of the" in path.read_text()
-    assert main(["report", str(synthetic), "--out", str(synthetic / "rep2")]) == EXIT_OK
+    meta = synthetic / "sweep_meta.json"
+    meta.write_text(json.dumps({"points": len(rows)}))  # complete: nothing missing
+    assert slipcop_ocp.report.missing_points(synthetic, rows) == (0, len(rows))
+    meta.write_text(json.dumps({"points": len(rows) + 5}))
+    assert main(["report", str(synthetic), "--out", str(synthetic / "rep")]) == EXIT_OK
     err = capsys.readouterr().err
     assert f"slipcop-ocp: warning: partial sweep: 5 of the {len(rows) + 5} planned" in err
     assert "--resume" in err
+    assert "**Warning: partial sweep: 5 of the" in (synthetic / "rep" / "report.md").read_text()
