@@ -121,8 +121,11 @@ def _from_solution(path: Path) -> dict:
 
 
 def _from_csv(path: Path) -> list:
-    with open(path, newline="") as fh:
-        lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
+    try:
+        with open(path, newline="") as fh:
+            lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
+    except UnicodeDecodeError:
+        raise ConfigError(path, "<file>", "not a text file", "a CSV table") from None
     reader = csv.DictReader(lines)
     header = reader.fieldnames or []
     for col in ("model", "mu", "apex_speed", "apex_height", "stiffness"):

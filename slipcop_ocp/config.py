@@ -25,6 +25,11 @@ import yaml
 from . import walking_domain
 
 TABLE2 = "table2"
+# Upper limits that keep every run finite (no config makes a solve or a sweep run
+# without end): iterations of a solver, collocation intervals per phase, grid points.
+MAX_ITERATIONS = 100_000
+MAX_INTERVALS = 1000
+MAX_GRID_POINTS = 1000
 COP_SELECTIONS = ("fixed_apex_speed", "apex_speed_fraction", "target_mean_speed",
                   "min_stiffness")
 
@@ -137,14 +142,14 @@ class TranscriptionConfig:
                        lambda v: 1 <= v <= 9, types=(int,))
     intervals: list = _key([2, 4, 2], "Intervals in single stance 1, double stance, single "
                            "stance 2 (or one integer for all).",
-                           "an integer >= 1 or a list of three", types=(list, int))
+                           "an integer in [1, 1000] or a list of three", types=(list, int))
 
 
 @dataclass(frozen=True)
 class SolverConfig:
     tol: float = _key(1e-10, "IPOPT convergence tolerance.", "a number > 0", _positive)
-    max_iter: int = _key(300, "IPOPT iteration limit.", "an integer >= 1",
-                         lambda v: v >= 1, types=(int,))
+    max_iter: int = _key(300, "IPOPT iteration limit.", "an integer in [1, 100000]",
+                         lambda v: 1 <= v <= MAX_ITERATIONS, types=(int,))
     print_level: int = _key(0, "IPOPT output level (0 silent - 12).", "an integer in [0, 12]",
                             lambda v: 0 <= v <= 12, types=(int,))
     ipopt: dict = _key({}, "Further IPOPT options, passed as they are (they override the "
@@ -174,8 +179,8 @@ class ShootingConfig:
         _positive)
     step_tol: float = _key(1e-10, "Relative size of the last Newton step at convergence.",
                            "a number > 0", _positive)
-    max_iter: int = _key(50, "Newton (or SLSQP) iteration limit.", "an integer >= 1",
-                         lambda v: v >= 1, types=(int,))
+    max_iter: int = _key(50, "Newton (or SLSQP) iteration limit.", "an integer in [1, 100000]",
+                         lambda v: 1 <= v <= MAX_ITERATIONS, types=(int,))
     rtol: float = _key(1e-10, "Relative tolerance of the shooting integration (DOP853, "
                        "with its variational equations).", "a number > 0", _positive)
     atol: float = _key(1e-12, "Absolute tolerance of the shooting integration.",
@@ -207,9 +212,9 @@ SWEEP_HEIGHT_LINE_KEYS = ("apex_speed", "touchdown_angle_deg")
 
 def _count_or_fractions(v):
     if isinstance(v, int):
-        return v >= 1
+        return 1 <= v <= MAX_GRID_POINTS
     return all(isinstance(f, (int, float)) and not isinstance(f, bool) and 0 < f < 1
-               for f in v) and len(v) >= 1 and list(v) == sorted(set(v))
+               for f in v) and 1 <= len(v) <= MAX_GRID_POINTS and list(v) == sorted(set(v))
 
 
 @dataclass(frozen=True)
@@ -235,8 +240,8 @@ class SweepConfig:
         2.19, "Fastest walking speed of the speed lines.", "a number >= walking_speed_min_mps",
         _positive)
     walking_speed_points: int = _key(
-        16, "Number of evenly spaced walking speeds (the table's grid).", "an integer >= 1",
-        lambda v: v >= 1, types=(int,))
+        16, "Number of evenly spaced walking speeds (the table's grid).",
+        "an integer in [1, 1000]", lambda v: 1 <= v <= MAX_GRID_POINTS, types=(int,))
     seed_walking_speed_mps: float = _key(
         1.05, "Walking speed where each speed line is seeded from the default guess (the "
         "grid point nearest to it); the default is Table 1's apex speed 0.335 at L0 = 1 m.",
@@ -244,7 +249,7 @@ class SweepConfig:
     heights: list | int = _key(
         3, "Apex heights of the speed lines, as fractions of the interval (sin(theta0), 1) "
         "at each speed (one speed line per fraction), or a count n (fractions i/(n+1)).",
-        "an integer >= 1 or an increasing list of numbers in (0, 1)", _count_or_fractions,
+        "an integer in [1, 1000] or an increasing list of numbers in (0, 1)", _count_or_fractions,
         types=(list, int))
     height_lines: list = _key(
         [{"apex_speed": 0.335, "touchdown_angle_deg": 76.33}],
@@ -254,7 +259,8 @@ class SweepConfig:
         "a list of mappings with keys apex_speed, touchdown_angle_deg", types=(list,))
     height_line_heights: list | int = _key(
         15, "Apex heights of the height lines: fractions of (sin(theta0), 1) or a count n "
-        "(fractions i/(n+1)).", "an integer >= 1 or an increasing list of numbers in (0, 1)",
+        "(fractions i/(n+1)).",
+        "an integer in [1, 1000] or an increasing list of numbers in (0, 1)",
         _count_or_fractions, types=(list, int))
     seed_height_fraction: float = _key(
         0.5, "Height fraction where each height line is seeded (the nearest grid point).",
@@ -448,13 +454,13 @@ def _validate(cfg: Config) -> None:
                           f"a number in (sin(theta0), 1) = ({lo_y:.6f}, 1)")
     n = cfg.transcription.intervals
     if isinstance(n, list):
-        if len(n) != 3 or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 1
-                                  for v in n):
+        if len(n) != 3 or not all(isinstance(v, int) and not isinstance(v, bool)
+                                  and 1 <= v <= MAX_INTERVALS for v in n):
             raise ConfigError(s, "transcription.intervals", f"got {n!r}",
-                              "an integer >= 1 or a list of three")
-    elif n < 1:
+                              "an integer in [1, 1000] or a list of three")
+    elif not 1 <= n <= MAX_INTERVALS:
         raise ConfigError(s, "transcription.intervals", f"got {n!r}",
-                          "an integer >= 1 or a list of three")
+                          "an integer in [1, 1000] or a list of three")
     st = cfg.stiffness
     if not st.lower < st.upper:
         raise ConfigError(s, "stiffness.upper", f"{st.upper} <= lower {st.lower}",
@@ -626,6 +632,8 @@ def read_yaml(path) -> dict:
         text = path.read_text()
     except OSError as exc:
         raise ConfigError(path, "<file>", f"cannot read: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(path, "<file>", "not a text file", "a YAML config") from None
     try:
         raw = yaml_load(text)
     except yaml.YAMLError as exc:

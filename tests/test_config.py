@@ -151,3 +151,25 @@ def test_infinite_stiffness_bound_with_a_scan_is_bad_input_on_the_command_line(t
                 "stiffness.upper=.inf", "--out", out, cwd=tmp_path, timeout=60)
     assert r.returncode == 2 and "key 'stiffness.upper'" in r.stderr
     assert "Traceback" not in r.stderr and not out.exists()
+
+
+@pytest.mark.parametrize("override,key", [
+    ("solver.max_iter=1e9", "solver.max_iter"),
+    ("shooting.max_iter=1000000000", "shooting.max_iter"),
+    ("transcription.intervals=[2, 1000000, 2]", "transcription.intervals"),
+    ("transcription.intervals=5000", "transcription.intervals"),
+    ("sweep.walking_speed_points=100000000", "sweep.walking_speed_points"),
+    ("sweep.heights=100000000", "sweep.heights"),
+], ids=["ipopt-iterations", "newton-iterations", "intervals-list", "intervals", "speeds",
+        "heights"])
+def test_sizes_that_would_run_without_end_are_refused(override, key):
+    with pytest.raises(ConfigError) as err:
+        load_config(TABLE1["slip"], [override])
+    assert err.value.key == key and "1000" in str(err.value)
+
+
+def test_binary_config_file_is_a_clear_error(tmp_path):
+    path = tmp_path / "c.yaml"
+    path.write_bytes(b"\xff\xfe\x00binary")
+    with pytest.raises(ConfigError, match="not a text file"):
+        load_config(path)
