@@ -6,6 +6,7 @@ import pytest
 import yaml
 from conftest import ROOT, TABLE1, run_cli
 
+from slipcop_ocp.cli import main
 from slipcop_ocp.config import ConfigError, config_reference, load_config
 
 BAD = [
@@ -48,12 +49,13 @@ def test_bad_config_is_refused_by_the_api(tmp_path, changes, key, allowed):
 
 
 @pytest.mark.parametrize("changes,key,allowed", BAD[:6], ids=[b[1] for b in BAD[:6]])
-def test_bad_config_on_the_command_line(tmp_path, changes, key, allowed):
+def test_bad_config_on_the_command_line(tmp_path, changes, key, allowed, capsys):
+    # the command line's own layer, in this process (one real subprocess run below)
     path = _write(tmp_path, changes)
     out = tmp_path / "out"
-    r = run_cli("solve", path, "--out", out, cwd=tmp_path)
-    assert r.returncode == 2
-    assert f"key '{key}'" in r.stderr and str(path) in r.stderr
+    assert main(["solve", str(path), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert f"key '{key}'" in err and str(path) in err
     assert not out.exists()
 
 
@@ -64,12 +66,13 @@ def test_bad_config_on_the_command_line(tmp_path, changes, key, allowed):
     ("solver.nonsense=1", "solver.nonsense"),
     ("noequals", "noequals"),
 ], ids=["height", "mu", "type", "unknown", "syntax"])
-def test_set_overrides_are_validated_like_the_file(tmp_path, override, key):
+def test_set_overrides_are_validated_like_the_file(tmp_path, override, key, capsys):
     out = tmp_path / "out"
-    r = run_cli("solve", TABLE1["slip"] if key != "mu" else TABLE1["slipcop_mu0"], "--set",
-             override, "--out", out, cwd=tmp_path)
-    assert r.returncode == 2, r.stderr
-    assert f"key '{key}'" in r.stderr
+    code = main(["solve", str(TABLE1["slip"] if key != "mu" else TABLE1["slipcop_mu0"]),
+                 "--set", override, "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2, err
+    assert f"key '{key}'" in err
     assert not out.exists()
 
 
