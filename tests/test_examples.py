@@ -6,6 +6,8 @@ import sys
 import yaml
 from conftest import CONFIGS, ROOT
 
+from slipcop_ocp.config import apply_overrides
+
 EXAMPLES = ROOT / "examples"
 
 
@@ -19,18 +21,19 @@ def test_solve_one_gait_example(tmp_path):
 
 
 def test_reproduce_paper_example_on_a_small_sweep(tmp_path):
-    # the quick sweep cut to one model, two speeds and one height (two gaits): the example's
-    # two commands run end to end; the sweep and the report are tested in their own files
+    # the quick sweep cut to two speeds, one height and a two-point height line (12
+    # gaits): the example's two commands end to end, with the report's checks
+    from test_report import SMALL_SWEEP, check_report
+
     raw = yaml.safe_load((CONFIGS / "quick_sweep.yaml").read_text())
-    raw["sweep"].update(models=[raw["sweep"]["models"][1]], walking_speed_points=2,
-                        walking_speed_max_mps=1.05, heights=[0.5], height_lines=[])
+    raw = apply_overrides(raw, SMALL_SWEEP[1::2], "quick_sweep.yaml")
     config = tmp_path / "small_sweep.yaml"
     config.write_text(yaml.safe_dump(raw))
     out = tmp_path / "small"
     r = subprocess.run([sys.executable, EXAMPLES / "reproduce_paper.py", "--config", config,
-                        "--out", out, "--jobs", "1"], cwd=tmp_path, capture_output=True,
+                        "--out", out, "--jobs", "2"], cwd=tmp_path, capture_output=True,
                        text=True)
     assert r.returncode == 0, r.stderr
-    assert len((out / "sweep.csv").read_text().splitlines()) == 1 + 2
-    report = (out / "report" / "report.md").read_text()
-    assert "Fig. 6" in report and (out / "report" / "fig6_errors.png").exists()
+    assert "partial sweep" not in r.stderr
+    assert len((out / "sweep.csv").read_text().splitlines()) == 1 + 3 * (2 + 2)
+    check_report(out, out / "report")

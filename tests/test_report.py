@@ -137,17 +137,15 @@ def test_report_of_a_missing_folder_is_bad_input(tmp_path):
     assert not out.exists()
 
 
-def test_sweep_then_report_end_to_end(tmp_path):
-    """A small real sweep (2 speeds x 1 height + a 2-point height line, 3 models)."""
-    sweep_dir, rep = tmp_path / "sweep", tmp_path / "rep"
-    run = run_cli("sweep", str(CONFIGS / "quick_sweep.yaml"), "--out", str(sweep_dir),
-               "--jobs", "2", "--no-progress", "--set", "sweep.walking_speed_points=2",
-               "--set", "sweep.heights=[0.5]", "--set", "sweep.height_line_heights=[0.45,0.55]",
-               cwd=ROOT)
-    assert run.returncode in (0, 1), run.stderr  # 1: some points of the grid have no gait
-    run = run_cli("report", str(sweep_dir), "--out", str(rep), cwd=ROOT)
-    assert run.returncode == 0, run.stderr
-    assert "partial sweep" not in run.stderr  # every planned point has its row
+SMALL_SWEEP = ["--set", "sweep.walking_speed_points=2", "--set", "sweep.heights=[0.5]",
+               "--set", "sweep.height_line_heights=[0.45,0.55]"]
+
+
+def check_report(sweep_dir, rep):
+    """The report of a small real sweep (:data:`SMALL_SWEEP` on configs/quick_sweep.yaml):
+    figures, the paper's statements, the Fig. 6 table against the sweep table read
+    independently, the Table 1 row. Also run by tests/test_examples.py, whose example
+    runs that sweep and this report in the default test run."""
     text = (rep / "report.md").read_text()
     for stem in ("fig4_table1_gaits", "fig5_apex_height", "fig6_errors"):
         assert f"]({stem}.png)" in text
@@ -170,6 +168,19 @@ def test_sweep_then_report_end_to_end(tmp_path):
     # the Table 1 stiffness row: the solved gait, next to the paper's 28.67
     row = next(s for s in text.splitlines() if s.startswith("| Table 1: stiffness of SLIP |"))
     assert "| 28.67 | 28.56" in row
+
+
+@pytest.mark.slow  # the same sweep and report run by the example's test in the default run
+def test_sweep_then_report_end_to_end(tmp_path):
+    """A small real sweep (2 speeds x 1 height + a 2-point height line, 3 models)."""
+    sweep_dir, rep = tmp_path / "sweep", tmp_path / "rep"
+    run = run_cli("sweep", str(CONFIGS / "quick_sweep.yaml"), "--out", str(sweep_dir),
+                  "--jobs", "2", "--no-progress", *SMALL_SWEEP, cwd=ROOT)
+    assert run.returncode in (0, 1), run.stderr  # 1: some points of the grid have no gait
+    run = run_cli("report", str(sweep_dir), "--out", str(rep), cwd=ROOT)
+    assert run.returncode == 0, run.stderr
+    assert "partial sweep" not in run.stderr  # every planned point has its row
+    check_report(sweep_dir, rep)
 
 
 def test_report_on_a_partial_sweep_warns_how_many_points_are_missing(synthetic, capsys,

@@ -297,7 +297,7 @@ def test_dask_local_cluster(tmp_path):
     raw["sweep"]["models"] = raw["sweep"]["models"][1:2]  # SLIP_COP mu = 0: 2 lines
     path = write_config(tmp_path / "sweep.yaml", raw)
     out = tmp_path / "out"
-    with distributed.LocalCluster(n_workers=2, processes=True, threads_per_worker=1,
+    with distributed.LocalCluster(n_workers=1, processes=True, threads_per_worker=1,
                                   dashboard_address=None) as cluster:
         proc = run_cli(path, "--out", out, "--scheduler", cluster.scheduler_address)
     assert proc.returncode == 0, proc.stderr
