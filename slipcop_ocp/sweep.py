@@ -431,6 +431,9 @@ def _check_out(out: Path, config: Config, resume: bool):
             before = to_dict(from_dict(yaml.safe_load(snapshot.read_text()), source=snapshot))
         except ConfigError as exc:
             raise ConfigError(snapshot, exc.key, exc.problem, exc.allowed) from None
+        except (yaml.YAMLError, UnicodeDecodeError) as exc:
+            raise ConfigError(snapshot, "<file>", f"damaged: {exc}", "the sweep_config.yaml "
+                              "written by the sweep (or another --out)") from None
         now = to_dict(config)
         if before != now:
             diff = sorted(k for k in set(before) | set(now) if before.get(k) != now.get(k))
@@ -499,7 +502,13 @@ def sweep(config: Config, out, jobs: int | None = None, resume: bool = False,
     if not resume or not (out / CONFIG_NAME).exists():
         (out / CONFIG_NAME).write_text(yaml.safe_dump(to_dict(config), sort_keys=False))
     meta_path = out / META_NAME
-    meta = json.loads(meta_path.read_text()) if resume and meta_path.exists() else {}
+    meta = {}
+    if resume and meta_path.exists():
+        try:
+            meta = json.loads(meta_path.read_text())
+        except (ValueError, UnicodeDecodeError):
+            meta = {}  # damaged by a kill: its runs are lost, the rest is written anew
+        meta = meta if isinstance(meta, dict) else {}
     runs = meta.get("runs", [])
     runs.append({"started": time.strftime("%Y-%m-%dT%H:%M:%S"), "resume": resume,
                  "jobs": jobs if client is None else None, "scheduler": scheduler})

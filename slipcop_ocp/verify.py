@@ -114,6 +114,13 @@ def verify_saved(path) -> tuple:
     -------
     (GaitResult, dict)
         The result as saved and the fresh verification.
+
+    Raises
+    ------
+    slipcop_ocp.result.ResultFileError
+        The file is missing, empty, truncated, not a JSON object, of an unknown
+        ``schema_version`` or not matching the schema (``slipcop-ocp verify`` reports it
+        and goes on with the next file; exit code 2).
     """
     from .result import load_result
 

@@ -158,6 +158,11 @@ def test_compare_and_sweep_out_naming_a_file_is_bad_input(tmp_path):
     r = run_cli("sweep", ROOT / "configs" / "quick_sweep.yaml", "--out", afile, cwd=tmp_path)
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
     assert afile.read_text() == "x"
+    (tmp_path / "sw").mkdir()
+    (tmp_path / "sw" / "sweep.csv").write_text("row_id,status,model,apex_speed\n")
+    r = run_cli("report", tmp_path / "sw", "--out", afile, cwd=tmp_path)
+    assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+    assert "not a folder" in r.stderr and afile.read_text() == "x"
 
 
 @pytest.mark.parametrize("umask", [0o022, 0o027, 0o077], ids=["022", "027", "077"])

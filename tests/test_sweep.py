@@ -277,6 +277,8 @@ def test_resume_of_a_damaged_table_keeps_good_rows_and_resolves_the_rest(small_s
     short = ",".join(rows[warm[0]].split(",")[:5]) + "\n"
     cut = rows[warm[1]][: len(rows[warm[1]]) // 2]
     (out / "sweep.csv").write_text(header + "".join(kept) + short + cut)
+    meta = (out / "sweep_meta.json").read_text()
+    (out / "sweep_meta.json").write_text(meta[: len(meta) // 2])  # cut by the kill too
     before = {r["row_id"]: r for r in csv.DictReader(io.StringIO(header + "".join(kept)))}
     config = load_config(path)
     resumed = run_cli(path, "--out", out, "--resume", "--jobs", "1")
@@ -288,6 +290,21 @@ def test_resume_of_a_damaged_table_keeps_good_rows_and_resolves_the_rest(small_s
         assert after[rid] == r  # kept as they were: not solved again
     assert len(after) == len(rows)
     assert any(r["continuation"] == "resume" for r in rows_after)
+    assert json.loads((out / "sweep_meta.json").read_text())["runs"][-1]["resume"] is True
+
+
+def test_resume_with_a_damaged_config_snapshot_is_bad_input(small_sweep_run, tmp_path):
+    import shutil
+
+    path, done_out, _ = small_sweep_run
+    out = tmp_path / "out"
+    shutil.copytree(done_out, out)
+    (out / "sweep_config.yaml").write_text("model: [slip\n")
+    before = (out / "sweep.csv").read_text()
+    proc = run_cli(path, "--out", out, "--resume")
+    assert proc.returncode == 2 and "Traceback" not in proc.stderr, proc.stderr
+    assert "sweep_config.yaml" in proc.stderr and "damaged" in proc.stderr
+    assert (out / "sweep.csv").read_text() == before
 
 
 def test_dask_local_cluster(tmp_path):
