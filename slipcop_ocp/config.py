@@ -16,6 +16,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+import re
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
@@ -24,6 +25,11 @@ import yaml
 from . import walking_domain
 
 TABLE2 = "table2"
+# Upper limits that keep every run finite (no config makes a solve or a sweep run
+# without end): iterations of a solver, collocation intervals per phase, grid points.
+MAX_ITERATIONS = 100_000
+MAX_INTERVALS = 1000
+MAX_GRID_POINTS = 1000
 COP_SELECTIONS = ("fixed_apex_speed", "apex_speed_fraction", "target_mean_speed",
                   "min_stiffness")
 
@@ -136,14 +142,14 @@ class TranscriptionConfig:
                        lambda v: 1 <= v <= 9, types=(int,))
     intervals: list = _key([2, 4, 2], "Intervals in single stance 1, double stance, single "
                            "stance 2 (or one integer for all).",
-                           "an integer >= 1 or a list of three", types=(list, int))
+                           "an integer in [1, 1000] or a list of three", types=(list, int))
 
 
 @dataclass(frozen=True)
 class SolverConfig:
     tol: float = _key(1e-10, "IPOPT convergence tolerance.", "a number > 0", _positive)
-    max_iter: int = _key(300, "IPOPT iteration limit.", "an integer >= 1",
-                         lambda v: v >= 1, types=(int,))
+    max_iter: int = _key(300, "IPOPT iteration limit.", "an integer in [1, 100000]",
+                         lambda v: 1 <= v <= MAX_ITERATIONS, types=(int,))
     print_level: int = _key(0, "IPOPT output level (0 silent - 12).", "an integer in [0, 12]",
                             lambda v: 0 <= v <= 12, types=(int,))
     ipopt: dict = _key({}, "Further IPOPT options, passed as they are (they override the "
@@ -173,8 +179,8 @@ class ShootingConfig:
         _positive)
     step_tol: float = _key(1e-10, "Relative size of the last Newton step at convergence.",
                            "a number > 0", _positive)
-    max_iter: int = _key(50, "Newton (or SLSQP) iteration limit.", "an integer >= 1",
-                         lambda v: v >= 1, types=(int,))
+    max_iter: int = _key(50, "Newton (or SLSQP) iteration limit.", "an integer in [1, 100000]",
+                         lambda v: 1 <= v <= MAX_ITERATIONS, types=(int,))
     rtol: float = _key(1e-10, "Relative tolerance of the shooting integration (DOP853, "
                        "with its variational equations).", "a number > 0", _positive)
     atol: float = _key(1e-12, "Absolute tolerance of the shooting integration.",
@@ -206,9 +212,9 @@ SWEEP_HEIGHT_LINE_KEYS = ("apex_speed", "touchdown_angle_deg")
 
 def _count_or_fractions(v):
     if isinstance(v, int):
-        return v >= 1
+        return 1 <= v <= MAX_GRID_POINTS
     return all(isinstance(f, (int, float)) and not isinstance(f, bool) and 0 < f < 1
-               for f in v) and len(v) >= 1 and list(v) == sorted(set(v))
+               for f in v) and 1 <= len(v) <= MAX_GRID_POINTS and list(v) == sorted(set(v))
 
 
 @dataclass(frozen=True)
@@ -234,8 +240,8 @@ class SweepConfig:
         2.19, "Fastest walking speed of the speed lines.", "a number >= walking_speed_min_mps",
         _positive)
     walking_speed_points: int = _key(
-        16, "Number of evenly spaced walking speeds (the table's grid).", "an integer >= 1",
-        lambda v: v >= 1, types=(int,))
+        16, "Number of evenly spaced walking speeds (the table's grid).",
+        "an integer in [1, 1000]", lambda v: 1 <= v <= MAX_GRID_POINTS, types=(int,))
     seed_walking_speed_mps: float = _key(
         1.05, "Walking speed where each speed line is seeded from the default guess (the "
         "grid point nearest to it); the default is Table 1's apex speed 0.335 at L0 = 1 m.",
@@ -243,7 +249,7 @@ class SweepConfig:
     heights: list | int = _key(
         3, "Apex heights of the speed lines, as fractions of the interval (sin(theta0), 1) "
         "at each speed (one speed line per fraction), or a count n (fractions i/(n+1)).",
-        "an integer >= 1 or an increasing list of numbers in (0, 1)", _count_or_fractions,
+        "an integer in [1, 1000] or an increasing list of numbers in (0, 1)", _count_or_fractions,
         types=(list, int))
     height_lines: list = _key(
         [{"apex_speed": 0.335, "touchdown_angle_deg": 76.33}],
@@ -253,7 +259,8 @@ class SweepConfig:
         "a list of mappings with keys apex_speed, touchdown_angle_deg", types=(list,))
     height_line_heights: list | int = _key(
         15, "Apex heights of the height lines: fractions of (sin(theta0), 1) or a count n "
-        "(fractions i/(n+1)).", "an integer >= 1 or an increasing list of numbers in (0, 1)",
+        "(fractions i/(n+1)).",
+        "an integer in [1, 1000] or an increasing list of numbers in (0, 1)",
         _count_or_fractions, types=(list, int))
     seed_height_fraction: float = _key(
         0.5, "Height fraction where each height line is seeded (the nearest grid point).",
@@ -335,12 +342,44 @@ def cop_bounds_at(config: Config, apex_speed: float) -> tuple:
 
 # -- parsing ----------------------------------------------------------------------------
 
+class YamlLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, plus YAML 1.2 floats without a dot (``1e-8``, ``1E+3``).
+
+    YAML 1.1, which PyYAML follows, reads ``1e-8`` as a string; every config file and
+    ``--set`` value is read with this loader instead.
+    """
+
+
+YamlLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*(?:\.[0-9_]*)?|\.[0-9_]+)[eE][-+]?[0-9]+$"),
+    list("-+0123456789."))
+
+
+def yaml_load(text):
+    """Parse YAML text with :class:`YamlLoader`."""
+    return yaml.load(text, Loader=YamlLoader)  # noqa: S506 (a SafeLoader subclass)
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _finite_number(v) -> bool:
+    return _is_number(v) and math.isfinite(v)
+
+
 def _coerce(value, types, source, key, allowed):
     if float in types and isinstance(value, int) and not isinstance(value, bool):
-        return float(value)
+        value = float(value)
+    if (int in types and float not in types and isinstance(value, float)
+            and math.isfinite(value) and value.is_integer()):
+        value = int(value)  # mu: 1.0 is mu: 1
     if isinstance(value, bool) or not isinstance(value, types):
         raise ConfigError(source, key, f"wrong type {type(value).__name__} ({value!r})",
                           allowed)
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ConfigError(source, key, f"value {value!r} is not a finite number", allowed)
     return value
 
 
@@ -383,10 +422,9 @@ _SECTIONS = {
 
 
 def _check_numbers(seq, source, key, length=None):
-    ok = isinstance(seq, list) and all(
-        isinstance(v, (int, float)) and not isinstance(v, bool) for v in seq)
+    ok = isinstance(seq, list) and all(_finite_number(v) for v in seq)
     if not ok or (length is not None and len(seq) != length) or not seq:
-        want = f"a list of {length} numbers" if length else "a list of numbers"
+        want = f"a list of {length} finite numbers" if length else "a list of finite numbers"
         raise ConfigError(source, key, f"got {seq!r}", want)
 
 
@@ -416,13 +454,13 @@ def _validate(cfg: Config) -> None:
                           f"a number in (sin(theta0), 1) = ({lo_y:.6f}, 1)")
     n = cfg.transcription.intervals
     if isinstance(n, list):
-        if len(n) != 3 or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 1
-                                  for v in n):
+        if len(n) != 3 or not all(isinstance(v, int) and not isinstance(v, bool)
+                                  and 1 <= v <= MAX_INTERVALS for v in n):
             raise ConfigError(s, "transcription.intervals", f"got {n!r}",
-                              "an integer >= 1 or a list of three")
-    elif n < 1:
+                              "an integer in [1, 1000] or a list of three")
+    elif not 1 <= n <= MAX_INTERVALS:
         raise ConfigError(s, "transcription.intervals", f"got {n!r}",
-                          "an integer >= 1 or a list of three")
+                          "an integer in [1, 1000] or a list of three")
     st = cfg.stiffness
     if not st.lower < st.upper:
         raise ConfigError(s, "stiffness.upper", f"{st.upper} <= lower {st.lower}",
@@ -489,13 +527,15 @@ def _validate_sweep(cfg: Config) -> None:
         key = f"sweep.models[{i}]"
         _check_entry_keys(s, key, entry, SWEEP_MODEL_KEYS)
         model, mu = entry.get("model"), entry.get("mu")
+        if isinstance(mu, float) and mu in (0, 1):
+            mu = entry["mu"] = int(mu)  # mu: 1.0 is mu: 1
         if model not in ("slip", "slip_cop"):
             raise ConfigError(s, f"{key}.model", f"got {model!r}", "slip | slip_cop")
         if model == "slip_cop" and mu not in (0, 1) or model == "slip" and mu is not None:
             raise ConfigError(s, f"{key}.mu", f"got {mu!r} for {model}",
                               "0 or 1 (slip_cop); null (slip)")
         seed = entry.get("seed_walking_speed_mps")
-        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, float))
+        if seed is not None and (not _finite_number(seed)
                                  or not sw.walking_speed_min_mps <= seed
                                  <= sw.walking_speed_max_mps):
             raise ConfigError(s, f"{key}.seed_walking_speed_mps", f"got {seed!r}",
@@ -506,8 +546,9 @@ def _validate_sweep(cfg: Config) -> None:
                               "true or false")
         for name in ("stiffness_guess", "touchdown_speed_guess"):
             v = entry.get(name)
-            if v is not None and (isinstance(v, bool) or not isinstance(v, (int, float))):
-                raise ConfigError(s, f"{key}.{name}", f"wrong type ({v!r})", "null or a number")
+            if v is not None and not _finite_number(v):
+                raise ConfigError(s, f"{key}.{name}", f"wrong type or not finite ({v!r})",
+                                  "null or a finite number")
         k = entry.get("stiffness_guess")
         if k is not None and not cfg.stiffness.lower <= k <= cfg.stiffness.upper:
             raise ConfigError(s, f"{key}.stiffness_guess", f"value {k}",
@@ -529,10 +570,9 @@ def _validate_sweep(cfg: Config) -> None:
         key = f"sweep.height_lines[{i}]"
         _check_entry_keys(s, key, entry, SWEEP_HEIGHT_LINE_KEYS)
         speed, angle = entry.get("apex_speed"), entry.get("touchdown_angle_deg", TABLE2)
-        if isinstance(speed, bool) or not isinstance(speed, (int, float)) or speed <= 0:
+        if not _finite_number(speed) or speed <= 0:
             raise ConfigError(s, f"{key}.apex_speed", f"got {speed!r}", "a number > 0")
-        if angle != TABLE2 and (isinstance(angle, bool) or not isinstance(angle, (int, float))
-                                or not 0 < angle < 90):
+        if angle != TABLE2 and (not _finite_number(angle) or not 0 < angle < 90):
             raise ConfigError(s, f"{key}.touchdown_angle_deg", f"got {angle!r}",
                               "'table2' or a number in (0, 90)")
 
@@ -561,7 +601,7 @@ def parse_override(text: str, source="--set") -> tuple:
     if not key:
         raise ConfigError(source, text, "empty key", "dotted.key=value")
     try:
-        parsed = yaml.safe_load(value)
+        parsed = yaml_load(value)
     except yaml.YAMLError as exc:
         raise ConfigError(source, key, f"value is not valid YAML: {exc}") from None
     return key.split("."), parsed
@@ -592,8 +632,10 @@ def read_yaml(path) -> dict:
         text = path.read_text()
     except OSError as exc:
         raise ConfigError(path, "<file>", f"cannot read: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise ConfigError(path, "<file>", "not a text file", "a YAML config") from None
     try:
-        raw = yaml.safe_load(text)
+        raw = yaml_load(text)
     except yaml.YAMLError as exc:
         raise ConfigError(path, "<file>", f"not valid YAML: {exc}") from None
     if raw is None:
@@ -601,6 +643,20 @@ def read_yaml(path) -> dict:
     if not isinstance(raw, dict):
         raise ConfigError(path, "<top>", "expected a mapping of keys")
     return raw
+
+
+def shipped_configs_dir() -> Path:
+    """The folder of the configs shipped with the package (``configs/``: Table 1, sweeps).
+
+    Found with :mod:`importlib.resources` (package data ``slipcop_ocp/configs``), so that a
+    non-editable install has it too; in a source checkout it is the top-level ``configs/``.
+    """
+    from importlib import resources
+
+    shipped = resources.files("slipcop_ocp").joinpath("configs")
+    if shipped.is_dir():
+        return Path(str(shipped))
+    return Path(__file__).resolve().parents[1] / "configs"
 
 
 def load_config(path, overrides=()) -> Config:

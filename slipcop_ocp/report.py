@@ -36,6 +36,7 @@ import json
 import math
 import re
 import shutil
+import warnings
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -651,7 +652,9 @@ def _class_edge(name, i):
 # -- the Table 1 gaits ------------------------------------------------------------------
 
 def table1_configs_dir() -> Path:
-    return Path(__file__).resolve().parents[1] / "configs"
+    from .config import shipped_configs_dir
+
+    return shipped_configs_dir()
 
 
 def solve_table1(configs_dir=None) -> dict:
@@ -703,6 +706,25 @@ def table1_tolerances(table1, configs_dir=None) -> dict:
         out[label] = tol
         out[f"{label} inputs"] = parts
     return out
+
+
+# -- a partial sweep ----------------------------------------------------------------
+
+class PartialSweepWarning(UserWarning):
+    """The sweep folder has fewer rows than its sweep planned (interrupted?)."""
+
+
+def missing_points(sweep_dir, rows) -> tuple:
+    """``(missing, planned)``: planned points (``sweep_meta.json``) without a row;
+    ``(0, None)`` when the folder does not record its plan."""
+    try:
+        planned = json.loads((Path(sweep_dir) / "sweep_meta.json").read_text())["points"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return 0, None
+    if isinstance(planned, bool) or not isinstance(planned, int):
+        return 0, None
+    have = len({r.get("row_id") for r in rows} - {None}) or len(rows)
+    return max(planned - have, 0), planned
 
 
 # -- writing ----------------------------------------------------------------------
@@ -831,7 +853,15 @@ def write_report(sweep_dir, out_dir=None, table1=None) -> Path:
           "experiment; the figures show the mean of their absolute values. The numbers "
           "are also in `summary.json`.", ""]
     ok = converged(rows)
-    md += ["## The sweep", "",
+    missing, planned = missing_points(sweep_dir, rows)
+    partial = []
+    if missing:
+        text = (f"partial sweep: {missing} of the {planned} planned points have no row in "
+                f"{sweep_dir / 'sweep.csv'} (interrupted? continue it with slipcop-ocp sweep "
+                "--resume); the figures and claims use the rows present")
+        warnings.warn(text, PartialSweepWarning, stacklevel=2)
+        partial = [f"**Warning: {text}.**", ""]
+    md += ["## The sweep", "", *partial,
            f"{len(rows)} points, {len(ok)} converged gaits{_provenance(sweep_dir)}. Per "
            "model and branch (the branch's COP rule as its converged gaits show it), speed "
            "and height lines together:", "",

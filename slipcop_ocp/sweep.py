@@ -268,6 +268,16 @@ def _format(v) -> str:
     return str(v)
 
 
+def _number_or_empty(text) -> bool:
+    if not text:
+        return True
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 class SweepTable:
     """``sweep.csv``: rows appended, flushed and fsynced one by one.
 
@@ -279,19 +289,29 @@ class SweepTable:
         self.path = Path(path)
         self.header = list(COLUMNS)
         self.rows = []
+        self.dropped = 0
 
     def load(self) -> list:
-        """Read the rows of an existing table, dropping a last line cut by a kill."""
+        """Read the rows of an existing table, dropping damaged ones: a last line cut by a
+        kill, rows with too few or too many cells, a status other than converged/failed,
+        a stiffness that is not a number, repeated row ids. Their number is
+        :attr:`dropped`; those points have no row and are solved again."""
+        self.dropped = 0
         if not self.path.exists():
             return []
         text = self.path.read_text()
         if text and not text.endswith("\n"):
             text = text[:text.rfind("\n") + 1]
+            self.dropped += 1
         reader = csv.DictReader(io.StringIO(text))
         self.header = list(reader.fieldnames or COLUMNS)
         seen, rows = set(), []
         for r in reader:
-            if None in r or any(v is None for v in r.values()) or r["row_id"] in seen:
+            if (None in r or any(v is None for v in r.values()) or r["row_id"] in seen
+                    or r.get("status") not in ("converged", "failed")
+                    or not _number_or_empty(r.get("stiffness"))
+                    or not _number_or_empty(r.get("cop_speed_touchdown"))):
+                self.dropped += 1
                 continue
             seen.add(r["row_id"])
             rows.append(r)
@@ -348,6 +368,7 @@ class SweepReport:
     wall_time_s: float
     summary: str
     errors: int = 0
+    dropped_rows: int = 0  # damaged rows of sweep.csv dropped by a resume (solved again)
 
     @property
     def converged(self) -> int:
@@ -410,6 +431,9 @@ def _check_out(out: Path, config: Config, resume: bool):
             before = to_dict(from_dict(yaml.safe_load(snapshot.read_text()), source=snapshot))
         except ConfigError as exc:
             raise ConfigError(snapshot, exc.key, exc.problem, exc.allowed) from None
+        except (yaml.YAMLError, UnicodeDecodeError) as exc:
+            raise ConfigError(snapshot, "<file>", f"damaged: {exc}", "the sweep_config.yaml "
+                              "written by the sweep (or another --out)") from None
         now = to_dict(config)
         if before != now:
             diff = sorted(k for k in set(before) | set(now) if before.get(k) != now.get(k))
@@ -478,7 +502,13 @@ def sweep(config: Config, out, jobs: int | None = None, resume: bool = False,
     if not resume or not (out / CONFIG_NAME).exists():
         (out / CONFIG_NAME).write_text(yaml.safe_dump(to_dict(config), sort_keys=False))
     meta_path = out / META_NAME
-    meta = json.loads(meta_path.read_text()) if resume and meta_path.exists() else {}
+    meta = {}
+    if resume and meta_path.exists():
+        try:
+            meta = json.loads(meta_path.read_text())
+        except (ValueError, UnicodeDecodeError):
+            meta = {}  # damaged by a kill: its runs are lost, the rest is written anew
+        meta = meta if isinstance(meta, dict) else {}
     runs = meta.get("runs", [])
     runs.append({"started": time.strftime("%Y-%m-%dT%H:%M:%S"), "resume": resume,
                  "jobs": jobs if client is None else None, "scheduler": scheduler})
@@ -535,7 +565,7 @@ def sweep(config: Config, out, jobs: int | None = None, resume: bool = False,
     summary = summary_table(rows)
     wall = time.perf_counter() - t0
     (out / SUMMARY_NAME).write_text(summary + f"wall time {wall:.1f} s\n")
-    return SweepReport(out, rows, wall, summary, errors)
+    return SweepReport(out, rows, wall, summary, errors, dropped_rows=table.dropped)
 
 
 def _missing_rows(line, done, emitted_ids, scale, message) -> list:
