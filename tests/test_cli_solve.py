@@ -151,7 +151,7 @@ def test_unusable_out_is_bad_input_before_solving(command, kind, tmp_path, no_so
 def test_compare_and_sweep_out_naming_a_file_is_bad_input(tmp_path):
     afile = tmp_path / "afile"
     afile.write_text("x")
-    example = ROOT / "examples" / "external_shooting_results.csv"
+    example = ROOT / "examples" / "shooting_baseline_results.csv"
     r = run_cli("compare", example, example, "--out", afile, cwd=tmp_path)
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
     assert "not a folder" in r.stderr

@@ -92,3 +92,18 @@ def test_floquet_multipliers_from_collocation_match_variational_equations(table1
         eig = np.array([complex(*m) for m in g.floquet_multipliers])
         for e in eig_var:
             assert np.min(np.abs(eig - e)) <= 1e-7, name
+
+
+@pytest.mark.parametrize("name", sorted(TABLE1), ids=sorted(TABLE1))
+def test_table1_gaits_equal_the_shooting_baseline(table1_gaits, name):
+    """Both methods solve the same gait system: k and the touchdown COP speed agree to
+    1e-8 (the collocation's discretisation error and the shooting's integration error
+    are each about 1e-10 here), and the re-simulated residual is at most 1e-9."""
+    from slipcop_ocp import shoot
+
+    g = table1_gaits[name]
+    s = shoot(load_config(TABLE1[name]))
+    assert g.converged and s.converged
+    assert g.verification["periodicity_residual"] <= 1e-9
+    assert g.stiffness == pytest.approx(s.stiffness, abs=1e-8)
+    assert g.cop_speed_touchdown == pytest.approx(s.cop_speed_touchdown, abs=1e-8)
