@@ -51,7 +51,8 @@ class DenseOutputs:
 
     def __init__(self, function: ca.Function):
         ins = [ca.SX.sym(f"i{i}", function.sparsity_in(i)) for i in range(function.n_in())]
-        outs = [ca.densify(o) for o in function(*ins)]
+        outs = function.call(ins)  # always a list, also for one output
+        outs = [ca.densify(o) for o in outs]
         self.function = ca.Function(function.name() + "_dense", ins, outs)
         f = self.function
         self._args = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]

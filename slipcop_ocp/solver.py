@@ -52,6 +52,7 @@ NEWTON_TOLERANCE = 1e-12
 # a residual of REFINEMENT_TOLERANCE relative to G_q
 REFINEMENT_STEPS = 6
 REFINEMENT_TOLERANCE = 1e-13
+BOUNDS_CACHE_SIZE = 64
 # Largest violation of a bound or inequality row accepted after Newton or IPOPT (the
 # inequalities are not part of the Newton system, so they are checked on their own):
 # IPOPT's own relaxation of bounds (bound_relax_factor 1e-8, relative to max(1, |bound|))
@@ -108,6 +109,7 @@ class GaitSolver:
         opts.update({f"ipopt.{k}": v for k, v in config.solver.ipopt.items()})
         self._options = opts
         self._solvers = {}
+        self._bounds = {}
         self._solver(warm=False)
         self.build_time_s = time.perf_counter() - t0
 
@@ -133,6 +135,10 @@ class GaitSolver:
         return SparseSystem(ca.Function("gait_newton", [u, c, p], [G, J]))
 
     @cached_property
+    def _constraints(self) -> DenseOutputs:
+        return DenseOutputs(self.transcription.constraints)
+
+    @cached_property
     def step_map(self):
         """The collocated full step and its Newton system (built on first use)."""
         sm = StepMapTranscription(self.structure)
@@ -154,8 +160,12 @@ class GaitSolver:
 
     def bounds(self, config: Config):
         st = config.stiffness
-        return self.transcription.variable_bounds((st.lower, st.upper), cop_apex_bounds(config),
-                                                  cop_touchdown_bounds(config))
+        key = ((st.lower, st.upper), cop_apex_bounds(config), cop_touchdown_bounds(config))
+        if key not in self._bounds:  # a few distinct bounds per branch: keep them
+            if len(self._bounds) >= BOUNDS_CACHE_SIZE:
+                self._bounds.clear()
+            self._bounds[key] = self.transcription.variable_bounds(*key)
+        return tuple(b.copy() for b in self._bounds[key])
 
     def default_guess(self, config: Config) -> np.ndarray:
         """Decision vector from a simulation of the step (see :mod:`initial_guess`)."""
@@ -269,7 +279,7 @@ class GaitSolver:
     def _infeasibility(self, w, p, lbx, ubx) -> str | None:
         """Which bound, inequality or equation a solution violates, or None."""
         tr = self.transcription
-        g = np.asarray(tr.constraints(w, p)).ravel()
+        g = self._constraints(w, p)[0].ravel()
         eq = tr.equality
         if not np.all(np.isfinite(g)):
             return "constraints not finite"
