@@ -555,15 +555,14 @@ def solve_stride(config: Config, warm_start: dict | None = None,
 def load_stride_result(path) -> StrideResult:
     """Read a saved stride (``solution.json`` with ``period: "stride"`` and its
     ``trajectory.csv``, phases 1..5)."""
-    import json
     from pathlib import Path
 
-    from .result import CSV_COLUMNS
+    from .result import CSV_COLUMNS, read_solution
 
     path = Path(path)
     if path.is_dir():
         path = path / "solution.json"
-    data = json.loads(path.read_text())
+    data = read_solution(path)  # checked against the schema
     trajectory = []
     csv = path.parent / "trajectory.csv"
     if csv.exists():

@@ -3,7 +3,10 @@
 import subprocess
 import sys
 
+import yaml
 from conftest import CONFIGS, ROOT
+
+from slipcop_ocp.config import apply_overrides
 
 EXAMPLES = ROOT / "examples"
 
@@ -17,12 +20,20 @@ def test_solve_one_gait_example(tmp_path):
     assert fig.stat().st_size > 10_000
 
 
-def test_reproduce_paper_example_on_the_quick_sweep(tmp_path):
-    out = tmp_path / "quick"
-    r = subprocess.run([sys.executable, EXAMPLES / "reproduce_paper.py", "--config",
-                        CONFIGS / "quick_sweep.yaml", "--out", out], cwd=tmp_path,
-                       capture_output=True, text=True)
+def test_reproduce_paper_example_on_a_small_sweep(tmp_path):
+    # the quick sweep cut to two speeds, one height and a two-point height line (12
+    # gaits): the example's two commands end to end, with the report's checks
+    from test_report import SMALL_SWEEP, check_report
+
+    raw = yaml.safe_load((CONFIGS / "quick_sweep.yaml").read_text())
+    raw = apply_overrides(raw, SMALL_SWEEP[1::2], "quick_sweep.yaml")
+    config = tmp_path / "small_sweep.yaml"
+    config.write_text(yaml.safe_dump(raw))
+    out = tmp_path / "small"
+    r = subprocess.run([sys.executable, EXAMPLES / "reproduce_paper.py", "--config", config,
+                        "--out", out, "--jobs", "2"], cwd=tmp_path, capture_output=True,
+                       text=True)
     assert r.returncode == 0, r.stderr
-    assert (out / "sweep.csv").exists()
-    report = (out / "report" / "report.md").read_text()
-    assert "Fig. 6" in report and (out / "report" / "fig6_errors.png").exists()
+    assert "partial sweep" not in r.stderr
+    assert len((out / "sweep.csv").read_text().splitlines()) == 1 + 3 * (2 + 2)
+    check_report(out, out / "report")
