@@ -9,9 +9,11 @@ Hooks: ``admissible`` (bounds and inequality rows), ``monitor`` (the stride's Fl
 multipliers from the judge) and ``fallback`` (the stride solver at fixed lam).
 
 Start: SLIP and SLIP_COP mu = 0 at the config's scale. SLIP_COP mu = 1: the stride rows of
-unequal legs are singular at equal legs (a branch point, ``docs/formulation.md``), so a
-start at scale 1 is moved below it (:data:`START_OFFSETS`) and the branch is traced both
-ways from there (noted in the result).
+unequal legs are singular at equal legs (a branch point, ``docs/formulation.md``) where
+two stride branches meet; a start at scale 1 is moved to the lower end of the range (a cold
+solve there finds the branch with apex offset 0; next to the branch point it may find
+either), else below 1 by :data:`START_OFFSETS`, and the branch is traced both ways from
+there (noted in the result).
 
 :func:`trace_stride` returns a :class:`~slipcop_ocp.branches.BranchResult` whose rows have
 :data:`STRIDE_BRANCH_COLUMNS` (per-leg stiffness, apex offset, the five durations and the
@@ -42,7 +44,7 @@ from .symmetry import LEG_METRICS
 from .transcription import DURATION_BOUNDS
 
 PARAMETER = "legs.left.stiffness_scale"
-START_OFFSETS = (0.01, 0.02, 0.05, 0.1)  # SLIP_COP: tried in turn until the start solves
+START_OFFSETS = (0.05, 0.1)  # SLIP_COP mu = 1: starts below 1 tried after the range's end
 DS_MAX = 0.05
 STRIDE_BRANCH_COLUMNS = (
     ("index", "parameter", "parameter_value", "status", "special", "kind", "stiffness",
@@ -202,9 +204,10 @@ def trace_stride(config: Config, lo: float, hi: float, *, direction: str = "down
     # equal-COP-speed rows, regular at every scale)
     singular = (config.model == "slip_cop" and scale0 == 1.0 and config.mu == 1
                 and config.left_mu == 1)
-    offsets = START_OFFSETS if singular else (0.0,)
-    for offset in offsets:
-        start_scale = scale0 - offset
+    # mu = 1 from equal legs: the cold solve next to the branch point lands on either of
+    # the branches leaving it; far from it (the range's lower end) on the one with a = 0
+    starts = ([lo] + [scale0 - o for o in START_OFFSETS]) if singular else [scale0]
+    for start_scale in starts:
         base = with_legs(config, stiffness_scale=start_scale)
         solver = StrideSolver(base, unequal_rows=True)
         if base.stride:
@@ -216,7 +219,7 @@ def trace_stride(config: Config, lo: float, hi: float, *, direction: str = "down
         if start.converged:
             break
     if singular:
-        notes.append(f"SLIP_COP: the stride system is singular at equal legs (a branch "
+        notes.append(f"SLIP_COP mu = 1: the stride system is singular at equal legs (a branch "
                      f"point); the branch starts at scale {start_scale:g} and is traced both "
                      "ways")
         direction = "both"
