@@ -459,8 +459,8 @@ class StrideSolver:
         tr = self.transcription
         lbx, ubx = tr.bounds(config)
         w, iterations = self.newton(w0, stride_parameters(config, 0.0))
-        if w is None:
-            return None, iterations, "Newton failed at equal legs"
+        if w is None:  # singular at equal legs (SLIP_COP mu = 1): the doubled step is a root
+            w = np.asarray(w0, float)  # to the interpolation error; march from it
         blend, step, prev = 0.0, 1.0, None
         while blend < 1.0:
             target = min(1.0, blend + step)

@@ -10,10 +10,9 @@ multipliers from the judge) and ``fallback`` (the stride solver at fixed lam).
 
 Start: SLIP and SLIP_COP mu = 0 at the config's scale. SLIP_COP mu = 1: the stride rows of
 unequal legs are singular at equal legs (a branch point, ``docs/formulation.md``) where
-two stride branches meet; a start at scale 1 is moved to the lower end of the range (a cold
-solve there finds the branch with apex offset 0; next to the branch point it may find
-either), else below 1 by :data:`START_OFFSETS`, and the branch is traced both ways from
-there (noted in the result).
+two stride branches meet; a start at scale 1 is moved to the lower end of the range (far
+from the branch point), else below 1 by :data:`START_OFFSETS`, and the branch is traced
+both ways from there (noted in the result).
 
 :func:`trace_stride` returns a :class:`~slipcop_ocp.branches.BranchResult` whose rows have
 :data:`STRIDE_BRANCH_COLUMNS` (per-leg stiffness, apex offset, the five durations and the
@@ -204,8 +203,7 @@ def trace_stride(config: Config, lo: float, hi: float, *, direction: str = "down
     # equal-COP-speed rows, regular at every scale)
     singular = (config.model == "slip_cop" and scale0 == 1.0 and config.mu == 1
                 and config.left_mu == 1)
-    # mu = 1 from equal legs: the cold solve next to the branch point lands on either of
-    # the branches leaving it; far from it (the range's lower end) on the one with a = 0
+    # mu = 1 from equal legs: start far from the branch point (the range's lower end)
     starts = ([lo] + [scale0 - o for o in START_OFFSETS]) if singular else [scale0]
     for start_scale in starts:
         base = with_legs(config, stiffness_scale=start_scale)

@@ -209,9 +209,21 @@ def test_stride_branch_in_the_stiffness_scale():
 @pytest.mark.parametrize("override", ["legs.left.mu=0", "legs.left.touchdown_angle_deg=75"],
                          ids=["left_mu0", "left_angle75"])
 def test_other_left_leg_parameters_agree_between_methods(override):
+    """Several mu = 1 stride branches coexist (docs/formulation.md), and the two methods'
+    cold starts can pick different ones; started from the collocation's unknowns, the
+    shooting (another integrator, its own Newton) must converge to the same stride."""
+    from slipcop_ocp.stride_shooting import StrideShootingSolver
+
     cfg = load_config(TABLE1["slipcop_mu1"], [override])
-    col, sh = solve(cfg), shoot(cfg)
-    assert col.converged and sh.converged, (col.failure, sh.failure)
+    col = solve(cfg)
+    assert col.converged, col.failure
+    names = stride_unknowns(cfg.model)
+    x0 = [col.stiffness, col.legs["apex_offset"], col.legs["left"]["cop_speed_touchdown"],
+          col.legs["right"]["cop_speed_touchdown"]]
+    assert len(x0) == len(names)
+    sh = StrideShootingSolver(cfg).solve(cfg, x0=x0)
+    assert sh.converged, sh.failure
+    assert abs(col.legs["apex_offset"] - sh.legs["apex_offset"]) < METHODS_TOL
     assert abs(col.stiffness - sh.stiffness) < METHODS_TOL
     for side in ("right", "left"):
         assert abs(col.legs[side]["cop_speed_touchdown"]
