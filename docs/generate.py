@@ -17,7 +17,9 @@ never typed in:
 - ``benchmarks/results.json``: written by ``python benchmarks/run.py`` (times, the
   shooting baseline, the paper sweep's wall time);
 - ``benchmarks/cop_fraction_study.json``: written by ``python benchmarks/cop_fractions.py``
-  (how far the SLIP_COP branches reach per COP rule).
+  (how far the SLIP_COP branches reach per COP rule);
+- ``docs/asymmetry.json``: written by ``python -m slipcop_ocp.stride_branches
+  configs/asymmetry.yaml --out DIR`` (``DIR/asymmetry.json``, copied here with its figure).
 
 So after re-running a source (a new engine, a new machine) one command brings the docs in
 line: ``python docs/generate.py``. The paper sweep's wall time is taken from the benchmark
@@ -43,6 +45,7 @@ OPEN = re.compile(r"<!-- generated: ([\w.-]+) -->")
 SUMMARY = "docs/paper_report/summary.json"
 BENCH = "benchmarks/results.json"
 FRACTIONS = "benchmarks/cop_fraction_study.json"
+ASYMMETRY = "docs/asymmetry.json"
 CLASSES = ("very slow", "slow", "normal", "fast", "very fast")
 TABLE1_KEYS = {"SLIP": "slip", "SLIP_COP, mu = 0": "slip_cop_mu0",
                "SLIP_COP, mu = 1": "slip_cop_mu1"}
@@ -400,11 +403,17 @@ def block_transcription_accuracy(src: Sources) -> str:
     """Accuracy of the default and the alternative transcriptions at the Table 1 gaits."""
     lev = src.bench["levers"]["transcription"]
     by_label = {}
+    failed = set()
     for entries in lev.values():
         for e in entries:
             d = by_label.setdefault(e["label"], {"dk": [], "res": [], "n": e["variables"]})
+            if e["stiffness_error"] is None or e["residual"] is None:
+                failed.add(e["label"])  # that transcription found no verified gait here
+                continue
             d["dk"].append(abs(e["stiffness_error"]))
             d["res"].append(e["residual"])
+    for label in failed:
+        by_label.pop(label)
     default = next(k for k in by_label if "(default)" in k)
     text = (f"Measured by `python benchmarks/run.py` at the {len(lev)} Table 1 gaits against "
             f"this package's shooting baseline: the default ({by_label[default]['n']} variables "
@@ -414,6 +423,9 @@ def block_transcription_accuracy(src: Sources) -> str:
     text += "; ".join(f"{k} ({d['n']} variables for SLIP; k to {_e(max(d['dk']))}, residual "
                       f"{_e(max(d['res']))})"
                       for k, d in by_label.items() if k != default)
+    if failed:
+        text += ("; without a verified gait at every Table 1 config: "
+                 + ", ".join(sorted(failed)))
     return text + ".\n"
 
 
@@ -426,6 +438,41 @@ def block_floquet_cost(src: Sources) -> str:
     return (f"measured by `python benchmarks/run.py` at the Table 1 gaits: {_range(fl)} ms per "
             f"gait, {_range(ratio, '{:.1f}')}x the re-simulation of `verify` "
             f"({_range(ver)} ms).\n")
+
+
+def _asym_row(r) -> tuple:
+    off = r["apex_offset"]
+    return (f"{r['parameter_value']:.6f}", r["special"] or "", f"{r['stiffness']:.6f}",
+            f"{r['stiffness_left']:.6f}", "-" if off is None else f"{off:.3e}",
+            str(r["stable"]), r["note"] or "")
+
+
+def block_asymmetry_table(src: Sources) -> str:
+    """The asymmetry study's special points (docs/asymmetry.json)."""
+    rows = [(label, *_asym_row(r)) for label, m in src.load(ASYMMETRY).items()
+            for r in m["specials"]]
+    return _table(("model", "scale", "special", "k_r", "k_l", "apex offset", "stable",
+                   "note"), rows) + "\n"
+
+
+def block_asymmetry_numbers(src: Sources) -> str:
+    """Per model: the branch's start and end, stability, and the end's symmetry indices."""
+    lines = []
+    for label, m in src.load(ASYMMETRY).items():
+        a, b = m["first"], m["last"]
+        lo, hi = m["max_floquet_modulus_range"]
+        stab = [f"{r['parameter_value']:.4f} ({r['kind']})" for r in m["specials"]
+                if r["special"] == "stability"]
+        lines.append(
+            f"- {label}: {m['points']} points from scale {a['parameter_value']:.3g} "
+            f"(k_r = {a['stiffness']:.4f}) to {b['parameter_value']:.3g} "
+            f"(k_r = {b['stiffness']:.4f}, {100 * (b['stiffness'] / a['stiffness'] - 1):+.0f} %);"
+            f" largest Floquet modulus {lo:.3f}-{hi:.3f}; stability changes: "
+            f"{', '.join(stab) or 'none'}; at scale {b['parameter_value']:.3g} the symmetry "
+            f"index of step length is {b['si_step_length_m']:.3f}, of stance time "
+            f"{b['si_stance_time_s']:.3f}, of peak vertical GRF "
+            f"{b['si_peak_vertical_grf_bw']:.3f}.")
+    return "\n".join(lines) + "\n"
 
 
 def block_engine_table(src: Sources) -> str:
@@ -445,7 +492,7 @@ def block_engine_table(src: Sources) -> str:
                      f"{1e3 * _median(x['cold_solver_s']):.0f}", f"{build:.2f}"))
     return _table(("model", "equations / free variables", "warm step [ms]", "Newton it.",
                    "shooting warm step [ms]", "shooting / collocation",
-                   "judged gait [ms]", "cold solve [ms]", "build [s]"), rows)
+                   "judged gait [ms]", "cold solve [ms]", "build [s]"), rows) + "\n"
 
 
 def block_engine_counts(src: Sources) -> str:
@@ -478,6 +525,8 @@ BLOCKS = {
     "transcription-accuracy": block_transcription_accuracy,
     "floquet-cost": block_floquet_cost,
     "engine-table": block_engine_table,
+    "asymmetry-table": block_asymmetry_table,
+    "asymmetry-numbers": block_asymmetry_numbers,
     "engine-counts": block_engine_counts,
 }
 

@@ -23,6 +23,8 @@ legs.left.stiffness_scale`` calls it. :func:`asymmetry_figure` draws the study.
 from __future__ import annotations
 
 import csv
+import json
+import math
 import time
 from pathlib import Path
 
@@ -340,7 +342,42 @@ def asymmetry_study(config: Config, out, *, scale_range=STUDY_RANGE, max_points:
     lines += ["", "Notes:", ""] + [f"- {label}: {n}" for label, res in results.items()
                                    for n in res.notes]
     (out / "asymmetry.md").write_text("\n".join(lines) + "\n")
+    (out / "asymmetry.json").write_text(json.dumps(study_summary(results), indent=1) + "\n")
     return results
+
+
+SUMMARY_KEYS = ("parameter_value", "special", "kind", "stiffness", "stiffness_left",
+                "apex_offset", "stable", "max_floquet_modulus", "si_step_length_m",
+                "si_stance_time_s", "si_peak_vertical_grf_bw", "note")
+
+
+def study_summary(results) -> dict:
+    """The numbers the docs quote, per model: first and last point, special points, and
+    the range of the largest Floquet modulus (``asymmetry.json``, read by
+    ``docs/generate.py``)."""
+    def row(r):
+        return {k: _plain(r.get(k)) for k in SUMMARY_KEYS}
+
+    out = {}
+    for label, res in results.items():
+        regular = [r for r in res.rows if r.get("max_floquet_modulus") not in (None, "")]
+        mods = [float(r["max_floquet_modulus"]) for r in regular]
+        out[label] = {"first": row(res.rows[0]), "last": row(res.rows[-1]),
+                      "specials": [row(r) for r in res.rows if r["special"]],
+                      "points": len(res.rows),
+                      "max_floquet_modulus_range": [min(mods), max(mods)] if mods else None,
+                      "notes": list(res.notes)}
+    return out
+
+
+def _plain(v):
+    if isinstance(v, (bool, str)) or v is None:
+        return v
+    try:
+        v = float(v)
+    except (TypeError, ValueError):
+        return str(v)
+    return v if math.isfinite(v) else None
 
 
 def asymmetry_section(study_dir, out) -> list:
@@ -378,7 +415,7 @@ def main(argv=None) -> int:
         specials = [(r["special"], round(r["parameter_value"], 6)) for r in res.rows
                     if r["special"]]
         print(f"{label}: {len(res.rows)} points, special points {specials}")
-    print(f"wrote {out}/asymmetry.png and {out}/asymmetry.md")
+    print(f"wrote {out}/asymmetry.png, {out}/asymmetry.md and {out}/asymmetry.json")
     return 0
 
 
