@@ -92,9 +92,14 @@ class GaitBranchProblem:
         One of :data:`PARAMETERS`.
     solver : GaitSolver, optional
         Reused if given (it must have the config's structure).
+    height_fraction : float, optional
+        ``apex.speed`` only: the apex height follows the speed at this fraction f of the
+        interval (sin(theta0), 1), y = sin(theta0) + f (1 - sin(theta0)) with theta0 at
+        lam (a speed line of the sweep); default: the config's height, fixed.
     """
 
-    def __init__(self, config: Config, parameter: str, solver: GaitSolver | None = None):
+    def __init__(self, config: Config, parameter: str, solver: GaitSolver | None = None,
+                 height_fraction: float | None = None):
         if parameter not in PARAMETERS:
             raise ConfigError(config.source, "--parameter", f"unknown key {parameter!r}",
                               " | ".join(PARAMETERS))
@@ -102,7 +107,10 @@ class GaitBranchProblem:
                                               or config.cop.selection != "fixed_apex_speed"):
             raise ValueError("cop.apex_speed needs SLIP_COP with cop.selection "
                              "fixed_apex_speed (see to_square_config)")
+        if height_fraction is not None and parameter != "apex.speed":
+            raise ValueError("height_fraction needs the parameter apex.speed")
         self.config, self.parameter = config, parameter
+        self.height_fraction = height_fraction
         self.solver = solver or GaitSolver(config)
         tr = self.solver.transcription
         self.transcription = tr
@@ -141,7 +149,7 @@ class GaitBranchProblem:
         """
         cfg, lam = self.config, float(lam)
         if self.parameter == "apex.speed":
-            return replace(cfg, apex=replace(cfg.apex, speed=lam))
+            return replace(cfg, apex=replace(cfg.apex, speed=lam, height=self._height(lam)))
         if self.parameter == "apex.height":
             return replace(cfg, apex=replace(cfg.apex, height=lam))
         if self.parameter == "touchdown_angle_deg":
@@ -151,11 +159,19 @@ class GaitBranchProblem:
     def _speed(self, lam):
         return lam if self.parameter == "apex.speed" else self.config.apex.speed
 
+    def _height(self, lam) -> float:
+        if self.parameter == "apex.height":
+            return float(lam)
+        if self.height_fraction is None:
+            return self.config.apex.height
+        s = math.sin(touchdown_angle_at(self.config, self._speed(lam)))
+        return s + self.height_fraction * (1.0 - s)
+
     def parameters(self, lam: float) -> tuple[np.ndarray, np.ndarray]:
         """``p(lam)`` of the square system and ``dp/dlam``."""
         cfg, key = self.config, self.parameter
         speed = self._speed(lam)
-        height = lam if key == "apex.height" else cfg.apex.height
+        height = self._height(lam)
         dp = np.zeros(4)
         if key == "touchdown_angle_deg":
             theta, dp[2] = math.radians(lam), math.pi / 180
@@ -165,6 +181,8 @@ class GaitBranchProblem:
                 dp[2] = _dpoly(cfg.walking_domain.touchdown_angle_coeffs, speed)
         dp[0] = key == "apex.speed"
         dp[1] = key == "apex.height"
+        if self.height_fraction is not None:  # y = s + f (1 - s), s = sin(theta0(lam))
+            dp[1] = (1.0 - self.height_fraction) * math.cos(theta) * dp[2]
         return np.array([speed, height, theta, cfg.cop.target_mean_speed or 0.0]), dp
 
     def cop_bounds(self, lam: float) -> tuple[float, float, float, float]:
@@ -306,10 +324,12 @@ class ShootingBranchProblem:
     variational equations.
     """
 
-    def __init__(self, config: Config, parameter: str, solver=None):
+    def __init__(self, config: Config, parameter: str, solver=None,
+                 height_fraction: float | None = None):
         from .shooting import ShootingSolver
 
         self.config, self.parameter = config, parameter
+        self.height_fraction = height_fraction
         self.solver = solver or ShootingSolver(config)
         self.names = self.solver.names
         self.k_position = self.names.index("stiffness")
@@ -326,6 +346,7 @@ class ShootingBranchProblem:
     _key = staticmethod(GaitBranchProblem._key)
     stiffness = GaitBranchProblem.stiffness
     _speed = GaitBranchProblem._speed
+    _height = GaitBranchProblem._height
     cop_bounds = GaitBranchProblem.cop_bounds
     fixed = GaitBranchProblem.fixed
 

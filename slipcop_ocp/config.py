@@ -264,6 +264,11 @@ class SweepConfig:
         "an integer in [0, 10]", lambda v: 0 <= v <= 10, types=(int,))
     method: str = _key("collocation", "Gait solver along the lines.",
                        " | ".join(SWEEP_METHODS), lambda v: v in SWEEP_METHODS, types=(str,))
+    # -- sweep on branches (issue 10) --
+    families: bool = _key(
+        False, "Trace the SLIP_COP family in the apex COP speed within the COP bounds at "
+        "every grid point of each SLIP_COP model (families.csv, docs/sweep.md).",
+        "true or false", types=(bool,))
 
 
 @dataclass(frozen=True)
@@ -338,7 +343,7 @@ def cop_bounds_at(config: Config, apex_speed: float) -> tuple:
 def _coerce(value, types, source, key, allowed):
     if float in types and isinstance(value, int) and not isinstance(value, bool):
         return float(value)
-    if isinstance(value, bool) or not isinstance(value, types):
+    if isinstance(value, bool) and bool not in types or not isinstance(value, types):
         raise ConfigError(source, key, f"wrong type {type(value).__name__} ({value!r})",
                           allowed)
     return value

@@ -1,4 +1,5 @@
-"""The sweep: continuation control, the CLI end to end, resume after a kill, Dask.
+"""The sweep: the grid walker's control, lines as branches (grid landings, folds, no-gait
+evidence), SLIP_COP families, the CLI end to end, resume after a kill, Dask.
 
 Number checks use the independent shooting values of the Table 1 gaits (brief of the
 core issue): SLIP k = 28.5619; SLIP_COP mu = 0 with apex COP speed 0.105, k = 13.4358;
@@ -79,15 +80,32 @@ def planned_ids(config) -> set:
     return {row_id(line, i) for line in plan_lines(config) for i in range(len(line.values))}
 
 
+def grid_value(config, r) -> float:
+    """The grid value of a row's point, from the config's plan (not from the row)."""
+    line = next(x for x in plan_lines(config) if x.line_id == r["line"])
+    return line.values[int(r["point"])]
+
+
 def check_table(out: Path, config) -> list:
-    """Every planned point exactly once; converged rows have their verified gait files."""
+    """Every planned point has exactly one first row, further rows only for other branch
+    sides; every row lies exactly on its grid value; converged rows have their verified
+    gait files."""
     rows = read_table(out)
     ids = [r["row_id"] for r in rows]
     assert len(ids) == len(set(ids)), "duplicate rows"
-    assert set(ids) == planned_ids(config)
+    planned = planned_ids(config)
+    assert planned <= set(ids)
+    lines = {x.line_id: x for x in plan_lines(config)}
     for r in rows:
-        assert r["status"] in ("converged", "failed")
+        assert r["status"] in ("converged", "no_gait", "failed")
         assert r["direction"] in ("speed", "height") and r["line"] in r["row_id"]
+        first = row_id(lines[r["line"]], int(r["point"]))
+        if r["row_id"] != first:  # another side of a fold, or another branch
+            assert r["row_id"] == f"{first}-{r['branch_side']}" and r["status"] == "converged"
+        # landed exactly on the grid value (speed lines: apex speed; height lines: the
+        # height fraction), to the last digit the table keeps
+        column = "apex_speed" if r["direction"] == "speed" else "height_fraction"
+        assert float(r[column]) == pytest.approx(grid_value(config, r), rel=1e-11, abs=0)
         if r["status"] == "converged":
             gait = load_result(out / r["gait_dir"])
             assert gait.converged and gait.branch == r["branch"]
@@ -226,7 +244,8 @@ def test_cli_sweep_writes_a_complete_table(small_sweep_run):
     assert proc.returncode == 0, proc.stderr
     config = load_config(path)
     rows = check_table(out, config)
-    assert len(rows) == 3 * (2 + 2)  # models x (speeds + heights of the height line)
+    # models x (speeds + heights of the height line) grid points
+    assert len({(r["line"], r["point"]) for r in rows}) == 3 * (2 + 2)
     for name in ("sweep_config.yaml", "sweep_meta.json", "summary.txt"):
         assert (out / name).exists()
     assert to_dict(from_dict(yaml.safe_load((out / "sweep_config.yaml").read_text()))) \
@@ -236,7 +255,7 @@ def test_cli_sweep_writes_a_complete_table(small_sweep_run):
     assert set(t1) == set(TABLE1_STIFFNESS)
     for label, k in TABLE1_STIFFNESS.items():
         assert t1[label]["status"] == "converged"
-        assert t1[label]["continuation"] == "warm"
+        assert t1[label]["continuation"] == "branch"  # reached along the height branch
         assert float(t1[label]["stiffness"]) == pytest.approx(k, abs=1e-3), label
 
 
@@ -283,8 +302,9 @@ def test_resume_after_kill_keeps_rows_and_completes(tmp_path):
     rows = check_table(out, config)  # complete, no duplicates
     after = {r["row_id"]: r for r in rows}
     for rid, r in before.items():
-        assert after[rid] == r  # kept as they were: not solved again
-    assert any(r["continuation"] == "resume" for r in rows)
+        assert after[rid] == r  # kept as they were: not written again
+    meta = yaml.safe_load((out / "sweep_meta.json").read_text())
+    assert [run["resume"] for run in meta["runs"]] == [False, True]
 
 
 def test_dask_local_cluster(tmp_path):
@@ -301,6 +321,7 @@ def test_dask_local_cluster(tmp_path):
     rows = check_table(out, load_config(path))
     # both lines lie in mu = 0's existence range at this COP speed (0.7-1.6 m/s)
     assert len(rows) == 2 * 2 and all(r["status"] == "converged" for r in rows)
+    assert {r["branch_side"] for r in rows} == {"a"}
     meta = yaml.safe_load((out / "sweep_meta.json").read_text())
     assert meta["runs"][-1]["scheduler"] == cluster.scheduler_address
 
@@ -326,6 +347,7 @@ def test_shooting_continuation_agrees_with_collocation(small_sweep_run, tmp_path
     shot = {r["row_id"]: r for r in read_table(tmp_path / "s")}
     colloc = {r["row_id"]: r for r in read_table(out)}
     assert shot and all(r["method"] == "shooting" for r in shot.values())
+    assert set(shot) == {rid for rid in colloc if "slip_cop_mu0" in rid}
     for rid, r in shot.items():
         assert r["status"] == colloc[rid]["status"] == "converged"
         # two independent methods on the same gait: collocation error ~1e-8 in k
@@ -349,3 +371,93 @@ def test_compare_reads_a_sweep_table_against_its_gait_files(small_sweep_run, tmp
     for p in pairs:
         assert abs(float(p["d_stiffness"])) < 1e-8
         assert abs(float(p["d_t_double"])) < 1e-8
+
+
+# -- lines as branches: folds, evidence, families ---------------------------------------------
+
+def read_csv(path: Path) -> list:
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+@pytest.fixture(scope="module")
+def slip_fold_run(tmp_path_factory):
+    """SLIP speed line at 0.3 of the height interval over 0.95-1.15 m/s: its
+    low-stiffness branch folds between the second and third speed and comes back on the
+    high-stiffness branch."""
+    tmp = tmp_path_factory.mktemp("fold")
+    raw = {"model": "slip", "solver": {"max_iter": 30},
+           "sweep": {"models": [{"model": "slip", "branch": "low_stiffness"}],
+                     "walking_speed_min_mps": 0.95, "walking_speed_max_mps": 1.15,
+                     "walking_speed_points": 3, "seed_walking_speed_mps": 1.05,
+                     "heights": [0.3], "height_lines": []}}
+    path = write_config(tmp / "fold.yaml", raw)
+    out = tmp / "out"
+    proc = run_cli(path, "--out", out, "--jobs", "1")
+    assert proc.returncode == 0, proc.stderr
+    return load_config(path), out
+
+
+def test_a_fold_inside_a_line_gives_rows_on_both_sides(slip_fold_run):
+    config, out = slip_fold_run
+    rows = check_table(out, config)
+    (fold,) = [s for s in read_csv(out / "specials.csv") if s["special"] == "fold"]
+    v_fold = float(fold["parameter_value"])
+    speeds = plan_lines(config)[0].values
+    assert speeds[1] < v_fold < speeds[2]
+    for i in (0, 1):  # below the fold: a low- and a high-stiffness gait, both verified
+        sides = {r["branch_side"]: r for r in rows if int(r["point"]) == i}
+        assert set(sides) == {"a", "a-up1"}
+        assert all(r["status"] == "converged" for r in sides.values())
+        assert float(sides["a-up1"]["stiffness"]) > float(sides["a"]["stiffness"]) + 5
+        for r in sides.values():
+            gait = load_result(out / r["gait_dir"])
+            assert gait.apex_speed == pytest.approx(speeds[i], rel=1e-12)
+            assert float(r["periodicity_residual"]) <= 1e-6
+    # the fold lies between the two sides' stiffnesses at the last speed below it
+    k_fold = float(fold["stiffness"])
+    k1 = sorted(float(r["stiffness"]) for r in rows if int(r["point"]) == 1)
+    assert k1[0] < k_fold < k1[1]
+
+
+def test_no_gait_rows_carry_the_branch_evidence(slip_fold_run):
+    config, out = slip_fold_run
+    rows = read_table(out)
+    (beyond,) = [r for r in rows if int(r["point"]) == 2]
+    assert beyond["status"] == "no_gait" and not beyond["stiffness"]
+    (fold,) = [s for s in read_csv(out / "specials.csv") if s["special"] == "fold"]
+    assert f"fold at apex speed {float(fold['parameter_value']):.6g}" in beyond["note"]
+    assert "did not converge" not in beyond["note"].split(";")[0]
+    assert beyond["continuation"] == "none"
+
+
+def test_families_contain_the_rule_member_and_the_lines_gait(tmp_path):
+    raw = {"model": "slip_cop", "mu": 0, "touchdown_angle_deg": "table2",
+           "cop": {"selection": "apex_speed_fraction", "apex_speed_fraction": 0.1,
+                   "lower_bound": "table2", "upper_bound": "table2"},
+           "solver": {"max_iter": 30},
+           "sweep": {"models": [{"model": "slip_cop", "mu": 0, "branch": "low_stiffness"}],
+                     "walking_speed_min_mps": 1.0, "walking_speed_max_mps": 1.1,
+                     "walking_speed_points": 2, "seed_walking_speed_mps": 1.0,
+                     "heights": [0.5], "height_lines": [], "families": True}}
+    path = write_config(tmp_path / "fam.yaml", raw)
+    out = tmp_path / "out"
+    proc = run_cli(path, "--out", out, "--jobs", "1")
+    assert proc.returncode == 0, proc.stderr
+    rows = {int(r["point"]): r for r in read_table(out) if r["branch_side"] == "a"}
+    families = read_csv(out / "families.csv")
+    assert len(families) == 2 and all(f["status"] == "family" for f in families)
+    for f in families:
+        lo, hi = float(f["cop_speed_lower_bound"]), float(f["cop_speed_upper_bound"])
+        fd_rule = lo + 0.1 * (hi - lo)  # the configured rule, from the bounds of the row
+        assert float(f["rule_fd_r"]) == pytest.approx(fd_rule, abs=1e-12)
+        assert lo - 1e-9 <= float(f["fd_r_min"]) < float(f["fd_r_max"]) <= hi + 1e-9
+        for stem in ("k", "fd_r", "fd_l", "d_cop_m", "gamma", "swing_stance"):
+            assert float(f[f"{stem}_min"]) <= float(f[f"rule_{stem}"]) \
+                <= float(f[f"{stem}_max"]), stem
+        assert int(f["members"]) >= 3 and float(f["family_time_s"]) > 0
+        # the rule's member is the speed line's gait at the point, reached along another
+        # parameter (apex COP speed, not apex speed)
+        line_row = rows[int(f["point"])]
+        assert float(f["rule_k"]) == pytest.approx(float(line_row["stiffness"]), abs=1e-6)
+    assert "SLIP_COP families: 2 of 2" in (out / "summary.txt").read_text()

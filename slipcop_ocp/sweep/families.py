@@ -1,0 +1,163 @@
+"""SLIP_COP families: at each grid point, the gaits of every apex COP speed in the bounds.
+
+At fixed apex speed, apex height and theta0 the SLIP_COP gaits form a one-parameter family
+in the apex COP speed fd_r (``cop.apex_speed``). :func:`trace_family` follows it by
+pseudo-arclength continuation (:class:`~slipcop_ocp.branches.GaitBranchProblem`, the
+entry's solver) over the COP bounds [fd_LB, fd_UB] at the point, both ways from a start
+member, landing exactly on the member the configured ``cop.selection`` picks
+(``apex_speed_fraction``, ``fixed_apex_speed``; ``min_stiffness``: the traced member of
+least k). Its row of ``families.csv`` records the extent of the traced members (min/max of
+k, fd_r, fd_l, D_COP, gamma, swing/stance; see :data:`~.table.FAMILY_QUANTITIES`), how
+each end of the family ended, the rule's member and the time spent.
+
+The start member is the line's verified gait at the point; where the line has none,
+cold solves at apex COP speeds at :data:`PROBE_FRACTIONS` of the bounds. A family is
+``empty`` when no start member is found (the note lists what was tried): then there is
+no gait at this speed and height within the bounds, as far as these starts can tell.
+"""
+
+from __future__ import annotations
+
+import time
+
+from .. import arclength
+from ..branches import DS_MAX, LAM_TOL, GaitBranchProblem
+from ..config import from_dict, to_dict
+from ..walking_domain import speed_class
+from .plan import family_id
+from .table import FAMILY_COLUMNS, FAMILY_QUANTITIES
+
+PROBE_FRACTIONS = (0.25, 0.75)
+MAX_POINTS = 200  # per direction
+
+
+def _fixed(config, fd: float):
+    raw = to_dict(config)
+    raw["cop"]["selection"] = "fixed_apex_speed"
+    raw["cop"]["apex_speed"] = float(fd)
+    return from_dict(raw, source=config.source)
+
+
+def rule_apex_speed(config) -> float | None:
+    """The apex COP speed the configured selection picks at ``config``'s point, if it is
+    a fixed value there (else None: the rule is applied to the traced members)."""
+    lo, hi = config.cop_bounds
+    sel = config.cop.selection
+    if sel == "apex_speed_fraction":
+        return lo + config.cop.apex_speed_fraction * (hi - lo)
+    if sel == "fixed_apex_speed":
+        return float(config.cop.apex_speed)
+    return None
+
+
+def _value(gait, name):
+    if hasattr(gait, name) and name in ("stiffness", "cop_speed_apex", "cop_speed_touchdown"):
+        return float(getattr(gait, name))
+    return (gait.metrics or {}).get(name)
+
+
+def _end_text(p) -> str:
+    at = f"fd_r {p.lam:.6g}"
+    if p.special == "bound":
+        return f"bound ({p.data.get('margin', '')}) at {at}"
+    if p.special in ("fold", "end"):
+        return f"{p.special} at {at}"
+    if p.special == "failed":
+        return f"corrector did not converge after {at}"
+    return f"stopped after {MAX_POINTS} points at {at}"
+
+
+def trace_family(config, start, solver) -> dict:
+    """The family row of one grid point (without ids and the point's coordinates).
+
+    ``config``: the point's config (the entry's rule); ``start``: a verified gait there
+    (the line's) or None.
+    """
+    lo, hi = config.cop_bounds
+    rule_fd = rule_apex_speed(config)
+    row = {c: None for c in FAMILY_COLUMNS}
+    row.update(cop_speed_lower_bound=lo, cop_speed_upper_bound=hi,
+               rule=config.cop.selection, members=0)
+    tried = []
+    origin = "line gait"
+    if start is None or not start.converged:
+        start = None
+        for f in PROBE_FRACTIONS:
+            fd = lo + f * (hi - lo)
+            result = solver.solve(_fixed(config, fd))
+            if result.converged:
+                start, origin = result, f"cold start at fd_r {fd:.6g}"
+                break
+            tried.append(f"{fd:.6g} ({result.failure})")
+    if start is None:
+        row.update(status="empty", start="none",
+                   note=f"no gait at this point within the COP bounds [{lo:.6g}, {hi:.6g}]: "
+                   "the line has no verified gait here and cold starts at fd_r "
+                   + ", ".join(tried) + " did not converge")
+        return row
+    fd0 = float(start.cop_speed_apex)
+    family_config = _fixed(config, min(max(fd0, lo), hi))
+    problem = GaitBranchProblem(family_config, "cop.apex_speed", solver)
+    u0 = problem.u_of(start.warm_start["x"])
+    width = hi - lo
+    branch = arclength.continuation_both(
+        problem, u0, fd0, lam_range=(min(lo, fd0), max(hi, fd0)),
+        targets=[rule_fd] if rule_fd is not None else None, ds=width / 10,
+        ds_max=min(DS_MAX["cop.apex_speed"], width / 4), max_points=MAX_POINTS,
+        lam_tol=LAM_TOL)
+    members = []
+    for p in branch.points:
+        if str(p.data.get("note", "")).startswith("start point not converged"):
+            continue
+        gait = problem.gait(p.u, p.lam)
+        if gait.converged:
+            members.append((p, gait))
+    row.update(start=origin, members=len(members),
+               end_low=_end_text(branch.points[0]), end_high=_end_text(branch.points[-1]))
+    if not members:
+        row.update(status="empty", note="the family's points did not verify: "
+                   + "; ".join(branch.notes)[:300])
+        return row
+    row["status"] = "family"
+    for stem, name in FAMILY_QUANTITIES:
+        values = [v for v in (_value(g, name) for _, g in members) if v is not None]
+        if values:
+            row[f"{stem}_min"], row[f"{stem}_max"] = min(values), max(values)
+    pick = None
+    if rule_fd is not None:
+        pick = next((g for p, g in members if p.target == rule_fd), None)
+        if pick is None:
+            row["note"] = f"the rule's fd_r {rule_fd:.6g} is not on the traced family"
+    elif config.cop.selection == "min_stiffness":
+        pick = min(members, key=lambda m: float(m[1].stiffness))[1]
+        row["note"] = "the rule's member: the traced member of least k"
+    else:
+        row["note"] = f"rule {config.cop.selection}: not applied to the family"
+    if pick is not None:
+        for stem, name in FAMILY_QUANTITIES:
+            row[f"rule_{stem}"] = _value(pick, name)
+    return row
+
+
+def family_events(entry, runs, solver, scale: float):
+    """The ``families.csv`` rows of an entry's grid points (one per line and point)."""
+    for run in runs:
+        line = run.line
+        gaits = {}
+        for b in run.branches:
+            for land in b.landed:
+                if land.gait.converged and land.index not in gaits:
+                    gaits[land.index] = land.gait
+        for i, config in enumerate(run.configs):
+            t0 = time.perf_counter()
+            row = trace_family(config, gaits.get(i), solver)
+            speed = line.apex_speed(i)
+            row.update(family_id=family_id(line, i), model=config.model, mu=config.mu,
+                       branch=line.branch, line=line.line_id, direction=line.direction,
+                       point=i, height_fraction=line.height_fraction(i), apex_speed=speed,
+                       apex_speed_mps=speed * scale,
+                       speed_class=speed_class(speed * scale) or "",
+                       apex_height=config.apex.height,
+                       touchdown_angle_rad=config.touchdown_angle_rad,
+                       family_time_s=time.perf_counter() - t0)
+            yield {"kind": "family", "row": row, "gait": None}

@@ -1,0 +1,195 @@
+"""The sweep's tables: row schemas and the CSV store (rows appended, flushed, fsynced).
+
+- ``sweep.csv`` (:data:`COLUMNS`): one row per grid point and branch side;
+- ``specials.csv`` (:data:`SPECIAL_COLUMNS`): the special points of the lines' branches;
+- ``families.csv`` (:data:`FAMILY_COLUMNS`): the SLIP_COP family at each grid point.
+
+Every row has an id (``row_id``, ``special_id``, ``family_id``); :class:`CsvStore` keeps
+one row per id, and :meth:`CsvStore.load` (``--resume``) drops a last line cut by a kill.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from ..result import GaitResult, PhaseTrajectory
+
+TABLE_NAME = "sweep.csv"
+SPECIALS_NAME = "specials.csv"
+FAMILIES_NAME = "families.csv"
+GAITS_DIR = "gaits"
+
+#: Columns every ``sweep.csv`` starts with; scalar fields of ``solution.json`` and metrics
+#: not listed here are appended (sorted) the first time they occur.
+COLUMNS = (
+    "row_id", "line", "direction", "point", "model", "mu", "branch", "continuation",
+    "height_fraction", "apex_speed", "apex_height", "apex_speed_mps", "speed_class",
+    "touchdown_angle_rad", "status", "failure", "note", "method", "solver_status",
+    "iterations", "solve_time_s", "attempts", "total_iterations", "total_solve_time_s",
+    "stiffness", "cop_speed_apex", "cop_speed_touchdown", "cop_speed_lower_bound",
+    "cop_speed_upper_bound", "t_single_1", "t_double", "t_single_2", "periodicity_residual",
+    "stable", "walking_speed_mps", "gait_dir", "branch_side", "max_floquet_modulus",
+)
+#: Values of a gait; left empty in the row of a point without a converged gait.
+GAIT_VALUES = ("stiffness", "cop_speed_apex", "cop_speed_touchdown", "t_single_1", "t_double",
+               "t_single_2", "periodicity_residual", "stable", "walking_speed_mps",
+               "max_floquet_modulus")
+NOT_COLUMNS = ("schema_version", "package_version", "config", "verification", "metrics",
+               "phase_durations", "periodicity_error", "cop_bounds", "floquet_multipliers",
+               "library_versions")
+#: Row statuses: a verified gait; no gait on the line's branches there (the evidence in
+#: ``note``: a fold or a bound ends the branch before the point); the solver did not
+#: converge (the corrector failed, a landing failed, a gait did not verify, a line error).
+STATUSES = ("converged", "no_gait", "failed")
+
+SPECIAL_COLUMNS = (
+    "special_id", "line", "direction", "model", "mu", "branch", "branch_side", "special",
+    "kind", "margin", "parameter", "parameter_value", "apex_speed", "apex_height",
+    "stiffness", "cop_speed_apex", "cop_speed_touchdown", "max_floquet_modulus", "stable",
+    "sigma_min", "note",
+)
+
+#: family quantities: (column stem, GaitResult attribute or metric name)
+FAMILY_QUANTITIES = (("k", "stiffness"), ("fd_r", "cop_speed_apex"),
+                     ("fd_l", "cop_speed_touchdown"), ("d_cop_m", "cop_distance_m"),
+                     ("gamma", "vpp_factor"), ("swing_stance", "swing_stance_ratio"))
+FAMILY_COLUMNS = (
+    "family_id", "model", "mu", "branch", "line", "direction", "point", "height_fraction",
+    "apex_speed", "apex_speed_mps", "speed_class", "apex_height", "touchdown_angle_rad",
+    "cop_speed_lower_bound", "cop_speed_upper_bound", "status", "members", "start",
+    "end_low", "end_high", "note",
+    *(f"{stem}_{end}" for stem, _ in FAMILY_QUANTITIES for end in ("min", "max")),
+    "rule", *(f"rule_{stem}" for stem, _ in FAMILY_QUANTITIES), "family_time_s",
+)
+
+
+def scalar(v):
+    if isinstance(v, (np.floating, np.integer, np.bool_)):
+        return v.item()
+    return v
+
+
+def format_value(v) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return "" if not math.isfinite(v) else f"{v:.12g}"
+    return str(v)
+
+
+class CsvStore:
+    """A CSV table of rows with a unique ``key``: appended, flushed and fsynced one by one.
+
+    A column that appears later than the header (e.g. a new metric) makes the file be
+    rewritten once, atomically, with the longer header.
+    """
+
+    def __init__(self, path, columns, key):
+        self.path = Path(path)
+        self.columns = tuple(columns)
+        self.header = list(columns)
+        self.key = key
+        self.rows = []
+        self.ids = set()
+
+    def load(self) -> list:
+        """Read the rows of an existing table, dropping a last line cut by a kill."""
+        if not self.path.exists():
+            return []
+        text = self.path.read_text()
+        if text and not text.endswith("\n"):
+            text = text[:text.rfind("\n") + 1]
+        reader = csv.DictReader(io.StringIO(text))
+        self.header = list(reader.fieldnames or self.columns)
+        self.header += [c for c in self.columns if c not in self.header]
+        rows = []
+        for r in reader:
+            if None in r or any(v is None for v in r.values()) or r[self.key] in self.ids:
+                continue
+            self.ids.add(r[self.key])
+            rows.append({c: r.get(c, "") for c in self.header})
+        self.rows = rows
+        self._rewrite()
+        return rows
+
+    def __contains__(self, key) -> bool:
+        return key in self.ids
+
+    def _line(self, row) -> str:
+        buf = io.StringIO()
+        csv.writer(buf, lineterminator="\n").writerow([row.get(c, "") for c in self.header])
+        return buf.getvalue()
+
+    def _rewrite(self):
+        tmp = self.path.with_name(f".{self.path.name}.tmp")
+        with open(tmp, "w") as fh:
+            fh.write(",".join(self.header) + "\n")
+            for r in self.rows:
+                fh.write(self._line(r))
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, self.path)
+
+    def append(self, row: dict) -> bool:
+        """Append ``row`` unless its key is there; True if appended."""
+        if row[self.key] in self.ids:
+            return False
+        new = [c for c in row if c not in self.header]
+        formatted = {k: format_value(v) for k, v in row.items()}
+        self.rows.append(formatted)
+        self.ids.add(row[self.key])
+        if new or not self.path.exists():
+            self.header += sorted(new)
+            self._rewrite()
+            return True
+        with open(self.path, "a") as fh:
+            fh.write(self._line(formatted))
+            fh.flush()
+            os.fsync(fh.fileno())
+        return True
+
+
+class SweepTable(CsvStore):
+    """``sweep.csv``."""
+
+    def __init__(self, path):
+        super().__init__(path, COLUMNS, "row_id")
+
+
+def gait_payload(result: GaitResult, branch: str) -> dict:
+    """A converged gait as plain data (msgpack-safe, so Dask can carry it)."""
+    data = result.to_json()
+    data["branch"] = branch
+    return {"solution": data,
+            "phases": [[p.name, np.asarray(p.t, float).tolist(),
+                        np.asarray(p.states, float).tolist()] for p in result.trajectory]}
+
+
+def gait_columns(result: GaitResult) -> dict:
+    """The row values of a gait: scalar ``solution.json`` fields, durations, the
+    re-simulated periodicity residual, scalar metrics."""
+    data = result.to_json()
+    row = {}
+    for k, v in data.items():
+        if k not in NOT_COLUMNS and not isinstance(v, (dict, list)):
+            row[k] = scalar(v)
+    row["t_single_1"], row["t_double"], row["t_single_2"] = data["phase_durations"]
+    row["periodicity_residual"] = (data.get("verification") or {}).get("periodicity_residual")
+    for k, v in (data.get("metrics") or {}).items():
+        if not isinstance(v, (dict, list)):
+            row[k] = scalar(v)
+    return row
+
+
+def save_gait(out: Path, row: dict, gait: dict):
+    phases = [PhaseTrajectory(name, np.asarray(t, float), np.asarray(s, float).reshape(len(t),
+                                                                                        -1))
+              for name, t, s in gait["phases"]]
+    result = GaitResult.from_json(gait["solution"], trajectory=phases)
+    result.save(out / row["gait_dir"])
