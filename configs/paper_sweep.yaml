@@ -11,7 +11,7 @@ cop:
   # bounds wherever they are (a fixed value such as Table 1's 0.105 falls below fd_LB
   # above apex speed 0.51, i.e. 1.6 m/s), and close to Table 1 at apex speed 0.335
   # (0.108 vs 0.105), so the seeds are the paper's gaits (mu = 1 uses 0.05, below).
-  # docs/sweep.md shows how far each branch exists with this rule and with others.
+  # A line follows this rule; the families (sweep.families) cover every COP speed.
   selection: apex_speed_fraction
   apex_speed_fraction: 0.1
   lower_bound: table2
@@ -41,16 +41,6 @@ sweep:
     # at 0.092), so this line keeps the fraction at 0.05
     - {model: slip_cop, mu: 1, branch: paper, stiffness_guess: 11.48,
        set: {cop.apex_speed_fraction: 0.05}}
-    # With a fixed fraction each SLIP_COP branch exists over a band of speeds that moves up
-    # with the fraction (docs/sweep.md): the fractions of Table 1 reach up to ~1.7 m/s, so
-    # a second branch per COP mode, at 0.3 of the bounds, covers the fast and very fast
-    # classes (the paper's Algorithm 1 leaves fd_r free in the bounds; Fig. 6 averages all
-    # gaits of a speed, so both branches count there). These branches are seeded at 1.9 m/s,
-    # inside their band, and skip the Fig. 5 height line (Table 1 conditions).
-    - {model: slip_cop, mu: 0, branch: fraction_0.3, set: {cop.apex_speed_fraction: 0.3},
-       seed_walking_speed_mps: 1.9, height_lines: false}
-    - {model: slip_cop, mu: 1, branch: fraction_0.3, set: {cop.apex_speed_fraction: 0.3},
-       seed_walking_speed_mps: 1.9, height_lines: false}
   # Fig. 6: walking speeds 0.7-2.19 m/s (the paper's five speed classes), every
   # 0.1 m/s: 5 very slow, 2 slow, 2 normal, 2 fast, 5 very fast grid points
   walking_speed_min_mps: 0.7
@@ -67,3 +57,7 @@ sweep:
   seed_height_fraction: 0.5      # next to Table 1's apex height 0.986 (fraction 0.506)
   step_halvings: 2
   method: collocation
+  # At every grid point of the SLIP_COP models, trace the family of gaits in the apex COP
+  # speed within the Table 2 bounds (families.csv): it replaces hand-chosen COP fractions
+  # for the question "is there a gait at this speed?" (docs/sweep.md)
+  families: true

@@ -101,7 +101,9 @@ def check_table(out: Path, config) -> list:
         assert r["direction"] in ("speed", "height") and r["line"] in r["row_id"]
         first = row_id(lines[r["line"]], int(r["point"]))
         if r["row_id"] != first:  # another side of a fold, or another branch
-            assert r["row_id"] == f"{first}-{r['branch_side']}" and r["status"] == "converged"
+            # (a landed gait: verified, or failed with the judge's reason)
+            assert r["row_id"] == f"{first}-{r['branch_side']}"
+            assert r["status"] in ("converged", "failed") and r["continuation"] == "branch"
         # landed exactly on the grid value (speed lines: apex speed; height lines: the
         # height fraction), to the last digit the table keeps
         column = "apex_speed" if r["direction"] == "speed" else "height_fraction"

@@ -38,14 +38,19 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import arclength
-from ..branches import DS_MAX, LAM_TOL, GaitBranchProblem, ShootingBranchProblem
+from ..branches import LAM_TOL, GaitBranchProblem, ShootingBranchProblem
 from ..config import Config, to_dict
 from ..walking_domain import speed_class
 from .plan import EntryPlan, LineSpec, row_id
 from .table import COLUMNS, GAIT_VALUES, gait_columns, gait_payload
 
 MAX_POINTS = 400  # per direction of a branch: far more than a line needs (~30)
-DS0 = 0.01
+# First and largest arclength step of a line's branch. `continue` starts at 0.01 with
+# DS_MAX 0.1; a sweep line spans the whole speed range, and these halve its steps while
+# every special point of the paper sweep's lines is still found (larger steps start to
+# step over pairs of stability changes).
+DS0 = 0.05
+LINE_DS_MAX = 0.3
 SPECIALS = ("fold", "stability", "branch_point", "bound", "failed")
 #: reasons a branch ends that say there is no gait further on (on this branch)
 NO_GAIT_ENDS = ("fold", "bound")
@@ -137,7 +142,7 @@ class LineRun:
         u0, lam0 = problem.u_of(start.warm_start["x"]), self.lams[index]
         traced = Traced(next(self._letters))
         kwargs = dict(lam_range=(self.lo, self.hi), targets=self.lams, ds=DS0,
-                      ds_max=DS_MAX[_parameter(line)], max_points=MAX_POINTS, lam_tol=LAM_TOL)
+                      ds_max=LINE_DS_MAX, max_points=MAX_POINTS, lam_tol=LAM_TOL)
         if line.method == "shooting":
             from ..branches import SHOOTING_STEP_TOL
 
