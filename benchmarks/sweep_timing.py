@@ -28,7 +28,8 @@ def _converged(r) -> bool:
 
 
 def _warm(r) -> bool:
-    return _converged(r) and r["continuation"] == "warm"
+    # "warm" (the grid walker), "branch" (landed on by the branch continuation)
+    return _converged(r) and r["continuation"] in ("warm", "branch")
 
 
 def run_sweep(path, method: str, jobs: int) -> dict:
