@@ -17,10 +17,40 @@ class SingularMatrix(RuntimeError):
 
 
 def bordered(Ju: sp.csc_matrix, G_lam: np.ndarray, row: np.ndarray) -> sp.csc_matrix:
-    """The ``(n+1, n+1)`` matrix ``[[Ju, G_lam], [row[:n], row[n]]]`` in csc form."""
+    """The ``(n+1, n+1)`` matrix ``[[Ju, G_lam], [row[:n], row[n]]]`` in csc form.
+
+    Assembled from the csc arrays of ``Ju`` directly (the same entries and structure as
+    ``scipy.sparse.bmat``, zeros of the border left out, at a fraction of its cost: this
+    runs at every Newton step of the continuation).
+    """
+    Ju = sp.csc_matrix(Ju)
     n = Ju.shape[0]
-    return sp.bmat([[Ju, sp.csc_matrix(G_lam.reshape(n, 1))],
-                    [sp.csc_matrix(row[:n].reshape(1, n)), np.atleast_2d(row[n])]], format="csc")
+    G_lam = np.asarray(G_lam, dtype=float).ravel()
+    row = np.asarray(row, dtype=float).ravel()
+    # per column j < n: Ju's entries, then row[j] in row n (if nonzero); column n: the
+    # nonzeros of G_lam, then row[n] (if nonzero)
+    extra = (row[:n] != 0).astype(np.int64)
+    counts = np.diff(Ju.indptr) + extra
+    indptr = np.zeros(n + 2, dtype=np.int64)
+    np.cumsum(counts, out=indptr[1:n + 1])
+    g_rows = np.flatnonzero(G_lam)
+    last = np.append(g_rows, n) if row[n] != 0 else g_rows
+    indptr[n + 1] = indptr[n] + last.size
+    nnz = int(indptr[-1])
+    indices = np.empty(nnz, dtype=np.int64)
+    data = np.empty(nnz, dtype=float)
+    cols = np.repeat(np.arange(n), np.diff(Ju.indptr))
+    pos = np.arange(Ju.indptr[-1]) - Ju.indptr[cols] + indptr[cols]
+    indices[pos] = Ju.indices
+    data[pos] = Ju.data
+    border = np.flatnonzero(extra)
+    indices[indptr[border + 1] - 1] = n
+    data[indptr[border + 1] - 1] = row[border]
+    indices[indptr[n]:] = last
+    data[indptr[n]:indptr[n] + g_rows.size] = G_lam[g_rows]
+    if row[n] != 0:
+        data[-1] = row[n]
+    return sp.csc_matrix((data, indices, indptr), shape=(n + 1, n + 1))
 
 
 def factorize(A: sp.spmatrix) -> spla.SuperLU:

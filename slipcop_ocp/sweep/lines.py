@@ -39,7 +39,7 @@ import numpy as np
 
 from .. import arclength
 from ..branches import LAM_TOL, GaitBranchProblem, ShootingBranchProblem
-from ..config import Config, to_dict
+from ..config import Config, from_dict, to_dict
 from ..walking_domain import speed_class
 from .plan import EntryPlan, LineSpec, row_id
 from .table import COLUMNS, GAIT_VALUES, gait_columns, gait_payload
@@ -103,6 +103,28 @@ class Traced:
     ends: dict = field(default_factory=dict)  # "low"/"high" -> (lam, kind, text)
 
 
+class LineProblem(GaitBranchProblem):
+    """The gait branch problem of a line, judging only the points that become rows.
+
+    The stability monitor takes the Floquet multipliers of the collocated full step
+    (:meth:`~slipcop_ocp.solver.GaitSolver.multipliers_at`, the numbers the judge would
+    report) at every corrected point; the judge itself (the independent re-simulation,
+    the metrics) runs only for grid landings and special points, through :meth:`gait`.
+    """
+
+    def monitor(self, u, lam, Ju) -> np.ndarray:
+        key = self._key(u, lam)
+        gait = self.gaits.get(key)
+        mu = gait.floquet_multipliers if gait is not None else None
+        if mu is None:
+            mu = self.solver.multipliers_at(self.config_at(lam), self.w(u, lam))
+        if mu is None:
+            mu = self._last_multipliers
+            self.carried.add(key)
+        self._last_multipliers = mu
+        return np.array([complex(re, im) for re, im in mu])
+
+
 def _parameter(line: LineSpec) -> str:
     return "apex.speed" if line.direction == "speed" else "apex.height"
 
@@ -126,7 +148,7 @@ class LineRun:
 
     # -- the problem ----------------------------------------------------------------
     def _problem(self, config: Config):
-        Problem = ShootingBranchProblem if self.line.method == "shooting" else GaitBranchProblem
+        Problem = ShootingBranchProblem if self.line.method == "shooting" else LineProblem
         fraction = self.line.fixed if self.line.direction == "speed" else None
         return Problem(config, _parameter(self.line), self.solver, height_fraction=fraction)
 
@@ -161,7 +183,8 @@ class LineRun:
                                    "high": (lam0, "failed", p.data.get("note", ""))}
                     return traced
                 side = traced.label if folds == 0 else f"{traced.label}-{name}{folds}"
-                gait = problem.gait(p.u, p.lam)
+                judged = p.special in SPECIALS or p.target is not None
+                gait = problem.gait(p.u, p.lam) if judged else None
                 if p.special in SPECIALS:
                     traced.specials.append((side, name, p, gait))
                 if p.special == "fold":
@@ -391,13 +414,12 @@ def run_entry(entry: EntryPlan, emit, scale: float, plain: bool = False) -> int:
         count += 1
 
     lines = entry.lines
-    seed_line = lines[entry.seed_line] if lines else None
-    if seed_line is None:
+    if not lines:
         return 0
-    base = seed_line.config_at(seed_line.seed_index)
+    base = from_dict(entry.seed, source=f"seed of {entry.entry_id}")
     solver = solver_for(entry.method, base)
     anchor = solver.solve(base)  # the entry's one cold start from the default guess
-    order = [entry.seed_line] + [j for j in range(len(lines)) if j != entry.seed_line]
+    order = list(range(len(lines)))  # the seed line (if any) comes first
     runs, deferred = {}, []
     for j in order:
         run = runs[j] = LineRun(lines[j], solver, scale)

@@ -116,23 +116,35 @@ class LineSpec:
         return self.values[index] if self.direction == "speed" else self.fixed
 
 
+#: Lines per task: an entry's lines are split into tasks of at most this many lines, each
+#: repeating the entry's one cold start (deterministic: the same seed gait), so that a
+#: few entries balance over the workers.
+LINES_PER_TASK = 2
+
+
 @dataclass(frozen=True)
 class EntryPlan:
-    """One ``sweep.models`` entry: its lines, the seed line, and whether it traces the
-    SLIP_COP families at its grid points (the first entry of each SLIP_COP model does,
-    with ``sweep.families``)."""
+    """A task: lines of one ``sweep.models`` entry, the entry's seed point, and whether
+    it traces the SLIP_COP families at its grid points (the first entry of each SLIP_COP
+    model does, with ``sweep.families``).
+
+    ``seed`` is the config (plain data) of the entry's seed point, solved cold; ``seed_line``
+    the position in ``lines`` of the line whose seed point it is (-1: not in this task).
+    """
 
     index: int
     model_label: str
     branch: str
     lines: tuple
+    seed: dict
     seed_line: int
     families: bool
     method: str = "collocation"
+    part: int = 0
 
     @property
     def entry_id(self) -> str:
-        return f"{self.model_label}-{self.branch}"
+        return f"{self.model_label}-{self.branch}-{self.part}"
 
 
 def row_id(line: LineSpec, index: int, side: str = "") -> str:
@@ -189,8 +201,14 @@ def plan_entries(config: Config) -> list:
                     and sw.method == "collocation")
         if families:
             family_models.add(label)
-        entries.append(EntryPlan(i, label, branch, tuple(lines), seed_line, families,
-                                 sw.method))
+        # the seed line first, then the others in plan order
+        order = [seed_line] + [j for j in range(len(lines)) if j != seed_line]
+        seed = to_dict(lines[seed_line].config_at(lines[seed_line].seed_index))
+        for part, k in enumerate(range(0, len(order), LINES_PER_TASK)):
+            chunk = order[k:k + LINES_PER_TASK]
+            entries.append(EntryPlan(i, label, branch, tuple(lines[j] for j in chunk), seed,
+                                     0 if seed_line in chunk else -1, families, sw.method,
+                                     part))
     return entries
 
 
