@@ -364,3 +364,26 @@ def test_sparse_bratu_bvp_fold_converges_like_h_squared():
     h1, h2 = p1.h**2, p2.h**2
     richardson = (fold2.lam * h1 - fold1.lam * h2) / (h1 - h2)
     assert abs(richardson - lam_star) <= 1e-6
+
+
+@pytest.mark.parametrize("seed", range(5), ids=[f"seed{i}" for i in range(5)])
+def test_bordered_matrix_equals_scipy_bmat(seed):
+    """The bordered matrix assembled from csc arrays equals scipy's block assembly, entry
+    by entry and in its sparsity structure (zeros of the border left out)."""
+    from slipcop_ocp.arclength.linalg import bordered
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(1, 60))
+    Ju = sp.random(n, n, density=float(rng.uniform(0.02, 0.5)), format="csc",
+                    random_state=seed)
+    G_lam = rng.standard_normal(n) * (rng.random(n) < 0.7)
+    row = rng.standard_normal(n + 1) * (rng.random(n + 1) < 0.7)
+    ref = sp.bmat([[Ju, sp.csc_matrix(G_lam.reshape(n, 1))],
+                    [sp.csc_matrix(row[:n].reshape(1, n)), np.atleast_2d(row[n])]],
+                   format="csc")
+    got = bordered(Ju, G_lam, row)
+    got.sort_indices()
+    ref.sort_indices()
+    assert got.shape == ref.shape == (n + 1, n + 1)
+    assert np.array_equal(got.indptr, ref.indptr) and np.array_equal(got.indices, ref.indices)
+    assert np.array_equal(got.data, ref.data)

@@ -88,6 +88,9 @@ class LineSpec:
     seed_index : int
         The grid point the line starts from.
     method : ``"collocation"`` or ``"shooting"``
+    step_halvings : int
+        Only for the grid walker (:class:`slipcop_ocp.continuation.ContinuationLine`
+        accepts these lines, e.g. in ``benchmarks/continuation_iterations.py``).
     """
 
     line_id: str
@@ -99,6 +102,10 @@ class LineSpec:
     fixed: float
     seed_index: int
     method: str = "collocation"
+    step_halvings: int = 2
+
+    def parameter_name(self) -> str:
+        return "apex speed" if self.direction == "speed" else "apex-height fraction"
 
     def config_at(self, index: int) -> Config:
         """The validated config of grid point ``index``."""
@@ -184,7 +191,8 @@ def plan_entries(config: Config) -> list:
         lines = []
         for f in speed_fractions:
             lines.append(LineSpec(f"speed-{label}-{branch}-h{f:.3f}", "speed", label, branch,
-                                  to_dict(base), speeds, f, seed, sw.method))
+                                  to_dict(base), speeds, f, seed, sw.method,
+                                  sw.step_halvings))
         for hl in sw.height_lines if entry.get("height_lines", True) else ():
             angle = hl.get("touchdown_angle_deg", TABLE2)
             raw = to_dict(base)
@@ -194,7 +202,8 @@ def plan_entries(config: Config) -> list:
             tag = "table2" if angle == TABLE2 else f"{float(angle):g}"
             lines.append(LineSpec(f"height-{label}-{branch}-v{float(hl['apex_speed']):g}-"
                                   f"td{tag}", "height", label, branch, to_dict(cfg), heights,
-                                  float(hl["apex_speed"]), height_seed, sw.method))
+                                  float(hl["apex_speed"]), height_seed, sw.method,
+                                  sw.step_halvings))
         seed_line = nearest(speed_fractions, sw.seed_height_fraction) if speed_fractions \
             else 0
         families = (with_families and base.model == "slip_cop" and label not in family_models
