@@ -21,7 +21,7 @@ from __future__ import annotations
 import time
 
 from .. import arclength
-from ..branches import DS_MAX, LAM_TOL, GaitBranchProblem
+from ..branches import LAM_TOL, GaitBranchProblem
 from ..config import from_dict, to_dict
 from ..walking_domain import speed_class
 from .plan import family_id
@@ -29,6 +29,17 @@ from .table import FAMILY_COLUMNS, FAMILY_QUANTITIES
 
 PROBE_FRACTIONS = (0.25, 0.75)
 MAX_POINTS = 200  # per direction
+#: apex COP speeds landed on exactly (fractions of the bounds), besides the rule's member
+#: and the ends: the members the extents are taken over include at least these
+SAMPLE_FRACTIONS = tuple(i / 10 for i in range(1, 10))
+DS0, DS_MAX_FAMILY = 0.05, 0.3  # arclength steps (as a sweep line's)
+
+
+class FamilyProblem(GaitBranchProblem):
+    """The family in ``cop.apex_speed`` without the stability monitor: a family row
+    records extents, not stability changes (no Floquet multipliers per step)."""
+
+    monitor = None
 
 
 def _fixed(config, fd: float):
@@ -97,14 +108,15 @@ def trace_family(config, start, solver) -> dict:
         return row
     fd0 = float(start.cop_speed_apex)
     family_config = _fixed(config, min(max(fd0, lo), hi))
-    problem = GaitBranchProblem(family_config, "cop.apex_speed", solver)
+    problem = FamilyProblem(family_config, "cop.apex_speed", solver)
     u0 = problem.u_of(start.warm_start["x"])
-    width = hi - lo
+    targets = [lo + f * (hi - lo) for f in SAMPLE_FRACTIONS]
+    if rule_fd is not None:
+        targets.append(rule_fd)
     branch = arclength.continuation_both(
-        problem, u0, fd0, lam_range=(min(lo, fd0), max(hi, fd0)),
-        targets=[rule_fd] if rule_fd is not None else None, ds=width / 10,
-        ds_max=min(DS_MAX["cop.apex_speed"], width / 4), max_points=MAX_POINTS,
-        lam_tol=LAM_TOL)
+        problem, u0, fd0, lam_range=(min(lo, fd0), max(hi, fd0)), targets=targets,
+        ds=DS0, ds_max=DS_MAX_FAMILY, max_points=MAX_POINTS, lam_tol=LAM_TOL,
+        branch_points=False)
     members = []
     for p in branch.points:
         if str(p.data.get("note", "")).startswith("start point not converged"):
