@@ -104,12 +104,22 @@ def main(argv=None) -> int:
     ap.add_argument("--config", default=str(ROOT / "configs" / "paper_sweep.yaml"))
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--skip-shooting", action="store_true")
+    ap.add_argument("--reuse-shooting", metavar="JSON",
+                    help="take the shooting run from an earlier result file of this script "
+                    "(marked as such) instead of running it again")
     ap.add_argument("--out", default=str(ROOT / "benchmarks" / "sweep_branches.json"))
     args = ap.parse_args(argv)
     config = Path(args.config)
     runs = [run(config, args.jobs, ["sweep.families=false"], "collocation, lines only"),
             run(config, args.jobs, [], "collocation, as configured (families)")]
-    if not args.skip_shooting:
+    if args.reuse_shooting:
+        earlier = json.loads(Path(args.reuse_shooting).read_text())
+        shooting = next(r for r in earlier["runs"] if r["label"].startswith("shooting"))
+        shooting = {**shooting, "label": "shooting (reused from an earlier run)",
+                    "reused_from": {"package_version": earlier["package_version"],
+                                    "load_average": earlier["load_average"]}}
+        runs.append(shooting)
+    elif not args.skip_shooting:
         runs.append(run(config, args.jobs, ["sweep.method=shooting"], "shooting"))
     lines_only = runs[0]
     summary = {"wall_s": lines_only["wall_s"], "target_wall_s": TARGET_WALL_S,
