@@ -325,6 +325,11 @@ class SweepConfig:
         lambda v: v == [] or (len(v) == 2 and all(
             isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
             for x in v) and 0 < v[0] < v[1] <= 2 and v[0] <= 1 <= v[1]), types=(list,))
+    # -- sweep on branches (issue 10) --
+    families: bool = _key(
+        False, "Trace the SLIP_COP family in the apex COP speed within the COP bounds at "
+        "every grid point of each SLIP_COP model (families.csv, docs/sweep.md).",
+        "true or false", types=(bool,))
 
 
 @dataclass(frozen=True)
@@ -461,7 +466,7 @@ def _coerce(value, types, source, key, allowed):
     if (int in types and float not in types and isinstance(value, float)
             and math.isfinite(value) and value.is_integer()):
         value = int(value)  # mu: 1.0 is mu: 1
-    if isinstance(value, bool) or not isinstance(value, types):
+    if (isinstance(value, bool) and bool not in types) or not isinstance(value, types):
         raise ConfigError(source, key, f"wrong type {type(value).__name__} ({value!r})",
                           allowed)
     if isinstance(value, float) and not math.isfinite(value):
