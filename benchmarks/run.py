@@ -75,14 +75,13 @@ REPEATS = {
     "quick": dict(builds=1, cold=2, warm=4, shoot_cold=1, shoot_warm=2, judge_repeats=2,
                   lever_warm=3, profile=3, engine_steps=4),
 }
-#: (config, method, jobs) of the sweeps. The paper sweep by shooting on one process is
-#: left out of the full run: on 2 cores it takes ~2.5 min, on one about twice that,
-#: more than the rest of the benchmark together.
+#: (config, method, jobs) of the sweeps. The paper sweep runs its lines only (the family
+#: study off: benchmarks/sweep_branches.py times it, and the paper sweep by shooting, whose
+#: branch continuation takes many minutes).
 SWEEPS = {
     "full": [(QUICK_SWEEP, "collocation", 1), (QUICK_SWEEP, "shooting", 1),
              (QUICK_SWEEP, "collocation", CORES), (QUICK_SWEEP, "shooting", CORES),
-             (PAPER_SWEEP, "collocation", 1), (PAPER_SWEEP, "collocation", CORES),
-             (PAPER_SWEEP, "shooting", CORES)],
+             (PAPER_SWEEP, "collocation", CORES)],
     "quick": [(QUICK_SWEEP, "collocation", 1), (QUICK_SWEEP, "shooting", 1)],
 }
 #: rough seconds per stage on the 2-core reference machine, for the progress bar's ETA

@@ -34,7 +34,8 @@ def _warm(r) -> bool:
 
 def run_sweep(path, method: str, jobs: int) -> dict:
     """One sweep of config ``path`` by ``method`` with ``jobs`` processes (own tmp dir)."""
-    config = load_config(path, [f"sweep.method={method}"])
+    # the family study is timed by benchmarks/sweep_branches.py; here the lines only
+    config = load_config(path, [f"sweep.method={method}", "sweep.families=false"])
     with tempfile.TemporaryDirectory(prefix=f"bench_sweep_{method}_") as out:
         t0, cpu0 = time.perf_counter(), time.process_time()
         report = sweep(config, out, jobs=jobs, progress=False)

@@ -211,6 +211,17 @@ def block_paper_claims(src: Sources) -> str:
     return _table(["statement", "paper", "this package", "rule", "agrees"], rows) + "\n"
 
 
+def block_family_claims(src: Sources) -> str:
+    """The paper's COP claims against the whole SLIP_COP family (report summary)."""
+    if str(ROOT) not in sys.path:  # the package of this checkout, installed or not
+        sys.path.insert(0, str(ROOT))
+    from slipcop_ocp.family_claims import markdown
+
+    entries = src.summary.get("family_claims") or []
+    lines = markdown(entries)[4:]  # the table only: the heading and intro are the README's
+    return "\n".join(lines).rstrip("\n") + "\n"
+
+
 def block_benchmark_command(src: Sources) -> str:
     minutes = sum(src.bench["stage_s"].values()) / 60
     return ("```bash\npython benchmarks/run.py          # about "
@@ -525,6 +536,7 @@ BLOCKS = {
     "transcription-accuracy": block_transcription_accuracy,
     "floquet-cost": block_floquet_cost,
     "engine-table": block_engine_table,
+    "family-claims": block_family_claims,
     "asymmetry-table": block_asymmetry_table,
     "asymmetry-numbers": block_asymmetry_numbers,
     "engine-counts": block_engine_counts,

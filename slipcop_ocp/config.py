@@ -31,7 +31,7 @@ MAX_ITERATIONS = 100_000
 MAX_INTERVALS = 1000
 MAX_GRID_POINTS = 1000
 COP_SELECTIONS = ("fixed_apex_speed", "apex_speed_fraction", "target_mean_speed",
-                  "min_stiffness")
+                  "target_cop_distance", "min_stiffness")
 
 
 class ConfigError(ValueError):
@@ -92,7 +92,8 @@ class CopConfig:
         "How one member of the SLIP_COP gait family is chosen: fix the apex COP speed "
         "to `apex_speed`; fix it to `apex_speed_fraction` of the way from the lower to the "
         "upper bound; or leave it free and minimise (mean COP speed over a stance - "
-        "`target_mean_speed`)^2, or the stiffness. Ignored for SLIP.",
+        "`target_mean_speed`)^2, (COP travel over a stance D_COP - "
+        "`target_cop_distance_m`)^2, or the stiffness. Ignored for SLIP.",
         " | ".join(COP_SELECTIONS), lambda v: v in COP_SELECTIONS, types=(str,))
     apex_speed: float | None = _key(
         None, "Right COP speed at the starting apex (selection fixed_apex_speed).",
@@ -105,6 +106,10 @@ class CopConfig:
     target_mean_speed: float | None = _key(
         None, "Target mean COP speed over one stance (selection target_mean_speed).",
         "null or a number > 0", types=(float, type(None)))
+    target_cop_distance_m: float | None = _key(
+        None, "Target COP travel over one stance D_COP, metres (selection "
+        "target_cop_distance; e.g. the paper's 0.152 h, or a family member's value from "
+        "families.csv).", "null or a number > 0", types=(float, type(None)))
     lower_bound: float | str = _key(
         TABLE2, "Lower bound fd_LB on the apex and touchdown COP speeds.",
         "'table2' or a number >= 0", _number_or_table2, types=(float, str))
@@ -613,6 +618,11 @@ def _validate_cop(cfg: Config) -> None:
         raise ConfigError(s, "cop.target_mean_speed",
                           f"got {c.target_mean_speed!r}; cop.selection is target_mean_speed",
                           "a number > 0")
+    if c.selection == "target_cop_distance" and (c.target_cop_distance_m is None
+                                                  or c.target_cop_distance_m <= 0):
+        raise ConfigError(s, "cop.target_cop_distance_m",
+                          f"got {c.target_cop_distance_m!r}; cop.selection is "
+                          "target_cop_distance", "a number > 0 (metres)")
 
 
 def _check_entry_keys(source, key, entry, allowed) -> None:

@@ -17,6 +17,8 @@ How one gait is selected (``cop.selection``, SLIP_COP only):
 - ``apex_speed_fraction`` (default): fixed to ``fd_LB + fraction (fd_UB - fd_LB)``;
 - ``target_mean_speed``: free in the bounds; minimise (mean COP speed over a
   stance - ``cop.target_mean_speed``)^2;
+- ``target_cop_distance``: free in the bounds; minimise (COP travel over a stance, D_COP -
+  ``cop.target_cop_distance_m / L0``)^2;
 - ``min_stiffness``: free in the bounds; minimise the stiffness.
 
 With the apex COP speed fixed the problem is square (as many equations as unknowns, see
@@ -31,7 +33,7 @@ from dataclasses import dataclass
 from .config import Config
 from .gait import GaitConditions
 
-OBJECTIVES = ("none", "target_mean_speed", "min_stiffness")
+OBJECTIVES = ("none", "target_mean_speed", "target_cop_distance", "min_stiffness")
 # the apex COP speed tried first when the selection leaves it free: near the lower bound,
 # where the walking gaits of both COP modes exist over the widest speed range
 FREE_APEX_COP_GUESS_FRACTION = 0.125
@@ -67,7 +69,7 @@ class GaitStructure:
 def structure_of(config: Config) -> GaitStructure:
     sel = config.cop.selection
     objective = "none"
-    if config.model == "slip_cop" and sel in ("target_mean_speed", "min_stiffness"):
+    if config.model == "slip_cop" and sel in OBJECTIVES[1:]:
         objective = sel
     return GaitStructure(config.model, config.mu, objective)
 

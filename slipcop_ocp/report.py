@@ -41,7 +41,9 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
+import yaml
 
+from . import family_claims
 from .config import ConfigError, load_config
 from .figures import MODEL_LABELS, fig4_gaits, fig5_apex_height, fig6_errors, model_label
 from .metrics import ERROR_METRICS
@@ -826,6 +828,17 @@ def _jsonable(x):
     return x
 
 
+def _body_height_m(sweep_dir) -> float:
+    """Body height h of the sweep's config (for D_COP = 0.152 h); the default if absent."""
+    from .config import PhysicalConfig
+
+    try:
+        raw = yaml.safe_load((Path(sweep_dir) / "sweep_config.yaml").read_text())
+        return float(raw["physical"]["body_height_m"])
+    except (OSError, KeyError, TypeError, ValueError, yaml.YAMLError):
+        return PhysicalConfig().body_height_m
+
+
 def write_report(sweep_dir, out_dir=None, table1=None) -> Path:
     """Write the figures, ``report.md`` and ``summary.json`` of a sweep folder; return
     the report path.
@@ -891,6 +904,10 @@ def write_report(sweep_dir, out_dir=None, table1=None) -> Path:
                      [(c.statement, c.paper, c.ours, c.difference, _tol_text(c), c.verdict,
                        c.why or "") for c in claims]), ""]
 
+    family_entries = family_claims.evaluate(family_claims.read_families(sweep_dir),
+                                            _body_height_m(sweep_dir))
+    md += family_claims.markdown(family_entries)
+
     if table1:
         png = _save(fig4_gaits(table1), out, "fig4_table1_gaits")
         md += ["## Fig. 4: the Table 1 gaits", "", f"![Fig. 4]({png})", ""]
@@ -938,6 +955,7 @@ def write_report(sweep_dir, out_dir=None, table1=None) -> Path:
         "lines": line_counts(rows),
         "tolerances": [asdict(t) for t in TOLERANCES],
         "claims": [dict(asdict(c), verdict=c.verdict) for c in claims],
+        "family_claims": family_entries,
         "table1": [_gait_record(label, g, tol1) for label, g in table1.items()
                    if label in TABLE1_CONFIGS],
         "table1_independent_source": TABLE1_INDEPENDENT_SOURCE,

@@ -18,8 +18,9 @@ This is the paper's approach (Algorithm 1), tuned as a fair peer of the collocat
   with an exact Jacobian from the variational equations (one augmented integration per
   iteration, no finite-difference integrations) and a backtracking line search on the
   residual norm inside the stiffness / COP-speed bounds. Free apex COP speed
-  (``target_mean_speed``, ``min_stiffness``) is the same objective as the collocation's
-  with the two equations as constraints, solved by SLSQP with exact gradients.
+  (``target_mean_speed``, ``target_cop_distance``, ``min_stiffness``) is the same objective
+  as the collocation's with the two equations as constraints, solved by SLSQP with exact
+  gradients.
 - **Convergence** (Newton): max |equation| <= ``shooting.tol`` (1e-11) and the Newton step
   from the returned point, the last one computed, below ``shooting.step_tol`` (1e-10,
   relative: ``max |dx| <= step_tol (1 + max |x|)``); with quadratic convergence the
@@ -265,6 +266,10 @@ class ShootingSolver:
                 grad = np.zeros(len(z))
                 grad[self.names.index("stiffness")] = 1.0
                 return ev.params["stiffness"], grad
+            if selection == "target_cop_distance":
+                d, dd = self._cop_distance(config, ev)
+                goal = config.cop.target_cop_distance_m / config.physical.leg_length_m
+                return (d - goal) ** 2, 2 * (d - goal) * dd
             m, dm = self._mean_cop_speed(config, ev)
             return (m - target) ** 2, 2 * (m - target) * dm
 
@@ -308,23 +313,29 @@ class ShootingSolver:
         return bool(np.max(np.abs(reduced[free]), initial=0.0) <= KKT_TOL
                     and np.all(reduced[at_lo] >= -KKT_TOL) and np.all(reduced[at_hi] <= KKT_TOL))
 
-    def _mean_cop_speed(self, config, ev) -> tuple:
-        """Mean COP speed over one stance and its gradient (as the NLP's objective)."""
-        # by the symmetry, a stance (touchdown -> lift-off) travels 2 (2 x_mid - f_l(TD)) in
-        # 2 (T_1 + 2 T_half), as in the collocation's objective
+    def _half_stance(self, config, ev) -> tuple:
+        """Half a stance's COP travel and time, with their gradients in all columns: by
+        the symmetry, a stance (touchdown -> lift-off) travels 2 (2 x_mid - f_l(TD)) in
+        2 (T_1 + 2 T_half), as in the collocation's objectives."""
         st = ev.step
         cos_td = math.cos(config.touchdown_angle_rad)
-        cols = [_Q_COLUMN[n] for n in self.names]
         x_mid, d_mid = st.end_states[1][0], st.end_jacobians[1][0]
         f_l_td, d_td = st.end_states[0][0] + cos_td, st.end_jacobians[0][0]
         T = st.simulation.phase_durations
         dT = st.duration_jacobians
-        travel = 2 * x_mid - f_l_td
-        d_travel = 2 * d_mid - d_td
-        time_ = T[0] + 2 * T[1]
-        d_time = dT[0] + 2 * dT[1]
+        return (2 * x_mid - f_l_td, 2 * d_mid - d_td, T[0] + 2 * T[1], dT[0] + 2 * dT[1])
+
+    def _mean_cop_speed(self, config, ev) -> tuple:
+        """Mean COP speed over one stance and its gradient (as the NLP's objective)."""
+        travel, d_travel, time_, d_time = self._half_stance(config, ev)
+        cols = [_Q_COLUMN[n] for n in self.names]
         grad = (d_travel / time_ - travel * d_time / time_**2)[cols]
         return travel / time_, grad
+
+    def _cop_distance(self, config, ev) -> tuple:
+        """COP travel over one stance, D_COP / L0, and its gradient (the NLP's objective)."""
+        travel, d_travel, _, _ = self._half_stance(config, ev)
+        return 2 * travel, (2 * d_travel)[[_Q_COLUMN[n] for n in self.names]]
 
     # -- result ---------------------------------------------------------------------
     def _result(self, config, ev, iterations, status, elapsed) -> GaitResult:

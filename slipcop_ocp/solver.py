@@ -49,9 +49,10 @@ NEWTON_MAX_ITER = 20
 # rounding floor is about 1e-14; 1e-12 costs at most one more step than 1e-10
 NEWTON_TOLERANCE = 1e-12
 # iterative refinement of dW/dq with a kept factorisation: at most this many steps, to
-# a residual of REFINEMENT_TOLERANCE relative to G_q
+# a residual of REFINEMENT_TOLERANCE relative to G_q (the multipliers need about 1e-7; the
+# step map's Jacobian has condition numbers up to about 1e5 on the paper's grid)
 REFINEMENT_STEPS = 6
-REFINEMENT_TOLERANCE = 1e-13
+REFINEMENT_TOLERANCE = 1e-10
 BOUNDS_CACHE_SIZE = 64
 # Largest violation of a bound or inequality row accepted after Newton or IPOPT (the
 # inequalities are not part of the Newton system, so they are checked on their own):
@@ -153,9 +154,10 @@ class GaitSolver:
     # -- inputs ---------------------------------------------------------------------
     def parameters(self, config: Config) -> np.ndarray:
         target = config.cop.target_mean_speed or 0.0
+        distance = (config.cop.target_cop_distance_m or 0.0) / config.physical.leg_length_m
         values = dict(apex_speed=config.apex.speed, apex_height=config.apex.height,
                       touchdown_angle_rad=config.touchdown_angle_rad,
-                      target_mean_cop_speed=target)
+                      target_mean_cop_speed=target, target_cop_distance=distance)
         return np.array([values[n] for n in PARAMETERS], float)
 
     def bounds(self, config: Config):
@@ -335,21 +337,25 @@ class GaitSolver:
         G_q, E, E_W, E_q = sensitivities(W, q)
 
         def return_map():
-            # dW/dq = -J_W^-1 G_q by iterative refinement on the kept factorisation; a fresh
-            # one only if the refinement does not converge
-            for attempt in range(2):
-                lu = system.lu if system.lu is not None and attempt == 0 else system.factorize()
-                dW = -lu.solve(G_q)
-                scale = REFINEMENT_TOLERANCE * max(1.0, float(np.max(np.abs(G_q))))
-                for _ in range(REFINEMENT_STEPS):
-                    r = J_W @ dW + G_q
-                    if np.max(np.abs(r)) <= scale:
-                        return section_jacobian(E_q + E_W @ dW, config.model)
-                    dW -= lu.solve(r)
-                if np.max(np.abs(J_W @ dW + G_q)) <= scale:
+            # dW/dq = -J_W^-1 G_q by iterative refinement on the kept factorisation; a
+            # fresh one (at W) only if that does not converge, then refined as far as it goes
+            lu = system.lu if system.lu is not None else system.factorize()
+            scale = REFINEMENT_TOLERANCE * max(1.0, float(np.max(np.abs(G_q))))
+            dW = -lu.solve(G_q)
+            for _ in range(REFINEMENT_STEPS):
+                r = J_W @ dW + G_q
+                if np.max(np.abs(r)) <= scale:
                     return section_jacobian(E_q + E_W @ dW, config.model)
-                system.evaluate(W, q)  # the fresh factorisation must be at W
-            raise RuntimeError("the step map's Jacobian could not be solved")
+                dW -= lu.solve(r)
+            system.evaluate(W, q)  # the buffer may hold another point's Jacobian by now
+            lu = system.factorize()
+            dW = -lu.solve(G_q)
+            for _ in range(REFINEMENT_STEPS):
+                r = J_W @ dW + G_q
+                if np.max(np.abs(r)) <= scale:
+                    break
+                dW -= lu.solve(r)
+            return section_jacobian(E_q + E_W @ dW, config.model)
 
         end = E.ravel()
         error = [end[1] - config.apex.speed, end[0] - end[4], end[2] - config.apex.height,

@@ -56,7 +56,8 @@ from .collocation import collocation_scheme
 from .model import STEP_PHASES, stance_dynamics
 from .problem import OBJECTIVES
 
-PARAMETERS = ("apex_speed", "apex_height", "touchdown_angle_rad", "target_mean_cop_speed")
+PARAMETERS = ("apex_speed", "apex_height", "touchdown_angle_rad", "target_mean_cop_speed",
+              "target_cop_distance")
 DURATION_BOUNDS = (1e-3, 5.0)
 GAIT_SCALARS = ("stiffness", "cop_speed_apex", "cop_speed_touchdown")
 # inputs of the step map besides its states: the apex state on the section yd = 0 (with
@@ -304,7 +305,7 @@ class GaitTranscription:
     def _build(self, w, p):
         s, co = self.structure, self.colloc
         v = self.layout.symbols(w)
-        apex_speed, apex_height, theta0, target = (p[i] for i in range(4))
+        apex_speed, apex_height, theta0, target, target_distance = (p[i] for i in range(5))
         sin_td, cos_td = ca.sin(theta0), ca.cos(theta0)
         k = v["stiffness"]
         rows = _Rows()
@@ -323,9 +324,11 @@ class GaitTranscription:
         # mean COP speed over one stance: by the symmetry, touchdown -> lift-off of a leg
         # travels twice (2 x_mid - f_l(TD)) in 2 (T_1 + T_2) = 2 (T_1 + 2 T_half)
         T1, Th = v["durations"][0], v["durations"][1]
-        mean_cop = (2 * end2[0] - start2[6]) / (T1 + 2 * Th)
-        f = {"target_mean_speed": (mean_cop - target) ** 2, "min_stiffness": k}.get(
-            s.objective, ca.SX(0))
+        cop_distance = 2 * (2 * end2[0] - start2[6])
+        mean_cop = cop_distance / (2 * (T1 + 2 * Th))
+        f = {"target_mean_speed": (mean_cop - target) ** 2,
+             "target_cop_distance": (cop_distance - target_distance) ** 2,
+             "min_stiffness": k}.get(s.objective, ca.SX(0))
         g = ca.vertcat(*rows.g)
         self.nlp = {"x": w, "p": p, "f": f, "g": g}
         self.lbg, self.ubg = np.array(rows.lbg, float), np.array(rows.ubg, float)

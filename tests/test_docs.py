@@ -15,7 +15,7 @@ from conftest import ROOT
 
 GENERATE = ROOT / "docs" / "generate.py"
 SOURCES = ("docs/paper_report/summary.json", "benchmarks/results.json",
-           "benchmarks/cop_fraction_study.json")
+           "benchmarks/cop_fraction_study.json", "docs/asymmetry.json")
 
 
 def _run(*args, root=None):

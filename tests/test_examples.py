@@ -1,5 +1,6 @@
 """The shipped examples run as a user runs them (small inputs where they take options)."""
 
+import csv
 import subprocess
 import sys
 
@@ -35,5 +36,6 @@ def test_reproduce_paper_example_on_a_small_sweep(tmp_path):
                        text=True)
     assert r.returncode == 0, r.stderr
     assert "partial sweep" not in r.stderr
-    assert len((out / "sweep.csv").read_text().splitlines()) == 1 + 3 * (2 + 2)
+    with open(out / "sweep.csv", newline="") as fh:  # one row or more per grid point
+        assert len({(r["line"], r["point"]) for r in csv.DictReader(fh)}) == 3 * (2 + 2)
     check_report(out, out / "report")

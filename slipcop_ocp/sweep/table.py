@@ -58,7 +58,8 @@ SPECIAL_COLUMNS = (
 #: family quantities: (column stem, GaitResult attribute or metric name)
 FAMILY_QUANTITIES = (("k", "stiffness"), ("fd_r", "cop_speed_apex"),
                      ("fd_l", "cop_speed_touchdown"), ("d_cop_m", "cop_distance_m"),
-                     ("gamma", "vpp_factor"), ("swing_stance", "swing_stance_ratio"))
+                     ("gamma", "vpp_factor"), ("swing_stance", "swing_stance_ratio"),
+                     ("com_amplitude_error", "com_amplitude_rel_error"))
 FAMILY_COLUMNS = (
     "family_id", "model", "mu", "branch", "line", "direction", "point", "height_fraction",
     "apex_speed", "apex_speed_mps", "speed_class", "apex_height", "touchdown_angle_rad",
