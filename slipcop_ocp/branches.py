@@ -52,7 +52,7 @@ from .config import (
     touchdown_angle_at,
 )
 from .result import GaitResult
-from .solver import GaitSolver, transcription_structure
+from .solver import GaitSolver, nlp_parameters, transcription_structure
 from .stability import trivial_multipliers
 from .transcription import DURATION_BOUNDS
 
@@ -111,6 +111,7 @@ class GaitBranchProblem:
             raise ValueError("height_fraction needs the parameter apex.speed")
         self.config, self.parameter = config, parameter
         self.height_fraction = height_fraction
+        self._nlp_parameters = nlp_parameters(config)  # its objective targets
         self.solver = solver or GaitSolver(config)
         tr = self.solver.transcription
         self.transcription = tr
@@ -172,7 +173,8 @@ class GaitBranchProblem:
         cfg, key = self.config, self.parameter
         speed = self._speed(lam)
         height = self._height(lam)
-        dp = np.zeros(4)
+        p = self._nlp_parameters.copy()  # the objective's targets as configured
+        dp = np.zeros(len(p))
         if key == "touchdown_angle_deg":
             theta, dp[2] = math.radians(lam), math.pi / 180
         else:
@@ -183,7 +185,8 @@ class GaitBranchProblem:
         dp[1] = key == "apex.height"
         if self.height_fraction is not None:  # y = s + f (1 - s), s = sin(theta0(lam))
             dp[1] = (1.0 - self.height_fraction) * math.cos(theta) * dp[2]
-        return np.array([speed, height, theta, cfg.cop.target_mean_speed or 0.0]), dp
+        p[:3] = speed, height, theta
+        return p, dp
 
     def cop_bounds(self, lam: float) -> tuple[float, float, float, float]:
         """Table 2 (or configured) COP bounds at lam and their lam derivatives."""

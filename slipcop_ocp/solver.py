@@ -79,6 +79,17 @@ WARM_START_OPTIONS = {
 }
 
 
+def nlp_parameters(config: Config) -> np.ndarray:
+    """The gait system's parameter vector (:data:`~slipcop_ocp.transcription.PARAMETERS`)
+    of a config: the conditions, and the objective's targets (non-dimensional)."""
+    target = config.cop.target_mean_speed or 0.0
+    distance = (config.cop.target_cop_distance_m or 0.0) / config.physical.leg_length_m
+    values = dict(apex_speed=config.apex.speed, apex_height=config.apex.height,
+                  touchdown_angle_rad=config.touchdown_angle_rad,
+                  target_mean_cop_speed=target, target_cop_distance=distance)
+    return np.array([values[n] for n in PARAMETERS], float)
+
+
 def transcription_structure(config: Config) -> Structure:
     """The collocation's structure: the gait problem's and the transcription's."""
     ps = structure_of(config)
@@ -153,12 +164,7 @@ class GaitSolver:
 
     # -- inputs ---------------------------------------------------------------------
     def parameters(self, config: Config) -> np.ndarray:
-        target = config.cop.target_mean_speed or 0.0
-        distance = (config.cop.target_cop_distance_m or 0.0) / config.physical.leg_length_m
-        values = dict(apex_speed=config.apex.speed, apex_height=config.apex.height,
-                      touchdown_angle_rad=config.touchdown_angle_rad,
-                      target_mean_cop_speed=target, target_cop_distance=distance)
-        return np.array([values[n] for n in PARAMETERS], float)
+        return nlp_parameters(config)
 
     def bounds(self, config: Config):
         st = config.stiffness
@@ -400,4 +406,4 @@ def solve(config: Config, warm_start: dict | None = None,
     return solver.solve(config, warm_start=warm_start)
 
 
-__all__ = ["GaitSolver", "solve", "transcription_structure"]
+__all__ = ["GaitSolver", "nlp_parameters", "solve", "transcription_structure"]
