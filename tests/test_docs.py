@@ -66,7 +66,8 @@ def test_a_hand_edited_readme_number_fails_the_check(copy):
     assert any(ln.startswith("-") and f"{converged + 1} converged" in ln for ln in lines)
     assert any(ln.startswith("+") and needle in ln and f"{converged + 1} converged" not in ln
                for ln in lines)
-    assert "README.md (generated)" in run.stdout and "sweep.md" not in run.stdout
+    assert "README.md (generated)" in run.stdout
+    assert "sweep.md (generated)" not in run.stdout  # only the edited file is stale
     # writing restores the generated text, and the check passes again
     assert _run(root=copy).returncode == 0
     assert readme.read_text() == text
