@@ -50,7 +50,8 @@ def gait_result(config: Config, method: str, *, stiffness, cop_speed_apex, cop_s
         config=to_dict(config), trajectory=trajectory, warm_start=warm_start)
 
 
-def judge(result: GaitResult, success: bool, return_map=None) -> GaitResult:
+def judge(result: GaitResult, success: bool, return_map=None, *, verifier=None,
+          on_converged=None, error_name: str = "apex error") -> GaitResult:
     """Set a result's status: converged only if every check passes (module docstring).
 
     Parameters
@@ -61,6 +62,14 @@ def judge(result: GaitResult, success: bool, return_map=None) -> GaitResult:
     return_map : callable, optional
         ``() -> M``, the method's Jacobian of the apex return map (rows and columns
         ``(x - f, xd, y[, fd])``); without it the variational equations are integrated.
+    verifier : callable, optional
+        ``result -> verification dict``: the independent re-simulation (default
+        :func:`slipcop_ocp.verify.verify`, a step; a stride passes its own).
+    on_converged : callable, optional
+        ``result -> None``, run on a verified gait instead of the step's Floquet
+        multipliers and metrics (a stride computes its own).
+    error_name : str
+        What the method's own error is called in the failure text.
     """
     t0 = time.perf_counter()
     error = np.asarray(result.periodicity_error, float)
@@ -79,20 +88,21 @@ def judge(result: GaitResult, success: bool, return_map=None) -> GaitResult:
     elif np.max(np.abs(error)) > METHOD_ERROR_TOLERANCE:
         result.verification = {"passed": False, "message": "not verified: the method's own "
                                "apex error is too large"}
-        result.failure = (f"{result.method}: apex error {np.max(np.abs(error)):.2e} > "
-                          f"{METHOD_ERROR_TOLERANCE:.0e} (not a one-step cycle)")
+        result.failure = (f"{result.method}: {error_name} {np.max(np.abs(error)):.2e} > "
+                          f"{METHOD_ERROR_TOLERANCE:.0e} (not a cycle of the gait)")
     else:
-        result.verification = verify(result)
+        result.verification = (verifier or verify)(result)
         if not result.verification["passed"]:
             result.failure = f"verification: {result.verification['message']}"
         else:
             result.status, result.failure = "converged", None
-            if return_map is not None:
-                result.floquet_multipliers, result.stable = floquet(
-                    return_map(), result.model, result.mu)
+            if on_converged is not None:
+                on_converged(result)
             else:
-                result.floquet_multipliers, result.stable = stability(result)
-            result.metrics = gait_metrics(result) if result.trajectory else None
+                result.floquet_multipliers, result.stable = (
+                    floquet(return_map(), result.model, result.mu) if return_map is not None
+                    else stability(result))
+                result.metrics = gait_metrics(result) if result.trajectory else None
     result.judge_time_s = time.perf_counter() - t0
     return result
 

@@ -84,8 +84,10 @@ def return_map_jacobian(result, rtol=None, atol=None) -> np.ndarray:
     return np.array([r[cols] for r in rows[:len(cols)]])
 
 
-def floquet(M, model: str, mu) -> tuple:
-    """``(multipliers, stable)`` from a return-map Jacobian ``M`` (any method's).
+def floquet(M, model: str, mu, trivial=None) -> tuple:
+    """``(multipliers, stable)`` from a return-map Jacobian ``M`` (any method's), the
+    ``trivial`` multipliers (default: :func:`trivial_multipliers` of the step) excluded
+    from ``stable``.
 
     Returns
     -------
@@ -97,7 +99,7 @@ def floquet(M, model: str, mu) -> tuple:
     eig = np.linalg.eigvals(np.asarray(M, float))
     eig = eig[np.argsort(-np.abs(eig), kind="stable")]
     rest = list(eig)
-    for value in trivial_multipliers(model, mu):
+    for value in (trivial_multipliers(model, mu) if trivial is None else trivial):
         rest.pop(int(np.argmin([abs(e - value) for e in rest])))
     stable = bool(all(abs(e) < 1.0 for e in rest))
     return [[float(e.real), float(e.imag)] for e in eig], stable

@@ -23,7 +23,6 @@ section, :func:`slipcop_ocp.stride_shooting.stride_return_map`) and the per-leg 
 from __future__ import annotations
 
 import math
-import time
 from functools import lru_cache
 
 import casadi as ca
@@ -31,8 +30,8 @@ import numpy as np
 
 from . import gait
 from .config import VerificationConfig
-from .judge import METHOD_ERROR_TOLERANCE
 from .model import STRIDE_PHASES, Phase, leg_length, stance_dynamics
+from .stability import floquet
 
 INTEGRATOR = "cvodes"
 EVENT_GRID = 40
@@ -236,47 +235,30 @@ def equal_cop_speeds(legs) -> bool:
 
 def stride_floquet(M, model, mu, equal_legs, equal_cops=False) -> tuple:
     """``(multipliers as [re, im] by decreasing modulus, stable)`` of a stride map."""
-    eig = np.linalg.eigvals(np.asarray(M, float))
-    eig = eig[np.argsort(-np.abs(eig), kind="stable")]
-    rest = list(eig)
-    for value in stride_trivial_multipliers(model, mu, equal_legs, equal_cops):
-        rest.pop(int(np.argmin([abs(e - value) for e in rest])))
-    return [[float(e.real), float(e.imag)] for e in eig], bool(all(abs(e) < 1 for e in rest))
+    return floquet(M, model, mu,
+                   trivial=stride_trivial_multipliers(model, mu, equal_legs, equal_cops))
 
 
 def judge_stride(result, success: bool):
-    """Set a stride result's status: converged only if every check passes."""
+    """Set a stride result's status: the judge of :mod:`slipcop_ocp.judge` with the
+    stride's re-simulation, Floquet multipliers of the stride map and per-leg metrics."""
+    from .judge import judge
+
+    return judge(result, success, verifier=verify_stride, on_converged=_stride_extras,
+                 error_name="stride error")
+
+
+def _stride_extras(result):
     from .stride_shooting import stride_return_map
     from .symmetry import leg_metrics
 
-    t0 = time.perf_counter()
-    error = np.asarray(result.periodicity_error, float)
-    finite = np.all(np.isfinite(result.phase_durations)) and np.all(np.isfinite(error))
-    result.status = "failed"
-    if not success or not finite:
-        result.verification = {"passed": False, "message": "not verified: the solver did "
-                               "not succeed"}
-        result.failure = f"solver: {result.solver_status}"
-    elif np.max(np.abs(error)) > METHOD_ERROR_TOLERANCE:
-        result.verification = {"passed": False, "message": "not verified: the method's own "
-                               "stride error is too large"}
-        result.failure = (f"{result.method}: stride error {np.max(np.abs(error)):.2e} > "
-                          f"{METHOD_ERROR_TOLERANCE:.0e}")
-    else:
-        result.verification = verify_stride(result)
-        if not result.verification["passed"]:
-            result.failure = f"verification: {result.verification['message']}"
-        else:
-            result.status, result.failure = "converged", None
-            M = stride_return_map(result)
-            if M is not None:
-                equal = (result.legs["stiffness_scale"] == 1.0
-                         and result.legs["left"]["mu"] == result.legs["right"]["mu"])
-                result.floquet_multipliers, result.stable = stride_floquet(
-                    M, result.model, result.mu, equal, equal_cop_speeds(result.legs))
-            result.legs = {**result.legs, **leg_metrics(result)}
-    result.judge_time_s = time.perf_counter() - t0
-    return result
+    M = stride_return_map(result)
+    if M is not None:
+        equal = (result.legs["stiffness_scale"] == 1.0
+                 and result.legs["left"]["mu"] == result.legs["right"]["mu"])
+        result.floquet_multipliers, result.stable = stride_floquet(
+            M, result.model, result.mu, equal, equal_cop_speeds(result.legs))
+    result.legs = {**result.legs, **leg_metrics(result)}
 
 
 __all__ = ["judge_stride", "stride_floquet", "stride_trivial_multipliers", "verify_stride"]
