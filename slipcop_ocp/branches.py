@@ -644,6 +644,15 @@ def trace(config: Config, parameter: str, lo: float, hi: float, *, direction: st
     kwargs = dict(lam_range=(lo, hi), ds=ds, ds_max=ds_max or DS_MAX[parameter],
                   max_points=max_points, targets=targets, lam_tol=LAM_TOL,
                   progress=progress, **options)
+    follow(problem, u0, lam0, direction, kwargs, result, parameter, _row)
+    result.wall_time_s = time.perf_counter() - t_start
+    return result
+
+
+def follow(problem, u0, lam0, direction, kwargs, result, label, row):
+    """Trace the branch of ``problem`` from ``(u0, lam0)`` ``up``, ``down`` or ``both``
+    and fill ``result``: its branch, notes, one row (``row(problem, i, point, gait)``)
+    and one judged gait per point (a gait branch or a stride branch alike)."""
     if direction == "both":
         branch = arclength.continuation_both(problem, u0, lam0, **kwargs)
     else:
@@ -653,10 +662,9 @@ def trace(config: Config, parameter: str, lo: float, hi: float, *, direction: st
     result.notes += branch.notes
     for i, point in enumerate(branch.points):
         gait = problem.gait(point.u, point.lam)
-        gait.branch = f"{parameter}[{i}]"
-        result.rows.append(_row(problem, i, point, gait))
+        gait.branch = f"{label}[{i}]"
+        result.rows.append(row(problem, i, point, gait))
         result.gaits.append(gait)
-    result.wall_time_s = time.perf_counter() - t_start
     return result
 
 

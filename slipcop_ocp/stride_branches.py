@@ -31,8 +31,7 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
-from . import arclength
-from .branches import LAM_TOL, STIFFNESS_SCALE, BranchResult
+from .branches import LAM_TOL, STIFFNESS_SCALE, BranchResult, follow
 from .config import Config
 from .stride import (
     APEX_OFFSET_BOUNDS,
@@ -240,18 +239,7 @@ def trace_stride(config: Config, lo: float, hi: float, *, direction: str = "down
     u0 = problem.u_of(start.warm_start["x"])
     kwargs = dict(lam_range=(lo, hi), ds=ds, ds_max=ds_max or DS_MAX, max_points=max_points,
                   targets=targets, lam_tol=LAM_TOL, progress=progress, **options)
-    if direction == "both":
-        branch = arclength.continuation_both(problem, u0, scale0, **kwargs)
-    else:
-        branch = arclength.continuation(problem, u0, scale0,
-                                        direction=+1 if direction == "up" else -1, **kwargs)
-    result.branch = branch
-    result.notes += branch.notes
-    for i, point in enumerate(branch.points):
-        gait = problem.gait(point.u, point.lam)
-        gait.branch = f"{PARAMETER}[{i}]"
-        result.rows.append(_row(problem, i, point, gait))
-        result.gaits.append(gait)
+    follow(problem, u0, scale0, direction, kwargs, result, PARAMETER, _row)
     result.wall_time_s = time.perf_counter() - t0
     return result
 
