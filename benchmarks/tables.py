@@ -354,9 +354,11 @@ def _sweeps_md(results) -> list:
              "continuation spent on the point (sub-steps and failed tries included), for "
              "the converged points reached warm.", ""]
     if not any(x["config"].endswith("paper_sweep.yaml") and x["method"] == "shooting"
-               and x["jobs"] == 1 for x in results.get("sweeps", [])):
-        lines += ["The paper sweep by shooting on 1 process is not run (about twice its "
-                  "2-process wall time, longer than the rest of the benchmark).", ""]
+               for x in results.get("sweeps", [])):
+        lines += ["The sweeps here run their lines only (`sweep.families=false`). The paper "
+                  "sweep by shooting, and the paper sweep as configured (with its family "
+                  "study), are timed as whole processes by `benchmarks/sweep_branches.py` "
+                  "(`benchmarks/sweep_branches.json`).", ""]
     lines += _table(head, rows)
     rows = [(r["config"], r["jobs"], times(r["wall"]), times(r["warm_gait_solver"]),
              times(r["converged_gait_solver"]), times(r["solver_total"]))
