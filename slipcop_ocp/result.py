@@ -176,13 +176,14 @@ class GaitResult:
     def trajectory_table(self) -> np.ndarray:
         """Rows of :data:`CSV_COLUMNS` (phase as its index 1..3); the column names are
         :data:`CSV_COLUMNS` (or use :meth:`trajectory_columns`)."""
+        k = self.leg_stiffness()
         rows = []
         for ip, pt in enumerate(self.trajectory):
             ph = pt.phase
             for t, s in zip(pt.t, pt.states):
                 row = dict(t=t, phase=ip + 1, x=s[0], xd=s[1], y=s[2], yd=s[3], F_r=0.0,
                            F_l=0.0)
-                forces = leg_forces(ph, s, self.stiffness)
+                forces = leg_forces(ph, s, k)
                 for leg in ("r", "l"):
                     if leg in ph.stance:
                         row[f"f_{leg}"] = s[ph.index(f"f_{leg}")]
@@ -192,6 +193,10 @@ class GaitResult:
                         row[f"f_{leg}"] = row[f"fd_{leg}"] = np.nan
                 rows.append([row[c] for c in CSV_COLUMNS])
         return np.array(rows, float).reshape(-1, len(CSV_COLUMNS))
+
+    def leg_stiffness(self):
+        """The stiffness the leg forces use: one for both legs (a stride: per leg)."""
+        return self.stiffness
 
     def trajectory_columns(self) -> dict:
         """The trajectory as ``{column name: array}`` in :data:`CSV_COLUMNS` order."""

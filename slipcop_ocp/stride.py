@@ -46,7 +46,7 @@ import numpy as np
 from . import gait
 from .config import Config, to_dict
 from .corrector import SparseSystem
-from .model import STRIDE_PHASES, leg_forces
+from .model import STRIDE_PHASES
 from .problem import cop_apex_bounds, structure_of
 from .result import GaitResult, PhaseTrajectory
 from .transcription import DURATION_BOUNDS, Layout, _Collocation, _Rows
@@ -346,27 +346,6 @@ class StrideResult(GaitResult):
     def leg_stiffness(self) -> dict:
         scale = (self.legs or {}).get("stiffness_scale", 1.0)
         return {"r": self.stiffness, "l": scale * self.stiffness}
-
-    def trajectory_table(self) -> np.ndarray:
-        from .result import CSV_COLUMNS
-
-        k = self.leg_stiffness()
-        rows = []
-        for ip, pt in enumerate(self.trajectory):
-            ph = pt.phase
-            for t, s in zip(pt.t, pt.states):
-                row = dict(t=t, phase=ip + 1, x=s[0], xd=s[1], y=s[2], yd=s[3], F_r=0.0,
-                           F_l=0.0)
-                forces = leg_forces(ph, s, k)
-                for leg in ("r", "l"):
-                    if leg in ph.stance:
-                        row[f"f_{leg}"] = s[ph.index(f"f_{leg}")]
-                        row[f"fd_{leg}"] = s[ph.index(f"fd_{leg}")]
-                        row[f"F_{leg}"] = max(float(forces[leg]), 0.0)
-                    else:
-                        row[f"f_{leg}"] = row[f"fd_{leg}"] = np.nan
-                rows.append([row[c] for c in CSV_COLUMNS])
-        return np.array(rows, float).reshape(-1, len(CSV_COLUMNS))
 
 
 def stride_result(config: Config, method: str, params: dict, durations, error, trajectory,
