@@ -49,7 +49,7 @@ from .corrector import SparseSystem
 from .model import STRIDE_PHASES
 from .problem import cop_apex_bounds, structure_of
 from .result import GaitResult, PhaseTrajectory
-from .transcription import DURATION_BOUNDS, Layout, _Collocation, _Rows
+from .transcription import DURATION_BOUNDS, Layout, _Collocation, _Rows, _stance_path
 
 STRIDE_PARAMETERS = ("apex_speed", "apex_height", "touchdown_angle_r", "touchdown_angle_l",
                      "stiffness_scale", "cop_speed_apex")
@@ -142,23 +142,6 @@ def stride_parameters(config: Config, blend: float = 1.0) -> np.ndarray:
                      1.0 + blend * (scale - 1.0), fd0], float)
 
 
-def _path(sin_r, sin_l, last_points):
-    """Stance legs compressed; in right single stance no left touchdown before its event.
-
-    Left single stance has no such row: with unequal legs the COM may lift off the right
-    leg below the right touchdown height ``sin(theta_r)`` and rise through it before its
-    apex (only a downward crossing is a touchdown). An early downward crossing there is
-    caught by the verification (:mod:`slipcop_ocp.stride_check`)."""
-    def path(rows, phase, i, j, xj):
-        for leg_i, leg in enumerate(phase.stance):
-            f = xj[4 + 2 * leg_i]
-            rows.add((xj[0] - f) ** 2 + xj[2] ** 2, -ca.inf, 1.0,
-                     f"{phase.name}[{i}].compressed{j}.{leg}")
-        if phase.name == "single_stance_r" and (i, j) != last_points.get(phase.name):
-            rows.add(xj[2] - sin_l, 0.0, ca.inf, f"{phase.name}[{i}].above_td{j}")
-    return path
-
-
 class StrideTranscription:
     """The stride system of one structure, built once (see the module docstring).
 
@@ -191,9 +174,13 @@ class StrideTranscription:
         fd_r = v.get("cop_speed_touchdown_right", 0 * k_r)
         if not s.cop_moves:
             fd0 = 0 * k_r
-        last = ({ph.name: (n - 1, s.degree) for ph, n in zip(STRIDE_PHASES, s.intervals)}
-                if co.end_is_collocated else {})
-        path = _path(sin_r, sin_l, last)
+        # the left touchdown may not come early in right single stance; left single stance
+        # has no such row: with unequal legs the COM may lift off the right leg below the
+        # right touchdown height and rise through it before its apex (only a downward
+        # crossing is a touchdown), and an early downward crossing there is caught by the
+        # verification (slipcop_ocp.stride_check)
+        touchdown_point = (co.intervals[0] - 1, s.degree) if co.end_is_collocated else None
+        path = _stance_path(sin_l, touchdown_point, before_touchdown="single_stance_r")
         rows = _Rows()
         T = v["durations"]
         starts = [[a, xd0, y0, 0 * a, 0 * a, fd0]]

@@ -249,8 +249,9 @@ class _Collocation:
         return vals
 
 
-def _stance_path(sin_td, touchdown_point):
-    """Path constraints: stance legs compressed; in single stance 1 no early touchdown.
+def _stance_path(sin_td, touchdown_point, before_touchdown="single_stance_1"):
+    """Path constraints: stance legs compressed; in the phase ``before_touchdown`` (single
+    stance 1 of a step) no touchdown of the swing leg before its event.
 
     ``touchdown_point``: ``(interval, j)`` of the collocation point that is the touchdown
     itself (Radau), where the event equation already holds; None if there is none.
@@ -260,7 +261,7 @@ def _stance_path(sin_td, touchdown_point):
             f = xj[4 + 2 * leg_i]
             rows.add((xj[0] - f) ** 2 + xj[2] ** 2, -ca.inf, 1.0,
                      f"{phase.name}[{i}].compressed{j}.{leg}")
-        if phase.name == "single_stance_1" and (i, j) != touchdown_point:
+        if phase.name == before_touchdown and (i, j) != touchdown_point:
             rows.add(xj[2] - sin_td, 0.0, ca.inf, f"{phase.name}[{i}].above_td{j}")
     return path
 
