@@ -465,6 +465,9 @@ class BranchResult:
     gaits : list of GaitResult
         The judged gait of each row.
     notes : list of str
+    problem, options, row_builder
+        The traced problem, the engine's options and the row function (kept for
+        :func:`switch_branch`).
     """
 
     parameter: str
@@ -475,6 +478,10 @@ class BranchResult:
     gaits: list = field(default_factory=list)
     notes: list = field(default_factory=list)
     wall_time_s: float = 0.0
+    # the traced problem, the engine's options and the row builder: for switch_branch
+    problem: object = field(default=None, repr=False, compare=False)
+    options: dict = field(default_factory=dict, repr=False, compare=False)
+    row_builder: Callable | None = field(default=None, repr=False, compare=False)
 
     @property
     def ok(self) -> bool:
@@ -658,14 +665,69 @@ def follow(problem, u0, lam0, direction, kwargs, result, label, row):
     else:
         branch = arclength.continuation(problem, u0, lam0,
                                         direction=+1 if direction == "up" else -1, **kwargs)
-    result.branch = branch
+    _fill(result, problem, branch, label, row)
+    result.options = dict(kwargs)
+    return result
+
+
+def _fill(result, problem, branch, label, row):
+    result.branch, result.problem, result.row_builder = branch, problem, row
     result.notes += branch.notes
     for i, point in enumerate(branch.points):
         gait = problem.gait(point.u, point.lam)
         gait.branch = f"{label}[{i}]"
         result.rows.append(row(problem, i, point, gait))
         result.gaits.append(gait)
-    return result
+
+
+def switch_branch(result: BranchResult, index: int | None = None,
+                  ds: float = 0.01) -> BranchResult:
+    """The other branch through a branch point of a traced branch, both ways from it.
+
+    Parameters
+    ----------
+    result : BranchResult
+        A branch from :func:`trace` (a gait or a stride branch).
+    index : int, optional
+        Row of the branch point; default: the first ``branch_point`` row.
+    ds : float
+        Distance of the first point of each half from the branch point
+        (:func:`slipcop_ocp.arclength.switch`).
+
+    Returns
+    -------
+    BranchResult
+        Of the same type, over the same range and options; its rows run from one end of
+        the new branch through the branch point (``status`` ``switch``) to the other.
+        ``ok`` False, with the reason in ``notes``, when there is no branch point or no
+        half could be switched onto.
+    """
+    t0 = time.perf_counter()
+    out = type(result)(parameter=result.parameter, start=result.start, config=result.config)
+    if index is None:
+        index = next((i for i, r in enumerate(result.rows) if r["special"] == "branch_point"),
+                     None)
+    if index is None or result.rows[index]["special"] != "branch_point":
+        out.notes.append("no branch point to switch at")
+        return out
+    at = f"{result.parameter}={result.rows[index]['parameter_value']:.10g}"
+    options = dict(result.options)
+    lam_range = options.pop("lam_range")
+    options.pop("ds", None)
+    halves = []
+    for side in (-1, +1):
+        try:
+            halves.append(arclength.switch(result.problem, result.branch, index,
+                                           lam_range=lam_range, ds=ds, side=side, **options))
+        except arclength.SwitchFailed as exc:
+            out.notes.append(f"switch at {at}, side {side:+d}: {exc}")
+    if halves:
+        branch = halves[0] if len(halves) == 1 else arclength.Branch.join(*halves)
+        out.notes.append(f"switched at the branch point at {at}")
+        _fill(out, result.problem, branch, f"{result.parameter} switched", result.row_builder)
+        out.options = result.options
+    out.wall_time_s = time.perf_counter() - t0
+    return out
 
 
 # --- the figure ---------------------------------------------------------------------------
@@ -721,4 +783,4 @@ def branch_figure(result: BranchResult, fig=None):
 
 
 __all__ = ["BRANCH_COLUMNS", "BranchResult", "GaitBranchProblem", "PARAMETERS", "branch_figure",
-           "to_square_config", "trace"]
+           "switch_branch", "to_square_config", "trace"]

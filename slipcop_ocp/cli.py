@@ -255,9 +255,21 @@ def _add_continue_args(p):
                         "corrector)")
     p.add_argument("--target", dest="targets", type=float, action="append", default=[],
                    metavar="VALUE", help="a parameter value to land on exactly (repeatable)")
+    p.add_argument("--switch", action="store_true",
+                   help="also follow the other branch through every branch point found, "
+                        "into OUT/switched-NNNN/ (NNNN: the branch point's row)")
     p.add_argument("--overwrite", action="store_true",
                    help="replace branch.csv, branch.png and gaits/ in an existing --out")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _summary(result) -> str:
+    specials = {}
+    for row in result.rows:
+        if row["special"]:
+            specials[row["special"]] = specials.get(row["special"], 0) + 1
+    return (f"{len(result.rows)} points, stop: {', '.join(result.branch.stop_reasons)}; "
+            f"special points: {specials or 'none'}; {result.wall_time_s:.1f} s")
 
 
 def cmd_continue(args) -> int:
@@ -274,6 +286,8 @@ def cmd_continue(args) -> int:
             raise ConfigError(str(out), "--out", "exists and is not empty; pass --overwrite "
                               "to replace its branch", "a new or empty folder")
         shutil.rmtree(out / "gaits", ignore_errors=True)
+        for old in out.glob("switched-*"):
+            shutil.rmtree(old, ignore_errors=True)
     lo, hi = args.range
     total = args.max_points * (2 if args.direction == "both" else 1)
     bar = tqdm(total=total, desc="continue", unit="point", disable=args.no_progress,
@@ -296,15 +310,24 @@ def cmd_continue(args) -> int:
         print(f"slipcop-ocp: the start gait failed: {result.start.failure}", file=sys.stderr)
         return EXIT_FAILED
     table = result.save(out)
-    fig = branch_figure(result)
-    fig.savefig(out / "branch.png", dpi=120)
-    specials = {}
-    for row in result.rows:
-        if row["special"]:
-            specials[row["special"]] = specials.get(row["special"], 0) + 1
-    print(f"{len(result.rows)} points, stop: {', '.join(result.branch.stop_reasons)}; special "
-          f"points: {specials or 'none'}; {result.wall_time_s:.1f} s")
+    branch_figure(result).savefig(out / "branch.png", dpi=120)
+    print(_summary(result))
     print(f"wrote {table}, {out / 'branch.png'} and {out / 'gaits'}")
+    if args.switch:
+        from .branches import switch_branch
+
+        for i, row in enumerate(result.rows):
+            if row["special"] != "branch_point":
+                continue
+            other = switch_branch(result, i)
+            for note in other.notes:
+                print(f"note: {note}")
+            if not other.ok:
+                continue
+            folder = out / f"switched-{i:04d}"
+            table = other.save(folder)
+            branch_figure(other).savefig(folder / "branch.png", dpi=120)
+            print(f"switched at row {i}: {_summary(other)}; wrote {table}")
     return EXIT_OK
 
 

@@ -9,10 +9,12 @@ Hooks: ``admissible`` (bounds and inequality rows), ``monitor`` (the stride's Fl
 multipliers from the judge) and ``fallback`` (the stride solver at fixed lam).
 
 Start: SLIP and SLIP_COP mu = 0 at the config's scale. SLIP_COP mu = 1: the stride rows of
-unequal legs are singular at equal legs (a branch point, ``docs/formulation.md``) where
-two stride branches meet; a start at scale 1 is moved to the lower end of the range (far
+unequal legs are singular at equal legs, where two stride branches cross (a branch point,
+``docs/formulation.md``); a start at scale 1 is moved to the lower end of the range (far
 from the branch point), else below 1 by :data:`START_OFFSETS`, and the branch is traced
-both ways from there (noted in the result).
+both ways from there, past scale 1 by :data:`BRANCH_POINT_MARGIN` so that the branch point
+is bracketed (noted in the result). :func:`switch_stride` then follows the other branch
+through it (:func:`slipcop_ocp.arclength.switch`), both ways from equal legs.
 
 :func:`trace_stride` returns a :class:`~slipcop_ocp.branches.BranchResult` whose rows have
 :data:`STRIDE_BRANCH_COLUMNS` (per-leg stiffness, apex offset, the five durations and the
@@ -31,7 +33,7 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
-from .branches import LAM_TOL, STIFFNESS_SCALE, BranchResult, follow
+from .branches import LAM_TOL, STIFFNESS_SCALE, BranchResult, follow, switch_branch
 from .config import Config
 from .stride import (
     APEX_OFFSET_BOUNDS,
@@ -45,6 +47,9 @@ from .transcription import DURATION_BOUNDS
 
 PARAMETER = "legs.left.stiffness_scale"
 START_OFFSETS = (0.05, 0.1)  # SLIP_COP mu = 1: starts below 1 tried after the range's end
+# SLIP_COP mu = 1: the branch is traced this far past equal legs, so that the branch point
+# there (at scale 1 to the discretisation error) is bracketed and can be switched at
+BRANCH_POINT_MARGIN = 0.01
 DS_MAX = 0.05
 STRIDE_BRANCH_COLUMNS = (
     ("index", "parameter", "parameter_value", "status", "special", "kind", "stiffness",
@@ -220,8 +225,10 @@ def trace_stride(config: Config, lo: float, hi: float, *, direction: str = "down
     if singular:
         notes.append(f"SLIP_COP mu = 1: the stride system is singular at equal legs (a branch "
                      f"point); the branch starts at scale {start_scale:g} and is traced both "
-                     "ways")
+                     f"ways, up to {max(hi, 1 + BRANCH_POINT_MARGIN):g} to pass the branch "
+                     "point")
         direction = "both"
+        hi = max(hi, 1.0 + BRANCH_POINT_MARGIN)
     if not lo <= start_scale <= hi:
         from .config import ConfigError
 
@@ -242,6 +249,13 @@ def trace_stride(config: Config, lo: float, hi: float, *, direction: str = "down
     follow(problem, u0, scale0, direction, kwargs, result, PARAMETER, _row)
     result.wall_time_s = time.perf_counter() - t0
     return result
+
+
+def switch_stride(result: StrideBranchResult, index: int | None = None,
+                  ds: float = 0.01) -> StrideBranchResult:
+    """The other stride branch through a branch point of ``result`` (a branch of
+    :func:`trace_stride`), both ways from it: :func:`slipcop_ocp.branches.switch_branch`."""
+    return switch_branch(result, index, ds)
 
 
 def asymmetry_figure(results: dict, fig=None):
@@ -289,6 +303,7 @@ def asymmetry_figure(results: dict, fig=None):
 
 
 __all__ = ["PARAMETER", "STRIDE_BRANCH_COLUMNS", "StrideBranchProblem", "StrideBranchResult",
+           "switch_stride",
            "asymmetry_section", "asymmetry_study",
            "asymmetry_figure", "trace_stride"]
 
@@ -300,8 +315,10 @@ def asymmetry_study(config: Config, out, *, scale_range=STUDY_RANGE, max_points:
                     progress=None) -> dict:
     """Trace the stride branch in the left stiffness scale for every ``sweep.models``
     entry of ``config`` over ``scale_range`` (from the config's scale, equal legs by
-    default, down); write ``asymmetry.png``, ``asymmetry.md`` (the special points) and
-    ``<model>/branch.csv`` into ``out``."""
+    default, down), and the other branch at every branch point it finds
+    (:func:`switch_stride`, label ``"<model> (switched)"``); write ``asymmetry.png``,
+    ``asymmetry.md`` (the special points), ``<model>/branch.csv`` and
+    ``<model>/switched/branch.csv`` into ``out``."""
     from .sweep import entry_config
 
     out = Path(out)
@@ -312,10 +329,15 @@ def asymmetry_study(config: Config, out, *, scale_range=STUDY_RANGE, max_points:
         label = cfg.model.upper() + ("" if cfg.mu is None else f" mu={cfg.mu}")
         res = trace_stride(cfg, *scale_range, direction="down", max_points=max_points,
                            progress=progress)
-        results[label] = res
         folder = out / (cfg.model + ("" if cfg.mu is None else f"_mu{cfg.mu}"))
-        folder.mkdir(exist_ok=True)
-        res.write_csv(folder / "branch.csv")
+        found = {label: res}
+        if res.ok and res.specials("branch_point"):  # the other branch through it
+            found[f"{label} (switched)"] = switch_stride(res)
+        for name, r in found.items():
+            results[name] = r
+            sub = folder if r is res else folder / "switched"
+            sub.mkdir(parents=True, exist_ok=True)
+            r.write_csv(sub / "branch.csv")
     fig = asymmetry_figure(results)
     fig.savefig(out / "asymmetry.png", dpi=120)
     lines = ["# Asymmetry study: stride branches in legs.left.stiffness_scale", "",

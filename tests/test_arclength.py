@@ -22,7 +22,13 @@ import scipy.sparse as sp
 from scipy.optimize import minimize_scalar
 from scipy.special import lambertw
 
-from slipcop_ocp.arclength import StepControl, continuation, continuation_both
+from slipcop_ocp.arclength import (
+    StepControl,
+    SwitchFailed,
+    continuation,
+    continuation_both,
+    switch,
+)
 from slipcop_ocp.arclength.linalg import smallest_singular_value
 
 LAM_TOL = 1e-8
@@ -275,6 +281,78 @@ def test_transcritical_branch_point_at_origin():
     (bp,) = branch.specials("branch_point")
     assert abs(bp.lam) <= LAM_TOL and abs(bp.u[0]) <= LAM_TOL
     assert branch.specials("fold") == []
+
+
+class RotatedPitchfork:
+    """A pitchfork in rotated coordinates ``u = R v``: ``g(v) = (v0 (lam - v0^2),
+    v1 - lam / 2)``, ``G(u) = R g(R^T u)``. The followed branch is ``v0 = 0``; the other,
+    ``lam = v0^2``, leaves it at ``lam = 0`` along ``R e0``, not along a coordinate axis."""
+
+    angle = 0.6
+
+    def __init__(self):
+        c, s = math.cos(self.angle), math.sin(self.angle)
+        self.R = np.array([[c, -s], [s, c]])
+
+    def v(self, u):
+        return self.R.T @ np.asarray(u, float)
+
+    def residual(self, u, lam):
+        v = self.v(u)
+        return self.R @ np.array([v[0] * (lam - v[0] ** 2), v[1] - 0.5 * lam])
+
+    def jacobian(self, u, lam):
+        v = self.v(u)
+        Jv = np.array([[lam - 3 * v[0] ** 2, 0.0], [0.0, 1.0]])
+        return self.R @ Jv @ self.R.T, self.R @ np.array([v[0], -0.5])
+
+
+def _followed_to_branch_point(problem, u0, lam0):
+    branch = continuation(problem, u0, lam0, lam_range=(-1.0, 1.0), ds=0.1, ds_max=0.2)
+    (bp,) = branch.specials("branch_point")
+    return branch, next(i for i, p in enumerate(branch.points) if p is bp)
+
+
+def test_switch_at_a_transcritical_crossing_follows_the_other_branch():
+    problem = Transcritical()
+    branch, i = _followed_to_branch_point(problem, np.array([0.0]), -1.0)
+    for side in (+1, -1):
+        new = switch(problem, branch, i, lam_range=(-1.0, 1.0), ds=0.05, ds_max=0.2, side=side)
+        assert new.points[0].status == "switch"
+        points = new.points[1:]
+        assert len(points) > 5
+        # every point is on u = lam (the other branch), none on u = 0
+        assert max(abs(p.u[0] - p.lam) for p in points) <= 1e-10
+        assert min(abs(p.u[0]) for p in points) > 1e-3
+        assert new.points[-1].special == "end"
+        assert abs(abs(new.points[-1].lam) - 1.0) <= 1e-12
+
+
+def test_switch_at_a_pitchfork_in_rotated_coordinates():
+    problem = RotatedPitchfork()
+    branch, i = _followed_to_branch_point(problem, problem.R @ np.array([0.0, -0.5]), -1.0)
+    assert abs(branch.points[i].lam) <= LAM_TOL
+    halves = []
+    for side in (+1, -1):
+        new = switch(problem, branch, i, lam_range=(-1.0, 1.0), ds=0.05, ds_max=0.2, side=side)
+        v = np.array([problem.v(p.u) for p in new.points[1:]])
+        lam = np.array([p.lam for p in new.points[1:]])
+        # the analytic branch lam = v0^2, v1 = lam / 2, out to the end of the range
+        assert np.max(np.abs(lam - v[:, 0] ** 2)) <= 1e-10
+        assert np.max(np.abs(v[:, 1] - 0.5 * lam)) <= 1e-10
+        assert abs(lam[-1] - 1.0) <= 1e-12
+        halves.append(np.sign(v[1:, 0]))
+    # the two sides are the two halves v0 > 0 and v0 < 0
+    assert set(np.unique(halves[0])) == {1.0} and set(np.unique(halves[1])) == {-1.0} or \
+        set(np.unique(halves[0])) == {-1.0} and set(np.unique(halves[1])) == {1.0}
+
+
+def test_switch_refuses_a_regular_point():
+    problem = RotatedPitchfork()
+    branch = continuation(problem, problem.R @ np.array([0.0, -0.5]), -1.0,
+                          lam_range=(-1.0, -0.5), ds=0.1)
+    with pytest.raises(SwitchFailed, match="not a branch point"):
+        switch(problem, branch, 1, lam_range=(-1.0, 1.0))
 
 
 # --- targets, both directions, rows --------------------------------------------------------

@@ -9,7 +9,8 @@ It knows nothing of gaits: a problem supplies ``residual(u, lam)`` and
 - :mod:`.stepsize`: step-length control;
 - :mod:`.special`: folds, branch points, stability changes, bounds: detection, location;
 - :mod:`.branch`: the result, a table of labelled points;
-- :mod:`.engine`: :func:`continuation`, :func:`continuation_both`.
+- :mod:`.engine`: :func:`continuation`, :func:`continuation_both`;
+- :mod:`.switch`: :func:`switch`, onto the other branch at a branch point.
 
 Example: the fold of ``lam e^u = u`` at ``lam = 1/e``::
 
@@ -30,6 +31,8 @@ from .corrector import CorrectorResult, newton_arclength, newton_fixed
 from .engine import continuation, continuation_both
 from .problem import Problem
 from .stepsize import StepControl
+from .switch import SwitchFailed, switch, switch_direction
 
-__all__ = ["Branch", "CorrectorResult", "Point", "Problem", "StepControl", "continuation",
-           "continuation_both", "newton_arclength", "newton_fixed"]
+__all__ = ["Branch", "CorrectorResult", "Point", "Problem", "StepControl", "SwitchFailed",
+           "continuation", "continuation_both", "newton_arclength", "newton_fixed", "switch",
+           "switch_direction"]

@@ -66,8 +66,11 @@ def _point(cfg: _Settings, state: State, *, ds, iterations, status, special=None
                  status=status, special=special, target=target, data=base)
 
 
-def _start(cfg: _Settings, u0, lam0, direction) -> tuple[State | None, int, str]:
-    """Correct the start point at fixed ``lam0``; its state, iterations and a status."""
+def _start(cfg: _Settings, u0, lam0, direction, tangent0=None) -> tuple[State | None, int, str]:
+    """Correct the start point at fixed ``lam0``; its state, iterations and a status.
+
+    The start tangent has ``direction * t_lam > 0``, or, given ``tangent0``, is oriented
+    like it (a start next to a branch point, where ``t_lam`` may be ~0)."""
     res = newton_fixed(cfg.problem, u0, lam0, **cfg.newton)
     status = "start"
     fallback = getattr(cfg.problem, "fallback", None)
@@ -79,8 +82,8 @@ def _start(cfg: _Settings, u0, lam0, direction) -> tuple[State | None, int, str]
     if not res.converged:
         return None, res.iterations, res.status
     Ju, G_lam = jacobian_csc(cfg.problem, res.u, lam0)
-    return evaluate(cfg.problem, res.u, lam0, initial_tangent(Ju, G_lam, direction)), \
-        res.iterations, status
+    t_ref = initial_tangent(Ju, G_lam, direction) if tangent0 is None else tangent0
+    return evaluate(cfg.problem, res.u, lam0, t_ref), res.iterations, status
 
 
 def _step(cfg: _Settings, a: State, d: np.ndarray, ds: float):
@@ -138,7 +141,12 @@ def _events(cfg: _Settings, a: State, b: State, b_iterations: int, d: np.ndarray
                 res = newton_arclength(problem, a.x, d, s + shift, **cfg.newton)
                 if res.status != "singular":
                     break
-            if not res.converged:
+            # next to a branch point the bordered matrix is nearly singular: the residual
+            # meets tol but Newton's steps stay at the rounding level divided by its
+            # smallest singular value and never pass the step test. Such a point is on the
+            # branch to tol, which is all the sign test of the location reads.
+            near_singular = res.status == "max_iter" and res.residual_norm <= cfg.newton["tol"]
+            if not (res.converged or near_singular):
                 raise sp_.LocationFailed(f"corrector {res.status} at sigma={s:.6g}")
             cache[s] = (evaluate(problem, res.u, res.lam, d), res.iterations)
         return cache[s]
@@ -155,9 +163,20 @@ def _events(cfg: _Settings, a: State, b: State, b_iterations: int, d: np.ndarray
             state, iterations = phi_it(s)
             data = {"located": True, "evaluations": len(cache) - n_cached, **data_fn(state)}
         except (sp_.LocationFailed, SingularMatrix, ValueError) as exc:
-            notes.append(f"{kind} between lam={a.lam:.10g} and {b.lam:.10g} not located: {exc}")
-            s, (state, iterations) = sigma_b, (b, b_iterations)
-            data = {"located": False, "note": f"bracketed, not located: {exc}"}
+            bracket = getattr(exc, "bracket", None)
+            if bracket is None:
+                notes.append(f"{kind} between lam={a.lam:.10g} and {b.lam:.10g} not located: "
+                             f"{exc}")
+                s, (state, iterations) = sigma_b, (b, b_iterations)
+                data = {"located": False, "note": f"bracketed, not located: {exc}"}
+            else:  # the closest bracket the corrector reached: its nearer end
+                s, width = bracket
+                state, iterations = phi_it(s)
+                notes.append(f"{kind} at lam={state.lam:.10g} bracketed to {width:.2g} in lam, "
+                             f"not to lam_tol: {exc}")
+                data = {"located": False, "lam_bracket": width, **data_fn(state),
+                        "note": f"bracketed to {width:.2g} in lam, not located to "
+                                f"{cfg.lam_tol:g}: {exc}"}
         data["time_s"] = time.perf_counter() - t0
         events.append(_Event(s, _point(cfg, state, ds=s, iterations=iterations,
                                        status="located", special=kind, **data), stop))
@@ -239,7 +258,8 @@ def continuation(problem: Problem, u0: np.ndarray, lam0: float, *,
                  targets: Sequence[float] | None = None, predictor: str = "tangent",
                  lam_tol: float = 1e-10, branch_points: bool = True,
                  step_control: StepControl | None = None,
-                 progress: Callable[[Point], None] | None = None) -> Branch:
+                 progress: Callable[[Point], None] | None = None,
+                 tangent0: np.ndarray | None = None) -> Branch:
     """Follow the branch of ``G(u, lam) = 0`` through ``(u0, lam0)`` by pseudo-arclength.
 
     Parameters
@@ -267,6 +287,9 @@ def continuation(problem: Problem, u0: np.ndarray, lam0: float, *,
         Replaces the default ``StepControl(ds_min, ds_max)``.
     progress : callable, optional
         Called with every point appended to the branch.
+    tangent0 : ndarray, shape (n+1,), optional
+        Orientation of the start tangent in place of ``direction`` (the start tangent is
+        the one with a positive product with it): used by :func:`~.switch.switch`.
 
     Returns
     -------
@@ -293,7 +316,7 @@ def continuation(problem: Problem, u0: np.ndarray, lam0: float, *,
             progress(point)
 
     t0 = time.perf_counter()
-    state, iterations, status = _start(cfg, u0, lam0, direction)
+    state, iterations, status = _start(cfg, u0, lam0, direction, tangent0)
     if state is None:
         n = np.asarray(u0).size
         add(Point(u=np.asarray(u0, dtype=float), lam=float(lam0), tangent=np.zeros(n + 1), ds=0.0,

@@ -42,7 +42,13 @@ END = "end"
 
 
 class LocationFailed(RuntimeError):
-    """The corrector failed inside the bracket of a special point."""
+    """The corrector failed inside the bracket of a special point.
+
+    ``bracket``: ``(sigma, lam_width)``, the end nearer the sign change of the tightest
+    bracket reached before the failure and that bracket's width in lam, or None.
+    """
+
+    bracket: tuple[float, float] | None = None
 
 
 def locate(phi: Callable[[float], State], psi: Callable[[State], float], s0: float, s1: float,
@@ -50,12 +56,37 @@ def locate(phi: Callable[[float], State], psi: Callable[[State], float], s0: flo
     """The ``sigma`` in ``[s0, s1]`` where ``psi(phi(sigma))`` changes sign.
 
     ``psi(phi(s0))`` and ``psi(phi(s1))`` must have opposite signs (or one be zero).
-    Raises :class:`LocationFailed` if the corrector fails on the way.
+    Raises :class:`LocationFailed` if the corrector fails on the way; if by then the
+    bracket has shrunk, the exception's ``bracket`` gives its end nearer the sign change
+    (the end with the smaller ``|psi|``) and its width in lam.
     """
     a, b = phi(s0), phi(s1)
     t_lam = max(abs(a.t[-1]), abs(b.t[-1]), 1e-300)
     xtol = max(min(lam_tol / t_lam, 1e-3 * abs(s1 - s0)), 1e-15)
-    return float(brentq(lambda s: psi(phi(s)), s0, s1, xtol=xtol, maxiter=200))
+    seen = {}  # sigma -> (psi, lam) of every corrected point
+
+    def f(s):
+        state = phi(s)
+        seen[s] = (psi(state), state.lam)
+        return seen[s][0]
+
+    try:
+        f(s0), f(s1)
+        return float(brentq(f, s0, s1, xtol=xtol, maxiter=200))
+    except LocationFailed as exc:
+        exc.bracket = _tightest(seen, s0, s1)
+        raise
+
+
+def _tightest(seen: dict, s0: float, s1: float) -> tuple[float, float] | None:
+    """The tightest sign-change bracket among the evaluated points, if narrower than
+    ``[s0, s1]``: ``(sigma of its end with the smaller |psi|, width in lam)``."""
+    order = sorted(seen)
+    for lo, hi in zip(order[:-1], order[1:]):
+        (p_lo, l_lo), (p_hi, l_hi) = seen[lo], seen[hi]
+        if p_lo * p_hi <= 0 and (lo, hi) != (s0, s1):
+            return (lo if abs(p_lo) <= abs(p_hi) else hi), abs(l_hi - l_lo)
+    return None
 
 
 # --- folds and branch points ---------------------------------------------------------------
