@@ -15,10 +15,10 @@ pseudo-arclength corrector with direction ``t1``); the branch is then followed f
 there with its tangent oriented along ``t1`` (AUTO-07p's and BifurcationKit's
 "perpendicular" switch, Keller 1977).
 
-The kernel comes from the dense SVD of ``A`` (``n`` up to a few thousand). The branch point
-need not be exact: at a point within a small distance of it, the two smallest singular
-directions of ``A`` still span the tangents to that order, and the corrector lands on the
-other branch.
+``t1`` is the near-null vector of the bordered matrix ``[[Ju, G_lam], [t0^T]]``, by
+inverse iteration with its sparse LU. The branch point need not be exact: at a point within
+a small distance of it, that vector still spans the other direction to that order, and the
+corrector lands on the other branch.
 """
 
 from __future__ import annotations
@@ -30,9 +30,11 @@ import numpy as np
 from .branch import Branch
 from .corrector import newton_arclength
 from .engine import continuation
+from .linalg import SingularMatrix, bordered, factorize, solve
 from .problem import Problem, jacobian_csc
 
 DENSE_MAX = 4000
+INVERSE_ITERATIONS = 4  # each gains the ratio of B's two smallest singular values
 SHRINK = (1.0, 0.5, 0.25, 2.0)  # first-step multiples tried, in order
 
 
@@ -44,24 +46,35 @@ def switch_direction(problem: Problem, u: np.ndarray, lam: float,
                      t0: np.ndarray) -> tuple[np.ndarray, float]:
     """Unit kernel vector of ``[Ju, G_lam]`` at ``(u, lam)`` orthogonal to ``t0``.
 
-    Returns ``(t1, ratio)`` with ``ratio`` the smallest of the n singular values of the
-    augmented Jacobian over ``max(1, largest)`` (a scale even for n = 1): ~0 at a simple
-    branch point, far from 0 at a regular point (no second branch to switch to).
+    The bordered matrix ``B = [[Ju, G_lam], [t0^T]]`` is (nearly) singular at a branch
+    point, with its near-null vector the one sought (``t0 . t1 = 0`` by the last row);
+    inverse iteration with B's sparse LU finds it (the dense SVD of a stride system, n ~
+    1500, costs seconds). Returns ``(t1, ratio)`` with ``ratio = |B t1| / max(1, |B|_F)``:
+    ~0 at a simple branch point, far from 0 at a regular point (no second branch to switch
+    to).
     """
     Ju, G_lam = jacobian_csc(problem, u, lam)
-    n = Ju.shape[0]
-    if n + 1 > DENSE_MAX:
-        raise SwitchFailed(f"{n + 1} unknowns: above DENSE_MAX={DENSE_MAX} for the dense SVD")
-    A = np.hstack([Ju.toarray(), np.asarray(G_lam, float).reshape(n, 1)])
-    _, sv, vt = np.linalg.svd(A)
-    kernel = vt[-2:].T  # (n+1, 2): the exact null vector and the near-null one
     t0 = np.asarray(t0, float) / np.linalg.norm(t0)
-    c = kernel.T @ t0
-    t1 = kernel @ np.array([-c[1], c[0]])  # in the kernel plane, orthogonal to t0
+    B = bordered(Ju, G_lam, t0)
+    try:
+        lu = factorize(B)
+    except SingularMatrix:  # exactly singular: its null vector from the dense SVD
+        if B.shape[0] > DENSE_MAX:
+            raise SwitchFailed("singular bordered system, too large for the dense SVD") \
+                from None
+        z = np.linalg.svd(B.toarray())[2][-1]
+    else:
+        z = np.random.default_rng(0).standard_normal(B.shape[0])
+        for _ in range(INVERSE_ITERATIONS):
+            z = solve(lu, z)
+            z /= np.linalg.norm(z)
+    t1 = z - (z @ t0) * t0
     norm = np.linalg.norm(t1)
     if norm < 1e-12:
-        raise SwitchFailed("the branch tangent has no component in the kernel plane")
-    return t1 / norm, float(sv[-1] / max(sv[0], 1.0))
+        raise SwitchFailed("the near-null vector is the followed tangent")
+    t1 /= norm
+    scale = max(1.0, float(np.sqrt((B.multiply(B)).sum())))
+    return t1, float(np.linalg.norm(B @ t1) / scale)
 
 
 def followed_tangent(branch: Branch, index: int) -> np.ndarray:
@@ -107,8 +120,8 @@ def switch(problem: Problem, branch: Branch, index: int, *, lam_range: tuple[flo
         problem the two halves are images of each other.
     tol, step_tol, max_newton : Newton's test and iteration limit.
     max_ratio : float
-        Largest ``sigma_n / sigma_1`` of the augmented Jacobian accepted as singular; a
-        point above it is not a branch point (``SwitchFailed``).
+        Largest ``ratio`` of :func:`switch_direction` accepted as singular; a point above
+        it is not a branch point (``SwitchFailed``).
     options : passed on to :func:`~.engine.continuation`.
 
     Returns
@@ -128,8 +141,8 @@ def switch(problem: Problem, branch: Branch, index: int, *, lam_range: tuple[flo
     t0 = followed_tangent(branch, index)
     t1, ratio = switch_direction(problem, point.u, point.lam, t0)
     if ratio > max_ratio:
-        raise SwitchFailed(f"not a branch point: sigma_n / sigma_1 = {ratio:.3g} of the "
-                           f"augmented Jacobian (above {max_ratio:g})")
+        raise SwitchFailed(f"not a branch point: |B t1| / |B| = {ratio:.3g} for the "
+                           f"bordered matrix (above {max_ratio:g})")
     t1 = side * t1
     x_bp = np.append(point.u, point.lam)
     newton = dict(tol=tol, step_tol=step_tol, max_iter=max_newton)
