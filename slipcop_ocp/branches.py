@@ -168,24 +168,34 @@ class GaitBranchProblem:
         s = math.sin(touchdown_angle_at(self.config, self._speed(lam)))
         return s + self.height_fraction * (1.0 - s)
 
-    def parameters(self, lam: float) -> tuple[np.ndarray, np.ndarray]:
-        """``p(lam)`` of the square system and ``dp/dlam``."""
+    def conditions(self, lam: float) -> tuple[tuple, tuple]:
+        """The apex speed, apex height and (right) touchdown angle at lam, and their
+        lam-derivatives: ``((speed, height, theta), (d_speed, d_height, d_theta))``.
+
+        The one place the parameter maps onto these conditions (the Table 2 relation
+        theta0(v) and a speed line's height fraction by the chain rule); the step and the
+        stride branch problems both use it.
+        """
         cfg, key = self.config, self.parameter
         speed = self._speed(lam)
         height = self._height(lam)
-        p = self._nlp_parameters.copy()  # the objective's targets as configured
-        dp = np.zeros(len(p))
         if key == "touchdown_angle_deg":
-            theta, dp[2] = math.radians(lam), math.pi / 180
+            theta, d_theta = math.radians(lam), math.pi / 180
         else:
             theta = touchdown_angle_at(cfg, speed)
-            if key == "apex.speed" and cfg.touchdown_angle_deg == TABLE2:
-                dp[2] = _dpoly(cfg.walking_domain.touchdown_angle_coeffs, speed)
-        dp[0] = key == "apex.speed"
-        dp[1] = key == "apex.height"
+            d_theta = (_dpoly(cfg.walking_domain.touchdown_angle_coeffs, speed)
+                       if key == "apex.speed" and cfg.touchdown_angle_deg == TABLE2 else 0.0)
+        d_speed = float(key == "apex.speed")
+        d_height = float(key == "apex.height")
         if self.height_fraction is not None:  # y = s + f (1 - s), s = sin(theta0(lam))
-            dp[1] = (1.0 - self.height_fraction) * math.cos(theta) * dp[2]
-        p[:3] = speed, height, theta
+            d_height = (1.0 - self.height_fraction) * math.cos(theta) * d_theta
+        return (speed, height, theta), (d_speed, d_height, d_theta)
+
+    def parameters(self, lam: float) -> tuple[np.ndarray, np.ndarray]:
+        """``p(lam)`` of the square system and ``dp/dlam``."""
+        p = self._nlp_parameters.copy()  # the objective's targets as configured
+        dp = np.zeros(len(p))
+        p[:3], dp[:3] = self.conditions(lam)
         return p, dp
 
     def cop_bounds(self, lam: float) -> tuple[float, float, float, float]:

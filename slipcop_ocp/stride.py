@@ -376,6 +376,7 @@ class StrideSolver:
         self.transcription = StrideTranscription(self.structure)
         self._ipopt = None
         self._config = config
+        self._step_solvers = {}  # the homotopy's step solver per step structure, built once
         self.build_time_s = time.perf_counter() - t0
 
     def _structure(self, config):
@@ -397,10 +398,8 @@ class StrideSolver:
     # -- guesses --------------------------------------------------------------------
     def step_guess(self, config: Config, step=None) -> np.ndarray:
         """Two copies of the symmetric step gait of the right leg's parameters."""
-        from .solver import GaitSolver
-
         cfg = step_config(config)
-        solver = GaitSolver(cfg)
+        solver = self.step_solver(cfg)
         step = solver.solve(cfg) if step is None else step
         if not step.converged:
             raise RuntimeError(f"the step gait (the homotopy's start) failed: {step.failure}")
@@ -411,6 +410,18 @@ class StrideSolver:
         vals = self.transcription.colloc.sample_into({"durations": durations}, sample)
         vals.update({n: scalars[n] for n in self.transcription.unknowns})
         return self.transcription.layout.pack(vals)
+
+    def step_solver(self, step_cfg: Config):
+        """The :class:`~slipcop_ocp.solver.GaitSolver` of a step config's structure and
+        solver options, built on first use and kept: every cold stride solve (a sweep's
+        seeds and re-seeds, a branch's fallbacks) starts from a step gait, and a new NLP
+        per solve would be a build inside the loop."""
+        from .solver import GaitSolver, transcription_structure
+
+        key = (transcription_structure(step_cfg), repr(step_cfg.solver))
+        if key not in self._step_solvers:
+            self._step_solvers[key] = GaitSolver(step_cfg)
+        return self._step_solvers[key]
 
     # -- solve ----------------------------------------------------------------------
     def newton(self, w0, p):

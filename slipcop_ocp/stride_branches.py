@@ -2,9 +2,12 @@
 
 :class:`StrideBranchProblem` offers the square stride system (:class:`~slipcop_ocp.
 stride.StrideTranscription`, the unequal-legs rows) to the pseudo-arclength engine
-(:mod:`slipcop_ocp.arclength`) with ``lam = legs.left.stiffness_scale``; every other
-condition stays at the config's value. ``u`` is the decision vector with the stiffness
-divided by :data:`~slipcop_ocp.branches.STIFFNESS_SCALE`; ``G_lam = dG/dp e_scale``.
+(:mod:`slipcop_ocp.arclength`) with ``lam`` one of :data:`STRIDE_BRANCH_PARAMETERS`
+(``legs.left.stiffness_scale``, the asymmetry study; ``apex.speed`` or ``apex.height``,
+the stride sweep's lines and ``slipcop-ocp continue`` on a config with unequal legs);
+every other condition stays at the config's value. ``u`` is the decision vector with the
+stiffness divided by :data:`~slipcop_ocp.branches.STIFFNESS_SCALE`; ``G_lam = dG/dp
+dp/dlam`` (chain rule through the Table 2 relations, as for the step).
 Hooks: ``admissible`` (bounds and inequality rows), ``monitor`` (the stride's Floquet
 multipliers from the judge) and ``fallback`` (the stride solver at fixed lam).
 
@@ -31,8 +34,15 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
-from .branches import LAM_TOL, STIFFNESS_SCALE, BranchResult, follow
-from .config import Config
+from .branches import (
+    LAM_TOL,
+    STIFFNESS_SCALE,
+    BranchResult,
+    GaitBranchProblem,
+    _dpoly,
+    follow,
+)
+from .config import TABLE2, Config, ConfigError
 from .stride import (
     APEX_OFFSET_BOUNDS,
     StrideSolver,
@@ -42,8 +52,11 @@ from .stride import (
 from .stride_check import equal_cop_speeds, stride_trivial_multipliers
 from .symmetry import LEG_METRICS
 from .transcription import DURATION_BOUNDS
+from .walking_domain import touchdown_angle_rad
 
 PARAMETER = "legs.left.stiffness_scale"
+#: parameters of a stride branch (config keys, config units)
+STRIDE_BRANCH_PARAMETERS = (PARAMETER, "apex.speed", "apex.height")
 START_OFFSETS = (0.05, 0.1)  # SLIP_COP mu = 1: starts below 1 tried after the range's end
 DS_MAX = 0.05
 STRIDE_BRANCH_COLUMNS = (
@@ -56,10 +69,40 @@ STRIDE_BRANCH_COLUMNS = (
 
 
 class StrideBranchProblem:
-    """The stride system of ``config`` with the left stiffness scale as lam."""
+    """The stride system of ``config`` with ``parameter`` as lam.
 
-    def __init__(self, config: Config, solver: StrideSolver | None = None):
-        self.config = config
+    Parameters
+    ----------
+    config : Config
+        A stride config (unequal legs); every other condition stays at its value.
+    parameter : str
+        One of :data:`STRIDE_BRANCH_PARAMETERS`: ``legs.left.stiffness_scale`` (the
+        asymmetry study), ``apex.speed`` (with the Table 2 relations where the config
+        uses them: theta0(v), the COP bounds and an ``apex_speed_fraction`` apex COP
+        speed) or ``apex.height``.
+    solver : StrideSolver, optional
+        Reused if given (it must have the config's stride structure).
+    height_fraction : float, optional
+        ``apex.speed`` only: the apex height follows the speed at this fraction of
+        (sin(theta0_r), 1), as on a sweep's speed line.
+
+    The speed, height and right touchdown angle and their lam-derivatives come from
+    :meth:`GaitBranchProblem.conditions` (the one mapping of both problems); the left
+    touchdown angle follows the right one when ``legs.left.touchdown_angle_deg`` is
+    null, the Table 2 relation when it is ``table2``, and is fixed otherwise.
+    """
+
+    def __init__(self, config: Config, parameter: str = PARAMETER,
+                 solver: StrideSolver | None = None, height_fraction: float | None = None):
+        if isinstance(parameter, StrideSolver):  # the older call (config, solver)
+            parameter, solver = PARAMETER, parameter
+        if parameter not in STRIDE_BRANCH_PARAMETERS:
+            raise ConfigError(config.source, "--parameter", f"{parameter!r} for a stride "
+                              "(unequal legs)", " | ".join(STRIDE_BRANCH_PARAMETERS))
+        if height_fraction is not None and parameter != "apex.speed":
+            raise ValueError("height_fraction needs the parameter apex.speed")
+        self.config, self.parameter = config, parameter
+        self.height_fraction = height_fraction
         self.solver = solver or StrideSolver(config)
         tr = self.transcription = self.solver.transcription
         if tr.structure.equal_legs:
@@ -80,17 +123,60 @@ class StrideBranchProblem:
                                if ".compressed" in n and n not in lift], int)
         self._early = np.flatnonzero(np.char.find(names, ".above_td") >= 0)
         self._durations = tr.layout.indices("durations").ravel()
+        self._p0 = stride_parameters(config)
         self.trivial_multipliers = stride_trivial_multipliers(config.model, config.mu, False)
         self.gaits = {}
         self._last = None
 
+    # -- the parameter: the step problem's mapping, plus the left leg ---------------
+    conditions = GaitBranchProblem.conditions
+    _speed = GaitBranchProblem._speed
+    _height = GaitBranchProblem._height
+    cop_bounds = GaitBranchProblem.cop_bounds
+    fixed = GaitBranchProblem.fixed
+    _key = staticmethod(GaitBranchProblem._key)
+
+    def value(self, config: Config | None = None) -> float:
+        """The parameter's value in a config (default: the base config)."""
+        config = config or self.config
+        if self.parameter == PARAMETER:
+            return float(config.legs.left.stiffness_scale)
+        return GaitBranchProblem.value(self, config)
+
     def config_at(self, lam) -> Config:
-        return with_legs(self.config, stiffness_scale=float(lam))
+        """The base config with the parameter at ``lam`` (the scale: validated, as the
+        asymmetry study always did; the apex keys: not validated, as for the step)."""
+        if self.parameter == PARAMETER:
+            return with_legs(self.config, stiffness_scale=float(lam))
+        return GaitBranchProblem.config_at(self, lam)
+
+    def parameters(self, lam) -> tuple[np.ndarray, np.ndarray]:
+        """``p(lam)`` (:data:`~slipcop_ocp.stride.STRIDE_PARAMETERS`) and ``dp/dlam``."""
+        p, dp = self._p0.copy(), np.zeros(len(self._p0))
+        if self.parameter == PARAMETER:
+            p[4], dp[4] = lam, 1.0
+            return p, dp
+        (p[0], p[1], p[2]), (dp[0], dp[1], dp[2]) = self.conditions(lam)
+        p[3], dp[3] = self._left_angle(lam, p[2], dp[2])
+        if self.config.model == "slip_cop":  # the apex COP speed fd0 (fixed or Table 2)
+            c, dc = self.fixed(lam)
+            p[5], dp[5] = c[0], dc[0]
+        return p, dp
+
+    def _left_angle(self, lam, theta_r, d_theta_r) -> tuple[float, float]:
+        cfg = self.config
+        left = cfg.legs.left.touchdown_angle_deg
+        if left is None:
+            return theta_r, d_theta_r
+        if left == TABLE2:
+            speed = self._speed(lam)
+            coeffs = cfg.walking_domain.touchdown_angle_coeffs
+            d = _dpoly(coeffs, speed) if self.parameter == "apex.speed" else 0.0
+            return touchdown_angle_rad(speed, coeffs), d
+        return math.radians(left), 0.0
 
     def p(self, lam):
-        p = stride_parameters(self.config)
-        p[4] = lam
-        return p
+        return self.parameters(lam)[0]
 
     def w(self, u, lam=None):
         return np.asarray(u, float) * self.scale
@@ -106,19 +192,21 @@ class StrideBranchProblem:
         return np.asarray(G).ravel()
 
     def jacobian(self, u, lam):
-        w, p = self.w(u), self.p(lam)
+        w, (p, dp) = self.w(u), self.parameters(lam)
         _, J = self.transcription.square(w, p)
         Jp = np.asarray(self.transcription.parameter_jacobian(w, p).full())
-        return sp.csc_matrix(sp.csc_matrix(J.sparse()) @ self._col_scale), Jp[:, 4]
+        return sp.csc_matrix(sp.csc_matrix(J.sparse()) @ self._col_scale), Jp @ dp
 
     def admissible(self, u, lam):
-        cfg, tr = self.config, self.transcription
+        tr = self.transcription
+        # the bounds at lam (Table 2 moves them with the speed); the scale moves none
+        cfg = self.config if self.parameter == PARAMETER else self.config_at(lam)
         w, p = self.w(u), self.p(lam)
         vals = tr.layout.unpack(w)
         k = vals["stiffness"]
         out = [("stiffness_lower", k - cfg.stiffness.lower),
                ("stiffness_upper", cfg.stiffness.upper - k),
-               ("left_stiffness_lower", lam * k - cfg.stiffness.lower),
+               ("left_stiffness_lower", p[4] * k - cfg.stiffness.lower),
                ("apex_offset", APEX_OFFSET_BOUNDS[1] - abs(vals["apex_offset"]))]
         T = w[self._durations]
         out += [("duration_lower", float(T.min() - DURATION_BOUNDS[0])),
@@ -128,6 +216,9 @@ class StrideBranchProblem:
                 b = vals[f"cop_speed_touchdown_{side}"]
                 out += [(f"cop_speed_touchdown_{side}_lower", b - lo),
                         (f"cop_speed_touchdown_{side}_upper", hi - b)]
+            if self.parameter != PARAMETER and cfg.cop.selection == "fixed_apex_speed":
+                lo, hi = cfg.cop_bounds  # a fixed apex COP speed leaves a moving interval
+                out += [("cop_speed_apex_lower", p[5] - lo), ("cop_speed_apex_upper", hi - p[5])]
             out.append(("cop_speed_nonnegative",
                         float(w[tr.cop_speed_state_index].min())))
         g = np.asarray(tr.constraints(w, p)).ravel()
@@ -137,7 +228,7 @@ class StrideBranchProblem:
         return [(n, float(m)) for n, m in out]
 
     def gait(self, u, lam):
-        key = (np.asarray(u, float).tobytes(), float(lam))
+        key = self._key(u, lam)
         if key not in self.gaits:
             cfg = self.config_at(lam)
             self.gaits[key] = self.solver.judged(cfg, self.w(u), self.p(lam),
