@@ -57,6 +57,8 @@ from .stability import trivial_multipliers
 from .transcription import DURATION_BOUNDS
 
 PARAMETERS = ("apex.speed", "apex.height", "touchdown_angle_deg", "cop.apex_speed")
+#: of these, the ones a stride (unequal legs) is traced in (besides the left stiffness scale)
+STRIDE_PARAMETERS = PARAMETERS[:2]
 METHODS = ("collocation", "shooting")
 STIFFNESS_SCALE = 10.0
 # largest arclength step per parameter: lam in degrees moves ~57x faster than in radians
@@ -565,7 +567,10 @@ def trace(config: Config, parameter: str, lo: float, hi: float, *, direction: st
     parameter : str
         One of :data:`PARAMETERS` (config units), or ``legs.left.stiffness_scale``: the
         branch of stride gaits (unequal legs, :func:`slipcop_ocp.stride_branches.
-        trace_stride`).
+        trace_stride`). A config with unequal legs (``config.stride``) is traced as a
+        stride branch in :data:`STRIDE_PARAMETERS` too
+        (:func:`slipcop_ocp.stride_branches.trace_stride_conditions`, collocation only;
+        rows with :data:`~slipcop_ocp.stride_branches.STRIDE_BRANCH_COLUMNS`).
     lo, hi : float
         The branch stops where it leaves [lo, hi]; the start value must lie inside.
     direction : ``"up"``, ``"down"`` or ``"both"``
@@ -589,8 +594,8 @@ def trace(config: Config, parameter: str, lo: float, hi: float, *, direction: st
     Raises
     ------
     ConfigError
-        Unknown parameter, method or direction, ``lo >= hi``, start outside [lo, hi], or
-        ``cop.apex_speed`` on SLIP.
+        Unknown parameter, method or direction, ``lo >= hi``, start outside [lo, hi],
+        ``cop.apex_speed`` on SLIP, a stride in another parameter or by shooting.
     """
     source = config.source
     if parameter == "legs.left.stiffness_scale":  # unequal legs: the stride branch
@@ -602,11 +607,20 @@ def trace(config: Config, parameter: str, lo: float, hi: float, *, direction: st
         return trace_stride(config, lo, hi, direction=direction, max_points=max_points,
                             targets=targets, progress=progress, ds=ds, ds_max=ds_max,
                             **options)
+    stride = config.stride  # unequal legs: the stride branch in an apex condition
+    if stride and parameter not in STRIDE_PARAMETERS:
+        raise ConfigError(source, "--parameter", f"{parameter!r} for a stride (unequal legs, "
+                          "legs.left.*)", " | ".join(STRIDE_PARAMETERS
+                                                     + ("legs.left.stiffness_scale",)))
     if parameter not in PARAMETERS:
         raise ConfigError(source, "--parameter", f"unknown key {parameter!r}",
                           " | ".join(PARAMETERS))
     if method not in METHODS:
         raise ConfigError(source, "--method", f"unknown method {method!r}", " | ".join(METHODS))
+    if stride and method != "collocation":
+        raise ConfigError(source, "--method", f"{method!r} for a stride (unequal legs, "
+                          "legs.left.*): stride branches are traced by collocation",
+                          "collocation (the default)")
     if direction not in ("up", "down", "both"):
         raise ConfigError(source, "--direction", f"unknown direction {direction!r}",
                           "up | down | both")
@@ -620,6 +634,12 @@ def trace(config: Config, parameter: str, lo: float, hi: float, *, direction: st
         raise ConfigError(source, "--max-points", f"got {max_points}", "an integer >= 1")
     if parameter != "cop.apex_speed" or config.cop.selection == "fixed_apex_speed":
         _check_start(config, parameter, _config_value(config, parameter), lo, hi)
+    if stride:
+        from .stride_branches import trace_stride_conditions
+
+        return trace_stride_conditions(config, parameter, lo, hi, direction=direction,
+                                       max_points=max_points, targets=targets,
+                                       progress=progress, ds=ds, ds_max=ds_max, **options)
     t_start = time.perf_counter()
     if method == "shooting":
         from .shooting import ShootingSolver

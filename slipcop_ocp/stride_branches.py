@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
+from .branches import DS_MAX as BRANCH_DS_MAX
 from .branches import (
     LAM_TOL,
     STIFFNESS_SCALE,
@@ -264,7 +265,7 @@ def _row(problem, i, point, gait) -> dict:
     legs = gait.legs or {}
     ver = gait.verification or {}
     mods = [abs(complex(*m)) for m in (gait.floquet_multipliers or [])]
-    row = {"index": i, "parameter": PARAMETER, "parameter_value": point.lam,
+    row = {"index": i, "parameter": problem.parameter, "parameter_value": point.lam,
            "status": point.status, "special": point.special or "",
            "kind": point.data.get("kind", ""), "stiffness": gait.stiffness,
            "stiffness_left": legs.get("left", {}).get("stiffness"),
@@ -335,6 +336,40 @@ def trace_stride(config: Config, lo: float, hi: float, *, direction: str = "down
     return result
 
 
+def trace_stride_conditions(config: Config, parameter: str, lo: float, hi: float, *,
+                            direction: str = "up", max_points: int = 100, targets=None,
+                            solver: StrideSolver | None = None, progress=None,
+                            ds: float = 0.01, ds_max: float | None = None,
+                            height_fraction: float | None = None,
+                            **options) -> StrideBranchResult:
+    """Trace the stride branch through ``config``'s stride (unequal legs) in
+    ``apex.speed`` or ``apex.height`` over [lo, hi] (``slipcop-ocp continue`` on a config
+    with unequal legs; :func:`slipcop_ocp.branches.trace` checks the arguments).
+
+    The start is the config's stride, solved cold (the homotopy from the doubled step
+    gait); ``solver`` is reused when its structure fits. Rows: :data:`STRIDE_BRANCH_COLUMNS`.
+    """
+    t0 = time.perf_counter()
+    if solver is None or solver.structure != solver._structure(config):
+        solver = StrideSolver(config)
+    start = solver.solve(config)
+    result = StrideBranchResult(parameter=parameter, start=start, config=config)
+    if not start.converged:
+        result.notes.append(f"the start gait failed: {start.failure}")
+        result.wall_time_s = time.perf_counter() - t0
+        return result
+    problem = StrideBranchProblem(config, parameter, solver, height_fraction=height_fraction)
+    problem.trivial_multipliers = stride_trivial_multipliers(
+        config.model, config.mu, False, equal_cop_speeds(start.legs))
+    kwargs = dict(lam_range=(lo, hi), ds=ds, ds_max=ds_max or BRANCH_DS_MAX[parameter],
+                  max_points=max_points, targets=targets, lam_tol=LAM_TOL, progress=progress,
+                  **options)
+    follow(problem, problem.u_of(start.warm_start["x"]), problem.value(), direction, kwargs,
+           result, parameter, _row)
+    result.wall_time_s = time.perf_counter() - t0
+    return result
+
+
 def asymmetry_figure(results: dict, fig=None):
     """Per-leg stiffness and symmetry indices against the left stiffness scale.
 
@@ -379,9 +414,9 @@ def asymmetry_figure(results: dict, fig=None):
     return fig
 
 
-__all__ = ["PARAMETER", "STRIDE_BRANCH_COLUMNS", "StrideBranchProblem", "StrideBranchResult",
-           "asymmetry_section", "asymmetry_study",
-           "asymmetry_figure", "trace_stride"]
+__all__ = ["PARAMETER", "STRIDE_BRANCH_COLUMNS", "STRIDE_BRANCH_PARAMETERS",
+           "StrideBranchProblem", "StrideBranchResult", "asymmetry_section", "asymmetry_study",
+           "asymmetry_figure", "trace_stride", "trace_stride_conditions"]
 
 
 STUDY_RANGE = (0.6, 1.0)
