@@ -225,3 +225,45 @@ def fig6_errors(means: dict):
 __all__ = ["fig4_gaits", "fig5_apex_height", "fig6_errors", "model_label",
            "shade_speed_classes", "MODEL_LABELS", "MODEL_COLORS", "FIG5_PANELS",
            "SLIP_BY_CONSTRUCTION"]
+
+
+#: the per-leg quantities and symmetry indices of the stride-sweep figure (sweep.csv columns)
+STRIDE_PANELS = (("step_length_m", "step length [m]"), ("stance_time_s", "stance time [s]"))
+
+
+def stride_legs_figure(curves: dict):
+    """Stride sweeps (unequal legs): per-leg step length and stance time (right solid,
+    left dashed) and their symmetry indices against walking speed, one colour per model.
+
+    Parameters
+    ----------
+    curves : dict
+        ``{curve label: (model label, rows)}``: converged stride rows of ``sweep.csv``
+        (numbers as floats) sorted by walking speed.
+
+    Returns the Figure (never shows it).
+    """
+    fig = plt.figure(figsize=(WIDTH_IN, 7), layout="constrained")
+    axes = fig.subplots(2, len(STRIDE_PANELS), squeeze=False)
+    handles = []
+    for curve, (label, rows) in curves.items():
+        v = np.array([r["walking_speed_mps"] for r in rows], float)
+        color, marker = _color(label), MODEL_MARKERS.get(label, "o")
+        for j, (m, title) in enumerate(STRIDE_PANELS):
+            for side, style in (("right", "-"), ("left", "--")):
+                y = np.array([r.get(f"{m}_{side}") for r in rows], float)
+                axes[0, j].plot(v, y, style, color=color, marker=marker, ms=4)
+            si = np.array([r.get(f"si_{m}") for r in rows], float)
+            axes[1, j].plot(v, si, "-", color=color, marker=marker, ms=4)
+            axes[0, j].set_title(f"per leg: {title}")
+            axes[1, j].set_title(f"symmetry index 2|R - L|/(R + L): {title.split(' [')[0]}")
+        handles.append(Line2D([], [], color=color, marker=marker, ms=4, label=curve))
+    handles += [Line2D([], [], color="k", ls="-", label="right leg"),
+                Line2D([], [], color="k", ls="--", label="left leg")]
+    for ax in axes.ravel():
+        ax.set_xlabel("walking speed [m/s]")
+        ax.grid(alpha=0.3)
+    if not curves:
+        axes[0, 0].set_title("no converged stride rows in sweep.csv")
+    fig.legend(handles=handles, loc="outside lower center", ncols=2, fontsize=8)
+    return fig

@@ -45,7 +45,14 @@ import yaml
 
 from . import family_claims
 from .config import ConfigError, load_config
-from .figures import MODEL_LABELS, fig4_gaits, fig5_apex_height, fig6_errors, model_label
+from .figures import (
+    MODEL_LABELS,
+    fig4_gaits,
+    fig5_apex_height,
+    fig6_errors,
+    model_label,
+    stride_legs_figure,
+)
 from .metrics import ERROR_METRICS
 from .walking_domain import SPEED_CLASSES_MPS, speed_class
 
@@ -839,6 +846,40 @@ def _body_height_m(sweep_dir) -> float:
         return PhysicalConfig().body_height_m
 
 
+def stride_section(strides, out: Path) -> list:
+    """Markdown lines (and the figure ``stride_legs.{png,pdf}``) of the stride rows of a
+    sweep (unequal legs); [] without stride rows."""
+    if not strides:
+        return []
+    good = converged(strides)
+    curves = {}
+    for curve in _curves(good):
+        mine = sorted((r for r in good if r["curve"] == curve),
+                      key=lambda r: r["walking_speed_mps"])
+        curves[curve] = (mine[0]["label"], mine)
+    png = _save(stride_legs_figure(curves), out, "stride_legs")
+    table = [(curve, len(mine), f"{mine[0]['walking_speed_mps']:.3f}-"
+              f"{mine[-1]['walking_speed_mps']:.3f}",
+              f"{min(r['si_step_length_m'] for r in mine):.3f}-"
+              f"{max(r['si_step_length_m'] for r in mine):.3f}",
+              f"{min(r['si_stance_time_s'] for r in mine):.3f}-"
+              f"{max(r['si_stance_time_s'] for r in mine):.3f}")
+             for curve, (_, mine) in curves.items()]
+    return ["## Unequal legs: the stride sweep", "",
+            f"{len(strides)} stride rows (`period` = `stride`, docs/asymmetry.md), "
+            f"{len(good)} converged. Per-leg step length and stance time (right solid, left "
+            "dashed) and their symmetry indices against the walking speed (stride length "
+            "over stride time); the other per-leg columns, ratios included, are in "
+            "`sweep.csv` (docs/outputs.md).", "", f"![stride legs]({png})", "",
+            _md_table(["model [branch]", "strides", "walking speed [m/s]",
+                       "SI step length", "SI stance time"], table), "",
+            "Not drawn for strides: Figs. 5 and 6 and the claims against the paper's text "
+            "(the paper's relations and metrics are those of step gaits with equal legs; "
+            "stride rows have no step metrics, so the sections above use the step rows "
+            "only), the stability along the speed (see `stable` and `specials.csv`), and "
+            "the families in the apex COP speed (traced for step gaits only).", ""]
+
+
 def write_report(sweep_dir, out_dir=None, table1=None) -> Path:
     """Write the figures, ``report.md`` and ``summary.json`` of a sweep folder; return
     the report path.
@@ -881,6 +922,10 @@ def write_report(sweep_dir, out_dir=None, table1=None) -> Path:
            _md_table(["model [branch]", "speed class", "converged", "failed"],
                      status_counts(rows)), ""]
 
+    # the paper's claims, Fig. 5 and Fig. 6 are about step gaits (equal legs); stride rows
+    # (unequal legs) go to their own section
+    strides = [r for r in rows if r.get("period") == "stride"]
+    rows = [r for r in rows if r.get("period") != "stride"]
     claims = paper_claims(rows, table1, tol1)
     md += ["## Verdict policy", "",
            "Every verdict below is decided by one of these rules; the claims table names "
@@ -937,6 +982,7 @@ def write_report(sweep_dir, out_dir=None, table1=None) -> Path:
                             for k, _ in ERROR_METRICS])
     md += [_md_table(["model [branch]", "speed [m/s]", "gaits"]
                      + [t for _, t in ERROR_METRICS], table), ""]
+    md += stride_section(strides, out)
     from .stride_branches import asymmetry_section
 
     md += asymmetry_section(sweep_dir / "asymmetry", out)  # when the sweep ran the study
@@ -947,7 +993,8 @@ def write_report(sweep_dir, out_dir=None, table1=None) -> Path:
         shutil.copyfile(sweep_dir / "summary.txt", out / "sweep_summary.txt")
     meta = sweep_dir / "sweep_meta.json"
     summary = {
-        "sweep_dir": str(sweep_dir), "points": len(rows), "converged": len(ok),
+        "sweep_dir": str(sweep_dir), "points": len(rows) + len(strides), "converged": len(ok),
+        "stride_points": len(strides),
         "wall_time_s": _wall_time(sweep_dir),
         "sweep_meta": json.loads(meta.read_text()) if meta.is_file() else None,
         "grid_spacing_mps": grid_spacing_mps(rows),

@@ -144,6 +144,15 @@ class StrideBranchProblem:
             return float(config.legs.left.stiffness_scale)
         return GaitBranchProblem.value(self, config)
 
+    def adopt(self, start) -> np.ndarray:
+        """``u`` of the converged stride ``start`` the branch begins at; its COP speeds
+        fix the trivial multipliers (mu = 0 with equal touchdown COP speeds conserves the
+        energy in the COPs' frame: a multiplier 1 that does not count for stability)."""
+        cfg = self.config
+        self.trivial_multipliers = stride_trivial_multipliers(
+            cfg.model, cfg.mu, False, equal_cop_speeds(start.legs))
+        return self.u_of(start.warm_start["x"])
+
     def config_at(self, lam) -> Config:
         """The base config with the parameter at ``lam`` (the scale: validated, as the
         asymmetry study always did; the apex keys: not validated, as for the step)."""
@@ -359,13 +368,11 @@ def trace_stride_conditions(config: Config, parameter: str, lo: float, hi: float
         result.wall_time_s = time.perf_counter() - t0
         return result
     problem = StrideBranchProblem(config, parameter, solver, height_fraction=height_fraction)
-    problem.trivial_multipliers = stride_trivial_multipliers(
-        config.model, config.mu, False, equal_cop_speeds(start.legs))
+    u0 = problem.adopt(start)
     kwargs = dict(lam_range=(lo, hi), ds=ds, ds_max=ds_max or BRANCH_DS_MAX[parameter],
                   max_points=max_points, targets=targets, lam_tol=LAM_TOL, progress=progress,
                   **options)
-    follow(problem, problem.u_of(start.warm_start["x"]), problem.value(), direction, kwargs,
-           result, parameter, _row)
+    follow(problem, u0, problem.value(), direction, kwargs, result, parameter, _row)
     result.wall_time_s = time.perf_counter() - t0
     return result
 

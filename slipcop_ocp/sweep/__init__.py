@@ -83,6 +83,33 @@ def _check_out(out: Path, config: Config, resume: bool):
                               "another --out")
 
 
+def _check_strides(config: Config) -> None:
+    """Refuse, before anything is solved or written, what a stride sweep (an entry with
+    unequal legs, ``legs.left.*`` in the config or in the entry's ``set``) cannot do: the
+    SLIP_COP families and the shooting lines are traced for step gaits only, and a stride
+    needs a fixed apex COP speed (docs/sweep.md, "Unequal legs")."""
+    from ..problem import structure_of
+
+    sw = config.sweep
+    for i in range(len(sw.models)):
+        cfg = entry_config(config, i)
+        if not cfg.stride:
+            continue
+        where = "legs.left.*" if config.stride else f"legs.left.* of sweep.models[{i}]"
+        if sw.families:
+            raise ConfigError(config.source, "sweep.families", f"true with unequal legs "
+                              f"({where}): the families in the apex COP speed are traced "
+                              "for step gaits only", "false (or omit it) for a stride sweep")
+        if sw.method != "collocation":
+            raise ConfigError(config.source, "sweep.method", f"{sw.method!r} with unequal "
+                              f"legs ({where}): stride lines are traced by collocation",
+                              "collocation for a stride sweep")
+        if not structure_of(cfg).square:
+            raise ConfigError(cfg.source, "cop.selection", f"{cfg.cop.selection!r} with "
+                              f"unequal legs ({where}): a stride needs a fixed apex COP speed",
+                              "fixed_apex_speed | apex_speed_fraction")
+
+
 def _dask_client(scheduler: str):
     try:
         from distributed import Client
@@ -129,7 +156,9 @@ def sweep(config: Config, out, jobs: int | None = None, resume: bool = False,
     ------
     ConfigError
         ``out`` holds another sweep (without ``resume``, or of another config), bad
-        ``jobs``, or Dask requested but not installed; nothing is written.
+        ``jobs``, Dask requested but not installed, or unequal legs with
+        ``sweep.families``, ``sweep.method: shooting`` or a free apex COP speed; nothing
+        is written.
     KeyboardInterrupt
         After the rows finished so far are on disk.
     """
@@ -137,10 +166,7 @@ def sweep(config: Config, out, jobs: int | None = None, resume: bool = False,
     jobs = (os.cpu_count() or 1) if jobs is None else jobs
     if jobs < 1:
         raise ConfigError("--jobs", "jobs", f"got {jobs}", "an integer >= 1")
-    if config.stride:  # the lines continue step gaits; strides go by the asymmetry study
-        raise ConfigError(config.source, "legs.left", "a sweep of stride gaits (unequal legs) "
-                          "is not offered", "equal legs (the legs section at its defaults); "
-                          "see docs/asymmetry.md for the stride study")
+    _check_strides(config)
     entries = plan_entries(config)
     _check_out(out, config, resume)
     client = _dask_client(scheduler) if scheduler else None

@@ -42,7 +42,7 @@ from ..branches import LAM_TOL, GaitBranchProblem, ShootingBranchProblem
 from ..config import Config, from_dict, to_dict
 from ..walking_domain import speed_class
 from .plan import EntryPlan, LineSpec, row_id
-from .table import COLUMNS, GAIT_VALUES, gait_columns, gait_payload
+from .table import COLUMNS, GAIT_VALUES, STRIDE_VALUES, gait_columns, gait_payload
 
 MAX_POINTS = 400  # per direction of a branch: far more than a line needs (~30)
 # First and largest arclength step of a line's branch. `continue` starts at 0.01 with
@@ -63,8 +63,15 @@ def solver_for(method: str, config: Config):
     from ..solver import transcription_structure
 
     raw = to_dict(config)
-    options = {k: raw.get(k) for k in ("solver", "shooting")}
-    key = (method, transcription_structure(config), json.dumps(options, sort_keys=True))
+    options = json.dumps({k: raw.get(k) for k in ("solver", "shooting")}, sort_keys=True)
+    if config.stride:  # unequal legs: the collocated stride (sweep() refuses shooting)
+        from ..stride import StrideSolver, stride_structure
+
+        key = ("stride", stride_structure(config), options)
+        if key not in _SOLVERS:
+            _SOLVERS[key] = StrideSolver(config)
+        return _SOLVERS[key]
+    key = (method, transcription_structure(config), options)
     if key not in _SOLVERS:
         if method == "shooting":
             from ..shooting import ShootingSolver
@@ -148,7 +155,15 @@ class LineRun:
 
     # -- the problem ----------------------------------------------------------------
     def _problem(self, config: Config):
-        Problem = ShootingBranchProblem if self.line.method == "shooting" else LineProblem
+        if config.stride:
+            # the stride's multipliers come from its judge (finite differences of the
+            # DOP853 stride map), so the monitor judges every corrected point; the
+            # judge's re-simulation and metrics add ~5 % to that, not worth skipping
+            from ..stride_branches import StrideBranchProblem as Problem
+        elif self.line.method == "shooting":
+            Problem = ShootingBranchProblem
+        else:
+            Problem = LineProblem
         fraction = self.line.fixed if self.line.direction == "speed" else None
         return Problem(config, _parameter(self.line), self.solver, height_fraction=fraction)
 
@@ -161,7 +176,8 @@ class LineRun:
         """The branch through the converged gait ``start`` at grid point ``index``."""
         line, cfg = self.line, self.configs[index]
         problem = self._problem(cfg)
-        u0, lam0 = problem.u_of(start.warm_start["x"]), self.lams[index]
+        u0 = problem.adopt(start) if cfg.stride else problem.u_of(start.warm_start["x"])
+        lam0 = self.lams[index]
         traced = Traced(next(self._letters))
         kwargs = dict(lam_range=(self.lo, self.hi), targets=self.lams, ds=DS0,
                       ds_max=LINE_DS_MAX, max_points=MAX_POINTS, lam_tol=LAM_TOL)
@@ -290,7 +306,8 @@ class LineRun:
                    apex_speed_mps=speed * self.scale,
                    speed_class=speed_class(speed * self.scale) or "", method=line.method,
                    branch_side=side, apex_height=cfg.apex.height,
-                   touchdown_angle_rad=cfg.touchdown_angle_rad)
+                   touchdown_angle_rad=cfg.touchdown_angle_rad,
+                   period="stride" if cfg.stride else "step")
         lo, hi = cfg.cop_bounds if cfg.model == "slip_cop" else (0.0, 0.0)
         row.update(cop_speed_lower_bound=lo, cop_speed_upper_bound=hi)
         return row
@@ -346,7 +363,7 @@ class LineRun:
         else:
             row["status"] = "failed"
             row["failure"] = f"the branch's gait did not verify: {gait.failure}"
-            for k in GAIT_VALUES + tuple(gait.metrics or ()):
+            for k in GAIT_VALUES + STRIDE_VALUES + tuple(gait.metrics or ()):
                 row[k] = None
         row["note"] = "; ".join(n for n in notes if n) or None
         return {"kind": "row", "row": row, "gait": gait_payload_}

@@ -19,12 +19,24 @@ from pathlib import Path
 import numpy as np
 
 from ..result import GaitResult, PhaseTrajectory
+from ..symmetry import LEG_METRICS
 
 TABLE_NAME = "sweep.csv"
 SPECIALS_NAME = "specials.csv"
 FAMILIES_NAME = "families.csv"
 GAITS_DIR = "gaits"
 
+#: The values of a stride (unequal legs), empty on step rows: the left stiffness, the apex
+#: offset, the right touchdown COP speed (``cop_speed_touchdown`` is the left one, as in
+#: ``solution.json``), the five phase durations, stride length and time, and per metric of
+#: :data:`~slipcop_ocp.symmetry.LEG_METRICS` both legs' values, the symmetry index and the
+#: ratio left / right (docs/outputs.md). Columns of :data:`COLUMNS`, after ``period``.
+STRIDE_VALUES = (
+    "stiffness_left", "apex_offset", "cop_speed_touchdown_right",
+    *(f"t_stride_{i}" for i in range(1, 6)), "stride_length_m", "stride_time_s",
+    *(f"{m}_{side}" for m in LEG_METRICS for side in ("right", "left")),
+    *(f"{prefix}_{m}" for m in LEG_METRICS for prefix in ("si", "ratio")),
+)
 #: Columns every ``sweep.csv`` starts with; scalar fields of ``solution.json`` and metrics
 #: not listed here are appended (sorted) the first time they occur.
 COLUMNS = (
@@ -35,11 +47,13 @@ COLUMNS = (
     "stiffness", "cop_speed_apex", "cop_speed_touchdown", "cop_speed_lower_bound",
     "cop_speed_upper_bound", "t_single_1", "t_double", "t_single_2", "periodicity_residual",
     "stable", "walking_speed_mps", "gait_dir", "branch_side", "max_floquet_modulus",
+    "period", *STRIDE_VALUES,
 )
 #: Values of a gait; left empty in the row of a point without a converged gait.
 GAIT_VALUES = ("stiffness", "cop_speed_apex", "cop_speed_touchdown", "t_single_1", "t_double",
                "t_single_2", "periodicity_residual", "stable", "walking_speed_mps",
                "max_floquet_modulus")
+
 NOT_COLUMNS = ("schema_version", "package_version", "config", "verification", "metrics",
                "phase_durations", "periodicity_error", "cop_bounds", "floquet_multipliers",
                "library_versions")
@@ -207,7 +221,10 @@ def gait_columns(result: GaitResult) -> dict:
     for k, v in data.items():
         if k not in NOT_COLUMNS and not isinstance(v, (dict, list)):
             row[k] = scalar(v)
-    row["t_single_1"], row["t_double"], row["t_single_2"] = data["phase_durations"]
+    if data.get("period") == "stride":
+        row.update(stride_columns(data["legs"], data["phase_durations"]))
+    else:
+        row["t_single_1"], row["t_double"], row["t_single_2"] = data["phase_durations"]
     row["periodicity_residual"] = (data.get("verification") or {}).get("periodicity_residual")
     for k, v in (data.get("metrics") or {}).items():
         if not isinstance(v, (dict, list)):
@@ -215,9 +232,33 @@ def gait_columns(result: GaitResult) -> dict:
     return row
 
 
+def stride_columns(legs: dict, durations) -> dict:
+    """The :data:`STRIDE_VALUES` of a stride from its ``legs`` block and its five phase
+    durations; ``walking_speed_mps`` is the stride length over the stride time (a stride
+    has no step metrics; the same mean forward speed as the step's Eq. 8). A stride the
+    judge did not verify has no per-leg metrics: those cells stay empty."""
+    right, left = legs["right"], legs["left"]
+    row = {"stiffness_left": left["stiffness"], "apex_offset": legs["apex_offset"],
+           "cop_speed_touchdown_right": right["cop_speed_touchdown"],
+           "stride_length_m": legs.get("stride_length_m"),
+           "stride_time_s": legs.get("stride_time_s")}
+    if row["stride_length_m"] is not None and row["stride_time_s"]:
+        row["walking_speed_mps"] = row["stride_length_m"] / row["stride_time_s"]
+    row.update({f"t_stride_{i + 1}": float(v) for i, v in enumerate(durations)})
+    si, ratio = legs.get("symmetry_index", {}), legs.get("ratio", {})
+    for m in LEG_METRICS:
+        row.update({f"{m}_right": right.get(m), f"{m}_left": left.get(m),
+                    f"si_{m}": si.get(m), f"ratio_{m}": ratio.get(m)})
+    return {k: scalar(v) for k, v in row.items()}
+
+
 def save_gait(out: Path, row: dict, gait: dict):
-    phases = [PhaseTrajectory(name, np.asarray(t, float), np.asarray(s, float).reshape(len(t),
-                                                                                        -1))
+    """Write a :func:`gait_payload` (a step or a stride) under ``out / row["gait_dir"]``."""
+    Phase, Result = PhaseTrajectory, GaitResult
+    if gait["solution"].get("period") == "stride":  # five phases, per-leg stiffness
+        from ..stride import StridePhaseTrajectory as Phase
+        from ..stride import StrideResult as Result
+    phases = [Phase(name, np.asarray(t, float), np.asarray(s, float).reshape(len(t), -1))
               for name, t, s in gait["phases"]]
-    result = GaitResult.from_json(gait["solution"], trajectory=phases)
+    result = Result.from_json(gait["solution"], trajectory=phases)
     result.save(out / row["gait_dir"])
