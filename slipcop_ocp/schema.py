@@ -1,12 +1,13 @@
-"""The JSON Schema of ``solution.json`` and a small validator for the part of JSON
-Schema it uses (no dependency).
+"""The JSON Schemas of ``solution.json`` and of a ``sweep.csv`` row, and a small
+validator for the part of JSON Schema they use (no dependency).
 
-The schema ships with the package (``slipcop_ocp/schemas/solution.schema.json``) and is
-described in ``docs/outputs.md``. :func:`validate` understands the keywords ``type``
-(one name or a list), ``const``, ``enum``, ``required``, ``properties``,
-``additionalProperties`` (a boolean or a schema), ``items``, ``minItems``, ``maxItems``,
-``minimum`` and ``exclusiveMinimum``; any other keyword is refused so that the schema
-cannot silently say more than is checked.
+The schemas ship with the package (``slipcop_ocp/schemas/solution.schema.json``,
+``sweep_row.schema.json``) and are described in ``docs/outputs.md``; a ``sweep.csv``
+row is read into JSON values by :func:`typed_row`. :func:`validate` understands the
+keywords ``type`` (one name or a list), ``const``, ``enum``, ``required``,
+``properties``, ``additionalProperties`` (a boolean or a schema), ``items``,
+``minItems``, ``maxItems``, ``minimum`` and ``exclusiveMinimum``; any other keyword is
+refused so that the schema cannot silently say more than is checked.
 """
 
 from __future__ import annotations
@@ -39,6 +40,41 @@ def _load(name: str) -> str:
 def solution_schema() -> dict:
     """The JSON Schema of ``solution.json`` (a fresh copy)."""
     return json.loads(_load("solution.schema.json"))
+
+
+def sweep_row_schema() -> dict:
+    """The JSON Schema of one ``sweep.csv`` row (a fresh copy), its cells read by
+    :func:`typed_row`."""
+    return json.loads(_load("sweep_row.schema.json"))
+
+
+def typed_row(row: dict, schema: dict) -> dict:
+    """A CSV row (strings) as JSON values by the types ``schema`` gives each column: an
+    empty cell is null, ``True``/``False`` a boolean, an integer or a number as such;
+    columns the schema does not name stay strings. A cell that does not parse stays a
+    string, so :func:`validate` reports it."""
+    props = schema.get("properties", {})
+    out = {}
+    for name, text in row.items():
+        types = props.get(name, {}).get("type", "string")
+        types = types if isinstance(types, list) else [types]
+        out[name] = _cell(text, types)
+    return out
+
+
+def _cell(text, types):
+    if text in ("", None):
+        return None
+    if "boolean" in types and text in ("True", "False"):
+        return text == "True"
+    try:
+        if "integer" in types and float(text) == int(float(text)):
+            return int(float(text))
+        if "number" in types:
+            return float(text)
+    except (ValueError, OverflowError):
+        pass
+    return text
 
 
 def _same(a, b) -> bool:
@@ -105,4 +141,4 @@ def _describe(v) -> str:
     return f"{type(v).__name__} {text[:60]}"
 
 
-__all__ = ["solution_schema", "validate"]
+__all__ = ["solution_schema", "sweep_row_schema", "typed_row", "validate"]

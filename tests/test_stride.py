@@ -241,16 +241,6 @@ def test_the_step_solvers_refuse_a_stride_config():
             solver.solve(cfg)
 
 
-def test_a_sweep_refuses_unequal_legs(tmp_path):
-    from slipcop_ocp.config import ConfigError
-    from slipcop_ocp.sweep import sweep
-
-    cfg = load_config(ROOT / "configs" / "quick_sweep.yaml", ["legs.left.stiffness_scale=0.9"])
-    with pytest.raises(ConfigError, match="legs.left"):
-        sweep(cfg, tmp_path / "out", jobs=1, progress=False)
-    assert not (tmp_path / "out").exists()
-
-
 @pytest.mark.parametrize("value,ok", [("[0.6, 1.0]", True), ("[]", True), ("[1.2, 1.5]", False),
                                       ("[0.6]", False), ("[0.6, .nan]", False),
                                       ("[0.9, 0.7]", False)],

@@ -24,7 +24,7 @@ import yaml
 from slipcop_ocp.config import ConfigError, from_dict, load_config, to_dict
 from slipcop_ocp.continuation import ContinuationLine, LineSpec
 from slipcop_ocp.result import load_result
-from slipcop_ocp.schema import solution_schema, validate
+from slipcop_ocp.schema import solution_schema, sweep_row_schema, typed_row, validate
 from slipcop_ocp.sweep import plan_lines, row_id
 
 # the apex height 0.986 of Table 1 as a fraction of (sin(76.33 deg), 1)
@@ -254,6 +254,11 @@ def test_cli_sweep_writes_a_complete_table(small_sweep_run):
     assert len(gaits) == sum(r["status"] == "converged" for r in rows) > 0
     for g in gaits:  # the shipped schema (docs/outputs.md)
         assert validate(json.loads(g.read_text()), solution_schema()) == [], g
+    row_schema = sweep_row_schema()
+    with open(out / "sweep.csv", newline="") as fh:
+        for r in csv.DictReader(fh):
+            assert validate(typed_row(r, row_schema), row_schema) == [], r["row_id"]
+            assert r["period"] == "step" and r["stiffness_left"] == "" == r["si_step_length_m"]
     assert to_dict(from_dict(yaml.safe_load((out / "sweep_config.yaml").read_text()))) \
         == to_dict(config)
     assert "very slow" in proc.stdout and "gaits converged" in proc.stdout
