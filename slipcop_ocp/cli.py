@@ -257,7 +257,9 @@ def _add_continue_args(p):
                    metavar="VALUE", help="a parameter value to land on exactly (repeatable)")
     p.add_argument("--switch", action="store_true",
                    help="also follow the other branch through every branch point found, "
-                        "into OUT/switched-NNNN/ (NNNN: the branch point's row)")
+                        "into OUT/switched-NNNN/, and on a step branch the period-2 stride "
+                        "branch of equal legs at every period doubling (a multiplier -1), "
+                        "into OUT/period2-NNNN/ (NNNN: the special point's row)")
     p.add_argument("--overwrite", action="store_true",
                    help="replace branch.csv, branch.png and gaits/ in an existing --out")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -286,7 +288,7 @@ def cmd_continue(args) -> int:
             raise ConfigError(str(out), "--out", "exists and is not empty; pass --overwrite "
                               "to replace its branch", "a new or empty folder")
         shutil.rmtree(out / "gaits", ignore_errors=True)
-        for old in out.glob("switched-*"):
+        for old in (*out.glob("switched-*"), *out.glob("period2-*")):
             shutil.rmtree(old, ignore_errors=True)
     lo, hi = args.range
     total = args.max_points * (2 if args.direction == "both" else 1)
@@ -315,19 +317,25 @@ def cmd_continue(args) -> int:
     print(f"wrote {table}, {out / 'branch.png'} and {out / 'gaits'}")
     if args.switch:
         from .branches import switch_branch
+        from .period_doubling import NotOffered, period_doublings, period_two_branch
 
-        for i, row in enumerate(result.rows):
-            if row["special"] != "branch_point":
+        switches = [(i, "switched", switch_branch) for i, row in enumerate(result.rows)
+                    if row["special"] == "branch_point"]
+        switches += [(i, "period2", period_two_branch) for i in period_doublings(result)]
+        for i, name, switch in sorted(switches):
+            try:
+                other = switch(result, i)
+            except NotOffered as exc:
+                print(f"note: no period-2 branch at row {i}: {exc}")
                 continue
-            other = switch_branch(result, i)
             for note in other.notes:
                 print(f"note: {note}")
             if not other.ok:
                 continue
-            folder = out / f"switched-{i:04d}"
+            folder = out / f"{name}-{i:04d}"
             table = other.save(folder)
             branch_figure(other).savefig(folder / "branch.png", dpi=120)
-            print(f"switched at row {i}: {_summary(other)}; wrote {table}")
+            print(f"{name} at row {i}: {_summary(other)}; wrote {table}")
     return EXIT_OK
 
 

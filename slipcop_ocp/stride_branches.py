@@ -2,9 +2,12 @@
 
 :class:`StrideBranchProblem` offers the square stride system (:class:`~slipcop_ocp.
 stride.StrideTranscription`, the unequal-legs rows) to the pseudo-arclength engine
-(:mod:`slipcop_ocp.arclength`) with ``lam = legs.left.stiffness_scale``; every other
-condition stays at the config's value. ``u`` is the decision vector with the stiffness
-divided by :data:`~slipcop_ocp.branches.STIFFNESS_SCALE`; ``G_lam = dG/dp e_scale``.
+(:mod:`slipcop_ocp.arclength`) with ``lam`` one of :data:`STRIDE_BRANCH_PARAMETERS`
+(``legs.left.stiffness_scale``, the asymmetry study; ``apex.speed`` or ``apex.height``,
+the stride sweep's lines and ``slipcop-ocp continue`` on a config with unequal legs);
+every other condition stays at the config's value. ``u`` is the decision vector with the
+stiffness divided by :data:`~slipcop_ocp.branches.STIFFNESS_SCALE`; ``G_lam = dG/dp
+dp/dlam`` (chain rule through the Table 2 relations, as for the step).
 Hooks: ``admissible`` (bounds and inequality rows), ``monitor`` (the stride's Floquet
 multipliers from the judge) and ``fallback`` (the stride solver at fixed lam).
 
@@ -33,8 +36,17 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
-from .branches import LAM_TOL, STIFFNESS_SCALE, BranchResult, follow, switch_branch
-from .config import Config
+from .branches import DS_MAX as BRANCH_DS_MAX
+from .branches import (
+    LAM_TOL,
+    STIFFNESS_SCALE,
+    BranchResult,
+    GaitBranchProblem,
+    _dpoly,
+    follow,
+    switch_branch,
+)
+from .config import TABLE2, Config, ConfigError
 from .stride import (
     APEX_OFFSET_BOUNDS,
     StrideSolver,
@@ -44,8 +56,11 @@ from .stride import (
 from .stride_check import equal_cop_speeds, stride_trivial_multipliers
 from .symmetry import LEG_METRICS
 from .transcription import DURATION_BOUNDS
+from .walking_domain import touchdown_angle_rad
 
 PARAMETER = "legs.left.stiffness_scale"
+#: parameters of a stride branch (config keys, config units)
+STRIDE_BRANCH_PARAMETERS = (PARAMETER, "apex.speed", "apex.height")
 START_OFFSETS = (0.05, 0.1)  # SLIP_COP mu = 1: starts below 1 tried after the range's end
 # SLIP_COP mu = 1: the branch is traced this far past equal legs, so that the branch point
 # there (at scale 1 to the discretisation error) is bracketed and can be switched at
@@ -61,10 +76,38 @@ STRIDE_BRANCH_COLUMNS = (
 
 
 class StrideBranchProblem:
-    """The stride system of ``config`` with the left stiffness scale as lam."""
+    """The stride system of ``config`` with ``parameter`` as lam.
 
-    def __init__(self, config: Config, solver: StrideSolver | None = None):
-        self.config = config
+    Parameters
+    ----------
+    config : Config
+        A stride config (unequal legs); every other condition stays at its value.
+    parameter : str
+        One of :data:`STRIDE_BRANCH_PARAMETERS`: ``legs.left.stiffness_scale`` (the
+        asymmetry study), ``apex.speed`` (with the Table 2 relations where the config
+        uses them: theta0(v), the COP bounds and an ``apex_speed_fraction`` apex COP
+        speed) or ``apex.height``.
+    solver : StrideSolver, optional
+        Reused if given (it must have the config's stride structure).
+    height_fraction : float, optional
+        ``apex.speed`` only: the apex height follows the speed at this fraction of
+        (sin(theta0_r), 1), as on a sweep's speed line.
+
+    The speed, height and right touchdown angle and their lam-derivatives come from
+    :meth:`GaitBranchProblem.conditions` (the one mapping of both problems); the left
+    touchdown angle follows the right one when ``legs.left.touchdown_angle_deg`` is
+    null, the Table 2 relation when it is ``table2``, and is fixed otherwise.
+    """
+
+    def __init__(self, config: Config, parameter: str = PARAMETER,
+                 solver: StrideSolver | None = None, height_fraction: float | None = None):
+        if parameter not in STRIDE_BRANCH_PARAMETERS:
+            raise ConfigError(config.source, "--parameter", f"{parameter!r} for a stride "
+                              "(unequal legs)", " | ".join(STRIDE_BRANCH_PARAMETERS))
+        if height_fraction is not None and parameter != "apex.speed":
+            raise ValueError("height_fraction needs the parameter apex.speed")
+        self.config, self.parameter = config, parameter
+        self.height_fraction = height_fraction
         self.solver = solver or StrideSolver(config)
         tr = self.transcription = self.solver.transcription
         if tr.structure.equal_legs:
@@ -85,17 +128,69 @@ class StrideBranchProblem:
                                if ".compressed" in n and n not in lift], int)
         self._early = np.flatnonzero(np.char.find(names, ".above_td") >= 0)
         self._durations = tr.layout.indices("durations").ravel()
+        self._p0 = stride_parameters(config)
         self.trivial_multipliers = stride_trivial_multipliers(config.model, config.mu, False)
         self.gaits = {}
         self._last = None
 
+    # -- the parameter: the step problem's mapping, plus the left leg ---------------
+    conditions = GaitBranchProblem.conditions
+    _speed = GaitBranchProblem._speed
+    _height = GaitBranchProblem._height
+    cop_bounds = GaitBranchProblem.cop_bounds
+    fixed = GaitBranchProblem.fixed
+    _key = staticmethod(GaitBranchProblem._key)
+
+    def value(self, config: Config | None = None) -> float:
+        """The parameter's value in a config (default: the base config)."""
+        config = config or self.config
+        if self.parameter == PARAMETER:
+            return float(config.legs.left.stiffness_scale)
+        return GaitBranchProblem.value(self, config)
+
+    def adopt(self, start) -> np.ndarray:
+        """``u`` of the converged stride ``start`` the branch begins at; its COP speeds
+        fix the trivial multipliers (mu = 0 with equal touchdown COP speeds conserves the
+        energy in the COPs' frame: a multiplier 1 that does not count for stability)."""
+        cfg = self.config
+        self.trivial_multipliers = stride_trivial_multipliers(
+            cfg.model, cfg.mu, False, equal_cop_speeds(start.legs))
+        return self.u_of(start.warm_start["x"])
+
     def config_at(self, lam) -> Config:
-        return with_legs(self.config, stiffness_scale=float(lam))
+        """The base config with the parameter at ``lam`` (the scale: validated, as the
+        asymmetry study always did; the apex keys: not validated, as for the step)."""
+        if self.parameter == PARAMETER:
+            return with_legs(self.config, stiffness_scale=float(lam))
+        return GaitBranchProblem.config_at(self, lam)
+
+    def parameters(self, lam) -> tuple[np.ndarray, np.ndarray]:
+        """``p(lam)`` (:data:`~slipcop_ocp.stride.STRIDE_PARAMETERS`) and ``dp/dlam``."""
+        p, dp = self._p0.copy(), np.zeros(len(self._p0))
+        if self.parameter == PARAMETER:
+            p[4], dp[4] = lam, 1.0
+            return p, dp
+        (p[0], p[1], p[2]), (dp[0], dp[1], dp[2]) = self.conditions(lam)
+        p[3], dp[3] = self._left_angle(lam, p[2], dp[2])
+        if self.config.model == "slip_cop":  # the apex COP speed fd0 (fixed or Table 2)
+            c, dc = self.fixed(lam)
+            p[5], dp[5] = c[0], dc[0]
+        return p, dp
+
+    def _left_angle(self, lam, theta_r, d_theta_r) -> tuple[float, float]:
+        cfg = self.config
+        left = cfg.legs.left.touchdown_angle_deg
+        if left is None:
+            return theta_r, d_theta_r
+        if left == TABLE2:
+            speed = self._speed(lam)
+            coeffs = cfg.walking_domain.touchdown_angle_coeffs
+            d = _dpoly(coeffs, speed) if self.parameter == "apex.speed" else 0.0
+            return touchdown_angle_rad(speed, coeffs), d
+        return math.radians(left), 0.0
 
     def p(self, lam):
-        p = stride_parameters(self.config)
-        p[4] = lam
-        return p
+        return self.parameters(lam)[0]
 
     def w(self, u, lam=None):
         return np.asarray(u, float) * self.scale
@@ -111,19 +206,21 @@ class StrideBranchProblem:
         return np.asarray(G).ravel()
 
     def jacobian(self, u, lam):
-        w, p = self.w(u), self.p(lam)
+        w, (p, dp) = self.w(u), self.parameters(lam)
         _, J = self.transcription.square(w, p)
         Jp = np.asarray(self.transcription.parameter_jacobian(w, p).full())
-        return sp.csc_matrix(sp.csc_matrix(J.sparse()) @ self._col_scale), Jp[:, 4]
+        return sp.csc_matrix(sp.csc_matrix(J.sparse()) @ self._col_scale), Jp @ dp
 
     def admissible(self, u, lam):
-        cfg, tr = self.config, self.transcription
+        tr = self.transcription
+        # the bounds at lam (Table 2 moves them with the speed); the scale moves none
+        cfg = self.config if self.parameter == PARAMETER else self.config_at(lam)
         w, p = self.w(u), self.p(lam)
         vals = tr.layout.unpack(w)
         k = vals["stiffness"]
         out = [("stiffness_lower", k - cfg.stiffness.lower),
                ("stiffness_upper", cfg.stiffness.upper - k),
-               ("left_stiffness_lower", lam * k - cfg.stiffness.lower),
+               ("left_stiffness_lower", p[4] * k - cfg.stiffness.lower),
                ("apex_offset", APEX_OFFSET_BOUNDS[1] - abs(vals["apex_offset"]))]
         T = w[self._durations]
         out += [("duration_lower", float(T.min() - DURATION_BOUNDS[0])),
@@ -133,6 +230,9 @@ class StrideBranchProblem:
                 b = vals[f"cop_speed_touchdown_{side}"]
                 out += [(f"cop_speed_touchdown_{side}_lower", b - lo),
                         (f"cop_speed_touchdown_{side}_upper", hi - b)]
+            if self.parameter != PARAMETER and cfg.cop.selection == "fixed_apex_speed":
+                lo, hi = cfg.cop_bounds  # a fixed apex COP speed leaves a moving interval
+                out += [("cop_speed_apex_lower", p[5] - lo), ("cop_speed_apex_upper", hi - p[5])]
             out.append(("cop_speed_nonnegative",
                         float(w[tr.cop_speed_state_index].min())))
         g = np.asarray(tr.constraints(w, p)).ravel()
@@ -142,7 +242,7 @@ class StrideBranchProblem:
         return [(n, float(m)) for n, m in out]
 
     def gait(self, u, lam):
-        key = (np.asarray(u, float).tobytes(), float(lam))
+        key = self._key(u, lam)
         if key not in self.gaits:
             cfg = self.config_at(lam)
             self.gaits[key] = self.solver.judged(cfg, self.w(u), self.p(lam),
@@ -178,7 +278,7 @@ def _row(problem, i, point, gait) -> dict:
     legs = gait.legs or {}
     ver = gait.verification or {}
     mods = [abs(complex(*m)) for m in (gait.floquet_multipliers or [])]
-    row = {"index": i, "parameter": PARAMETER, "parameter_value": point.lam,
+    row = {"index": i, "parameter": problem.parameter, "parameter_value": point.lam,
            "status": point.status, "special": point.special or "",
            "kind": point.data.get("kind", ""), "stiffness": gait.stiffness,
            "stiffness_left": legs.get("left", {}).get("stiffness"),
@@ -240,10 +340,8 @@ def trace_stride(config: Config, lo: float, hi: float, *, direction: str = "down
         result.notes.append(f"the start gait failed: {start.failure}")
         result.wall_time_s = time.perf_counter() - t0
         return result
-    problem = StrideBranchProblem(base, solver)
-    problem.trivial_multipliers = stride_trivial_multipliers(
-        base.model, base.mu, False, equal_cop_speeds(start.legs))
-    u0 = problem.u_of(start.warm_start["x"])
+    problem = StrideBranchProblem(base, solver=solver)
+    u0 = problem.adopt(start)
     kwargs = dict(lam_range=(lo, hi), ds=ds, ds_max=ds_max or DS_MAX, max_points=max_points,
                   targets=targets, lam_tol=LAM_TOL, progress=progress, **options)
     follow(problem, u0, scale0, direction, kwargs, result, PARAMETER, _row)
@@ -256,6 +354,38 @@ def switch_stride(result: StrideBranchResult, index: int | None = None,
     """The other stride branch through a branch point of ``result`` (a branch of
     :func:`trace_stride`), both ways from it: :func:`slipcop_ocp.branches.switch_branch`."""
     return switch_branch(result, index, ds)
+
+
+def trace_stride_conditions(config: Config, parameter: str, lo: float, hi: float, *,
+                            direction: str = "up", max_points: int = 100, targets=None,
+                            solver: StrideSolver | None = None, progress=None,
+                            ds: float = 0.01, ds_max: float | None = None,
+                            height_fraction: float | None = None,
+                            **options) -> StrideBranchResult:
+    """Trace the stride branch through ``config``'s stride (unequal legs) in
+    ``apex.speed`` or ``apex.height`` over [lo, hi] (``slipcop-ocp continue`` on a config
+    with unequal legs; :func:`slipcop_ocp.branches.trace` checks the arguments).
+
+    The start is the config's stride, solved cold (the homotopy from the doubled step
+    gait); ``solver`` is reused when its structure fits. Rows: :data:`STRIDE_BRANCH_COLUMNS`.
+    """
+    t0 = time.perf_counter()
+    if solver is None or solver.structure != solver._structure(config):
+        solver = StrideSolver(config)
+    start = solver.solve(config)
+    result = StrideBranchResult(parameter=parameter, start=start, config=config)
+    if not start.converged:
+        result.notes.append(f"the start gait failed: {start.failure}")
+        result.wall_time_s = time.perf_counter() - t0
+        return result
+    problem = StrideBranchProblem(config, parameter, solver, height_fraction=height_fraction)
+    u0 = problem.adopt(start)
+    kwargs = dict(lam_range=(lo, hi), ds=ds, ds_max=ds_max or BRANCH_DS_MAX[parameter],
+                  max_points=max_points, targets=targets, lam_tol=LAM_TOL, progress=progress,
+                  **options)
+    follow(problem, u0, problem.value(), direction, kwargs, result, parameter, _row)
+    result.wall_time_s = time.perf_counter() - t0
+    return result
 
 
 def asymmetry_figure(results: dict, fig=None):
@@ -302,10 +432,9 @@ def asymmetry_figure(results: dict, fig=None):
     return fig
 
 
-__all__ = ["PARAMETER", "STRIDE_BRANCH_COLUMNS", "StrideBranchProblem", "StrideBranchResult",
-           "switch_stride",
-           "asymmetry_section", "asymmetry_study",
-           "asymmetry_figure", "trace_stride"]
+__all__ = ["PARAMETER", "STRIDE_BRANCH_COLUMNS", "STRIDE_BRANCH_PARAMETERS",
+           "StrideBranchProblem", "StrideBranchResult", "asymmetry_section", "asymmetry_study",
+           "asymmetry_figure", "switch_stride", "trace_stride", "trace_stride_conditions"]
 
 
 STUDY_RANGE = (0.6, 1.0)
