@@ -768,7 +768,8 @@ SPECIAL_MARKERS = {"fold": ("o", "tab:red"), "stability": ("s", "tab:purple"),
 
 
 def branch_figure(result: BranchResult, fig=None):
-    """k (and, for SLIP_COP, the apex and touchdown COP speeds) against the parameter.
+    """k (and, for SLIP_COP, the apex and touchdown COP speeds; for strides, the apex
+    offset, which tells the halves of a switched branch apart) against the parameter.
 
     Stable stretches solid, unstable dashed (stability of the neighbouring points:
     a segment is solid when both its ends are stable); special points marked. Returns the
@@ -778,14 +779,19 @@ def branch_figure(result: BranchResult, fig=None):
 
     rows = result.rows
     cop = result.config.model == "slip_cop"
-    fig = fig or plt.figure(figsize=(7.5, 6.5 if cop else 4), layout="constrained")
-    axes = fig.subplots(2 if cop else 1, 1, sharex=True, squeeze=False)[:, 0]
+    stride = any(r.get("apex_offset") not in (None, "") for r in rows)
+    n = 1 + cop + stride
+    fig = fig or plt.figure(figsize=(7.5, 2.5 + 2.5 * n), layout="constrained")
+    axes = fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0]
     x = np.array([r["parameter_value"] for r in rows], float)
     stable = np.array([r["stable"] is True for r in rows])
     series = [(axes[0], "stiffness", "k", "tab:blue")]
     if cop:
         series += [(axes[1], "cop_speed_apex", "fd apex", "tab:green"),
                    (axes[1], "cop_speed_touchdown", "fd touchdown", "tab:olive")]
+    if stride:
+        series.append((axes[-1], "apex_offset", "apex offset x - f_r", "tab:brown"))
+        axes[-1].set_ylabel("apex offset")
     for ax, column, label, color in series:
         y = np.array([r[column] for r in rows], float)
         for i in range(len(rows) - 1):

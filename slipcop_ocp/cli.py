@@ -252,7 +252,7 @@ def _add_continue_args(p):
                    help="at most N points per direction (default: 200)")
     p.add_argument("--method", default="collocation",
                    help="collocation (default) or shooting (the shooting solver's own "
-                        "corrector)")
+                        "corrector; step gaits only)")
     p.add_argument("--target", dest="targets", type=float, action="append", default=[],
                    metavar="VALUE", help="a parameter value to land on exactly (repeatable)")
     p.add_argument("--switch", action="store_true",

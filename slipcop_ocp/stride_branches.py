@@ -323,12 +323,14 @@ def trace_stride(config: Config, lo: float, hi: float, *, direction: str = "down
         if start.converged:
             break
     if singular:
+        # from the range's lower end only up; the branch point at equal legs is passed by
+        # BRANCH_POINT_MARGIN when the range reaches it
+        direction = "up" if start_scale == lo else "both"
+        if hi >= 1.0:
+            hi = max(hi, 1.0 + BRANCH_POINT_MARGIN)
         notes.append(f"SLIP_COP mu = 1: the stride system is singular at equal legs (a branch "
-                     f"point); the branch starts at scale {start_scale:g} and is traced both "
-                     f"ways, up to {max(hi, 1 + BRANCH_POINT_MARGIN):g} to pass the branch "
-                     "point")
-        direction = "both"
-        hi = max(hi, 1.0 + BRANCH_POINT_MARGIN)
+                     f"point); the branch starts at scale {start_scale:g} and is traced "
+                     f"{'up' if direction == 'up' else 'both ways'} to {hi:g}")
     if not lo <= start_scale <= hi:
         from .config import ConfigError
 

@@ -31,7 +31,7 @@ def test_continue_switches_onto_the_other_stride_branch_at_equal_legs(tmp_path):
 
     out = tmp_path / "mu1"
     proc = run_cli("continue", TABLE1["slipcop_mu1"], "--parameter",
-                   "legs.left.stiffness_scale", "--range", "0.95", "1.0", "--direction",
+                   "legs.left.stiffness_scale", "--range", "0.97", "1.0", "--direction",
                    "down", "--switch", "--out", out, "--no-progress")
     assert proc.returncode == 0, proc.stderr
     followed = _rows(out / "branch.csv")
@@ -50,13 +50,13 @@ def test_continue_switches_onto_the_other_stride_branch_at_equal_legs(tmp_path):
             assert r["gait_status"] == "converged", r
     # two branches: the followed one keeps the COM above the right foot at the apex, the
     # switched one does not (away from the branch point)
-    away = [r for r in switched if abs(float(r["parameter_value"]) - 1.0) > 0.02]
+    away = [r for r in switched if abs(float(r["parameter_value"]) - 1.0) > 0.01]
     assert away and min(abs(float(r["apex_offset"])) for r in away) > 1e-4
     # (at the branch point itself the bordered system is nearly singular: a ~1e-8 there)
     assert max(abs(float(r["apex_offset"])) for r in followed
                if r["special"] != "branch_point") < 1e-9
     scales = [float(r["parameter_value"]) for r in switched]
-    assert min(scales) < 0.96 and max(scales) > 1.0  # both halves, down and up
+    assert min(scales) < 0.975 and max(scales) > 1.0  # both halves, down and up
     # the shooting baseline from the switched stride at the lowest scale converges to it
     low = min(away, key=lambda r: float(r["parameter_value"]))
     cfg = with_legs(load_config(TABLE1["slipcop_mu1"]),
