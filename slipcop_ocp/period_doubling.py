@@ -46,20 +46,6 @@ class NotOffered(ValueError):
     """The branch or its row has no period-2 switch (the message says why)."""
 
 
-class _Unmonitored:
-    """``problem`` without its ``monitor`` hook: the doubled branch is followed only to
-    find its branch point, and the stride multipliers (a judged stride, ~80 ms) at every
-    corrected point would cost most of the time; the period-2 branch keeps them."""
-
-    def __init__(self, problem):
-        self._problem = problem
-
-    def __getattr__(self, name):
-        if name == "monitor":
-            raise AttributeError(name)
-        return getattr(self._problem, name)
-
-
 def period_doublings(result: BranchResult) -> list[int]:
     """Rows of ``result`` where a step multiplier passes -1."""
     return [i for i, r in enumerate(result.rows)
@@ -127,10 +113,9 @@ def period_two_branch(result: BranchResult, index: int, *,
     options = {k: v for k, v in result.options.items()
                if k not in ("lam_range", "ds", "targets", "max_points", "progress")}
     segment = StrideBranchResult(parameter=result.parameter, start=doubled, config=cfg_j)
-    follow(_Unmonitored(problem), u0, lam_j, "up" if lam_pd > lam_j else "down",
+    follow(problem, u0, lam_j, "up" if lam_pd > lam_j else "down",
            {**options, "lam_range": (lo, hi), "ds": 0.5 * gap, "max_points": DOUBLED_POINTS,
             "lam_tol": LAM_TOL}, segment, result.parameter, _row)
-    segment.problem = problem
     points = [i for i, r in enumerate(segment.rows) if r["special"] == "branch_point"]
     if not points:
         out.notes += segment.notes + [f"no branch point on the doubled stride branch over "

@@ -680,15 +680,16 @@ def table1_tolerances(table1, configs_dir=None) -> dict:
 
     Half a unit in k's last printed digit plus, for each printed input p of the paper's
     Table 1, ``|k(p + h) - k(p - h)| / 2`` with h half a unit in p's last printed digit
-    (re-solved from the shipped config with ``--set``-style overrides). A model whose
-    perturbed solve fails or jumps to another branch gets None.
+    (re-solved from the shipped config with ``--set``-style overrides, by one solver per
+    model warm-started from its Table 1 gait: the perturbations keep the structure). A
+    model whose perturbed solve fails or jumps to another branch gets None.
 
     Returns
     -------
     dict
         ``{model label: tolerance or None}``; also ``{label + " inputs": {key: dk}}``.
     """
-    from .solver import solve
+    from .solver import GaitSolver
 
     folder = Path(configs_dir) if configs_dir else table1_configs_dir()
     out = {}
@@ -698,13 +699,15 @@ def table1_tolerances(table1, configs_dir=None) -> dict:
         if printed is None or not path.is_file() or not g.converged:
             out[label] = None
             continue
+        solver = GaitSolver(load_config(path))
         tol, parts = half_unit(printed["stiffness"]), {}
         for key, text in printed.items():
             if key == "stiffness":
                 continue
             h, ks = half_unit(text), []
             for sign in (1, -1):
-                r = solve(load_config(path, [f"{key}={float(text) + sign * h!r}"]))
+                r = solver.solve(load_config(path, [f"{key}={float(text) + sign * h!r}"]),
+                                 warm_start=g.warm_start)
                 ks.append(r.stiffness if r.converged else math.nan)
             dk = abs(ks[0] - ks[1]) / 2
             if not np.isfinite(dk) or max(abs(k - g.stiffness) for k in ks) > _BRANCH_JUMP:

@@ -219,6 +219,19 @@ class StrideTranscription:
         G = g[np.flatnonzero(self.equality).tolist()]
         self.square = ca.Function("stride_square", [w, p], [G, ca.jacobian(G, w)])
         self.parameter_jacobian = ca.Function("stride_G_p", [w, p], [ca.jacobian(G, p)])
+        # the state on the section yd = 0 at the stride's end, (x - f_r, xd, y[, fd_r]),
+        # and its derivatives: the return map by the implicit-function theorem
+        z_end = ca.vertcat(error[1] + a, error[0] + xd0, error[2] + y0,
+                           *([error[4] + fd0] if s.cop_moves else []))
+        self.end_section = ca.Function("stride_end_section", [w, p],
+                                       [z_end, ca.jacobian(z_end, w), ca.jacobian(z_end, p)])
+        eq_names = [n for n, e in zip(rows.names, self.equality) if e]
+        imposed = {f"periodic.{n}" for n in s.imposed} | {"equal_touchdown_cop_speeds"}
+        #: rows of the square system that map the apex state to the end (all but the
+        #: imposed periodicity rows) and the unknowns they fix (all but the scalars)
+        self.map_rows = np.array([i for i, n in enumerate(eq_names) if n not in imposed])
+        scalars = {int(lay.indices(n)) for n in self.unknowns}
+        self.map_unknowns = np.array([i for i in range(lay.size) if i not in scalars])
 
     @cached_property
     def newton_system(self) -> SparseSystem:
@@ -512,7 +525,42 @@ class StrideSolver:
         error = np.asarray(tr.error(w, p)).ravel()
         result = stride_result(config, self.method, params, vals["durations"], error,
                                trajectory, status, iterations, elapsed, warm={"x": w})
-        return judge_stride(result, success=success)
+        return judge_stride(result, success=success,
+                            return_map=lambda: self.return_map(w, p))
+
+    def return_map(self, w, p) -> np.ndarray:
+        """``M = dz_end / dz0`` of the collocated stride map on the section ``yd = 0`` of
+        right single stance, ``z = (x - f_r, xd, y[, fd_r])``, at the stride ``w``
+        (stiffness and touchdown COP speeds fixed).
+
+        The implicit-function theorem on the collocation and event rows (the square system
+        without its periodicity rows): ``dW/dz0 = -R_W^{-1} R_z0`` over the durations and
+        collocation states ``W``, then ``M = E_z0 + E_W dW/dz0``. ``z0`` is the apex
+        offset (an unknown of the stride system) and the apex speed, height and COP speed
+        (its parameters 0, 1, 5). The same map as the shooting baseline's finite
+        differences (:func:`~slipcop_ocp.stride_shooting.stride_return_map`), to the
+        discretisation error, at the cost of one sparse LU (tests/test_stride.py).
+        """
+        import scipy.sparse as sp
+        from scipy.sparse.linalg import splu
+
+        tr = self.transcription
+        w, p = np.asarray(w, float), np.asarray(p, float)
+        sys_ = tr.newton_system
+        sys_.evaluate(w, p)
+        J = sp.csc_matrix(sys_.jacobian())
+        G_p = np.asarray(tr.parameter_jacobian(w, p).full())
+        _, E_w, E_p = (np.asarray(o.full()) if hasattr(o, "full") else np.asarray(o)
+                       for o in tr.end_section(w, p))
+        n = E_w.shape[0]
+        ia = int(tr.layout.indices("apex_offset"))
+        p_cols = [0, 1, 5][:n - 1]
+        rows, W = tr.map_rows, tr.map_unknowns
+        R_W = J[rows][:, W].tocsc()
+        R_z = np.column_stack([J[rows][:, [ia]].toarray().ravel(), G_p[rows][:, p_cols]])
+        dW = -splu(R_W).solve(R_z)
+        E_z = np.column_stack([E_w[:, ia], E_p[:, p_cols]])
+        return E_z + E_w[:, W] @ dW
 
     def jacobian_rank(self, w, config: Config) -> tuple:
         """``(rank, rows)`` of the equality Jacobian at ``w`` (the count check)."""

@@ -16,8 +16,10 @@ located event times within ``verification.duration_tolerance`` of the method's.
 
 :func:`judge_stride` then sets the status like :func:`slipcop_ocp.judge.judge`: the
 method's own error first (``METHOD_ERROR_TOLERANCE``), then this re-simulation, then the
-Floquet multipliers of the stride map (finite differences of the DOP853 stride map on the
-section, :func:`slipcop_ocp.stride_shooting.stride_return_map`) and the per-leg metrics.
+Floquet multipliers of the stride map (the collocation's own, by the implicit-function
+theorem, :meth:`slipcop_ocp.stride.StrideSolver.return_map`; for the shooting baseline,
+finite differences of its DOP853 stride map on the section,
+:func:`slipcop_ocp.stride_shooting.stride_return_map`) and the per-leg metrics.
 """
 
 from __future__ import annotations
@@ -239,20 +241,27 @@ def stride_floquet(M, model, mu, equal_legs, equal_cops=False) -> tuple:
                    trivial=stride_trivial_multipliers(model, mu, equal_legs, equal_cops))
 
 
-def judge_stride(result, success: bool):
+def judge_stride(result, success: bool, return_map=None):
     """Set a stride result's status: the judge of :mod:`slipcop_ocp.judge` with the
-    stride's re-simulation, Floquet multipliers of the stride map and per-leg metrics."""
+    stride's re-simulation, Floquet multipliers of the stride map and per-leg metrics.
+
+    ``return_map``: a callable giving the method's own stride map on the section (the
+    collocation's, by the implicit-function theorem); default, and for the shooting
+    baseline, finite differences of its DOP853 stride map."""
+    from functools import partial
+
     from .judge import judge
 
-    return judge(result, success, verifier=verify_stride, on_converged=_stride_extras,
+    return judge(result, success, verifier=verify_stride,
+                 on_converged=partial(_stride_extras, return_map=return_map),
                  error_name="stride error")
 
 
-def _stride_extras(result):
+def _stride_extras(result, return_map=None):
     from .stride_shooting import stride_return_map
     from .symmetry import leg_metrics
 
-    M = stride_return_map(result)
+    M = stride_return_map(result) if return_map is None else return_map()
     if M is not None:
         equal = (result.legs["stiffness_scale"] == 1.0
                  and result.legs["left"]["mu"] == result.legs["right"]["mu"])

@@ -12,9 +12,10 @@ from __future__ import annotations
 
 import csv
 
-from conftest import TABLE1, run_cli
+from conftest import TABLE1
 
 from slipcop_ocp import load_config
+from slipcop_ocp.cli import main
 from slipcop_ocp.stride import with_legs
 
 K_TABLE1_MU1 = 11.6116  # Table 1 (issue 2's independent value), 4 decimals
@@ -30,10 +31,10 @@ def test_continue_switches_onto_the_other_stride_branch_at_equal_legs(tmp_path):
     from slipcop_ocp.stride_shooting import StrideShootingSolver
 
     out = tmp_path / "mu1"
-    proc = run_cli("continue", TABLE1["slipcop_mu1"], "--parameter",
-                   "legs.left.stiffness_scale", "--range", "0.97", "1.0", "--direction",
-                   "down", "--switch", "--out", out, "--no-progress")
-    assert proc.returncode == 0, proc.stderr
+    rc = main(["continue", str(TABLE1["slipcop_mu1"]), "--parameter",
+               "legs.left.stiffness_scale", "--range", "0.97", "1.0", "--direction", "down",
+               "--switch", "--out", str(out), "--no-progress"])
+    assert rc == 0
     followed = _rows(out / "branch.csv")
     (bp_index,) = [i for i, r in enumerate(followed) if r["special"] == "branch_point"]
     bp = followed[bp_index]

@@ -15,9 +15,10 @@ from __future__ import annotations
 import csv
 
 import pytest
-from conftest import TABLE1, run_cli
+from conftest import TABLE1
 
 from slipcop_ocp import load_config
+from slipcop_ocp.cli import main
 
 METHODS_TOL = 1e-8
 # the two detections of the period doubling: each located to LAM_TOL = 1e-9 in the speed
@@ -35,10 +36,9 @@ def test_continue_switches_onto_the_period_two_branch(tmp_path):
     from slipcop_ocp.stride_shooting import StrideShootingSolver
 
     out = tmp_path / "speed"
-    proc = run_cli("continue", TABLE1["slip"], "--parameter", "apex.speed", "--range",
-                   "0.312", "0.38", "--direction", "up", "--switch", "--out", out,
-                   "--no-progress")
-    assert proc.returncode == 0, proc.stderr
+    rc = main(["continue", str(TABLE1["slip"]), "--parameter", "apex.speed", "--range", "0.312",
+               "0.38", "--direction", "up", "--switch", "--out", str(out), "--no-progress"])
+    assert rc == 0
     steps = _rows(out / "branch.csv")
     (pd_index,) = [i for i, r in enumerate(steps)
                    if r["special"] == "stability" and r["kind"] == "-1"]

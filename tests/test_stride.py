@@ -41,6 +41,44 @@ def equal_leg_strides(table1_gaits):
     return out
 
 
+# The collocated stride map (implicit-function theorem) against the shooting baseline's
+# central differences of its DOP853 stride (rtol 1e-12, step 1e-6: error ~1e-8 from the
+# integration over the step, ~1e-12 truncation) and the discretisation error of the
+# collocation (~1e-9 at these gaits): 1e-6 leaves a factor 100.
+RETURN_MAP_TOL = 1e-6
+
+
+@pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
+def test_collocated_stride_map_matches_the_dop853_stride_map(name):
+    from slipcop_ocp.stride_shooting import stride_return_map
+
+    cfg = load_config(TABLE1[name], ["legs.left.stiffness_scale=0.8"])
+    solver = StrideSolver(cfg)
+    res = solver.solve(cfg)
+    assert res.converged, res.failure
+    M = solver.return_map(res.warm_start["x"], stride_parameters(cfg))
+    M_fd = stride_return_map(res)
+    assert M.shape == M_fd.shape == ((3, 3) if cfg.model == "slip" else (4, 4))
+    assert np.max(np.abs(M - M_fd)) < RETURN_MAP_TOL
+    # and the judge reports the collocated map's multipliers
+    mods = sorted(abs(complex(*m)) for m in res.floquet_multipliers)
+    np.testing.assert_allclose(mods, sorted(np.abs(np.linalg.eigvals(M))), atol=1e-12)
+
+
+@pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
+def test_equal_legs_stride_multipliers_are_the_squared_step_multipliers(
+        equal_leg_strides, name):
+    """With equal legs the stride map is the step map (on the stance leg's relative
+    section) applied twice, so its multipliers are the squares of the step's: the stride
+    collocation's map against the step's (another transcription, its own step map)."""
+    stride, step = equal_leg_strides[name]
+    step_mu = np.array([complex(*m) for m in step.floquet_multipliers])
+    stride_mu = np.array([complex(*m) for m in stride.floquet_multipliers])
+    assert stride_mu.size == step_mu.size
+    np.testing.assert_allclose(sorted(np.abs(stride_mu)), sorted(np.abs(step_mu) ** 2),
+                               rtol=1e-6, atol=1e-9)
+
+
 @pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
 def test_equal_legs_stride_is_two_copies_of_the_step(equal_leg_strides, name):
     stride, step = equal_leg_strides[name]

@@ -1,13 +1,16 @@
 """A corrected point with everything the special-point detectors read.
 
 Evaluated once per point from the Jacobian the corrector uses: the tangent and the sign of
-the bordered determinant (folds, branch points), the problem's multipliers (stability) and
-its admissibility margins (bounds).
+the bordered determinant (folds, branch points) and its admissibility margins (bounds). The
+problem's multipliers (stability) are asked for only when first read: a gait's multipliers
+cost more than its correction, and the points a fold, branch point, bound or target is
+located through never need them (only the points of the branch and a stability location
+do).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -30,7 +33,8 @@ class State:
         Sign of ``det [[Ju, G_lam], [t_ref^T]]``.
     Ju, G_lam : the Jacobian at the point.
     multipliers : ndarray or None
-        All multipliers from ``problem.monitor`` (None without the hook).
+        All multipliers from ``problem.monitor`` (None without the hook), asked for on
+        first read.
     nontrivial : ndarray or None
         ``multipliers`` without the problem's trivial ones.
     margins : dict
@@ -43,9 +47,24 @@ class State:
     det_sign: int
     Ju: sp.csc_matrix
     G_lam: np.ndarray
-    multipliers: np.ndarray | None = None
-    nontrivial: np.ndarray | None = None
     margins: dict[str, float] = field(default_factory=dict)
+    monitor: Callable[[], np.ndarray] | None = field(default=None, repr=False)
+    trivial: Sequence[complex] = ()
+    _multipliers: np.ndarray | None = field(default=None, init=False, repr=False)
+    _asked: bool = field(default=False, init=False, repr=False)
+
+    @property
+    def multipliers(self) -> np.ndarray | None:
+        if not self._asked:
+            self._asked = True
+            if self.monitor is not None:
+                self._multipliers = np.asarray(self.monitor(), dtype=complex)
+        return self._multipliers
+
+    @property
+    def nontrivial(self) -> np.ndarray | None:
+        mu = self.multipliers
+        return None if mu is None else remove_trivial(mu, self.trivial)
 
     @property
     def x(self) -> np.ndarray:
@@ -83,11 +102,10 @@ def evaluate(problem: Problem, u: np.ndarray, lam: float, t_ref: np.ndarray) -> 
     """
     Ju, G_lam = jacobian_csc(problem, u, lam)
     t, sign = tangent(Ju, G_lam, t_ref)
-    state = State(u=u, lam=float(lam), t=t, det_sign=sign, Ju=Ju, G_lam=G_lam)
     monitor = getattr(problem, "monitor", None)
-    if monitor is not None:
-        state.multipliers = np.asarray(monitor(u, lam, Ju), dtype=complex)
-        state.nontrivial = remove_trivial(state.multipliers, trivial_multipliers(problem))
+    state = State(u=u, lam=float(lam), t=t, det_sign=sign, Ju=Ju, G_lam=G_lam,
+                  monitor=None if monitor is None else (lambda: monitor(u, lam, Ju)),
+                  trivial=trivial_multipliers(problem))
     admissible = getattr(problem, "admissible", None)
     if admissible is not None:
         state.margins = {name: float(m) for name, m in admissible(u, lam)}

@@ -156,9 +156,8 @@ class LineRun:
     # -- the problem ----------------------------------------------------------------
     def _problem(self, config: Config):
         if config.stride:
-            # the stride's multipliers come from its judge (finite differences of the
-            # DOP853 stride map), so the monitor judges every corrected point; the
-            # judge's re-simulation and metrics add ~5 % to that, not worth skipping
+            # the monitor judges every corrected point: the judged stride (re-simulation,
+            # metrics, multipliers of the collocated stride map) costs a few ms
             from ..stride_branches import StrideBranchProblem as Problem
         elif self.line.method == "shooting":
             Problem = ShootingBranchProblem
