@@ -26,7 +26,8 @@ class Point:
     status : str
         ``"converged"`` (continuation step), ``"start"``, ``"fallback"`` (the problem's
         fallback corrector, polished by Newton), ``"located"`` (a located special point),
-        ``"target"`` (landed on a target lam) or ``"failed"``.
+        ``"target"`` (landed on a target lam), ``"failed"`` or ``"switch"`` (the branch
+        point a switched branch starts from, :func:`~.switch.switch`).
     special : str or None
         ``"fold"``, ``"branch_point"``, ``"stability"``, ``"bound"``, ``"end"``,
         ``"failed"`` or None for a regular point.
