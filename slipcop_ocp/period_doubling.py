@@ -25,12 +25,15 @@ SLIP_COP mu = 1 is not offered: its stride rows are singular at every equal-legs
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import time
 
 import numpy as np
 
 from .branches import LAM_TOL, BranchResult, GaitBranchProblem, follow, switch_branch
-from .stride import StrideSolver
+from .config import to_dict
+from .stride import StrideSolver, stride_structure
 from .stride_branches import (
     STRIDE_BRANCH_PARAMETERS,
     StrideBranchProblem,
@@ -40,6 +43,16 @@ from .stride_branches import (
 
 DOUBLED_SPAN = 1.5  # the doubled branch is followed this many neighbour gaps past the PD
 DOUBLED_POINTS = 20
+_SOLVERS: dict = {}  # one stride solver per structure and solver options, built once
+
+
+def _stride_solver(config) -> StrideSolver:
+    """The stride solver with the unequal-legs rows for ``config``'s structure."""
+    key = (dataclasses.replace(stride_structure(config), equal_legs=False),
+           json.dumps(to_dict(config)["solver"], sort_keys=True))
+    if key not in _SOLVERS:
+        _SOLVERS[key] = StrideSolver(config, unequal_rows=True)
+    return _SOLVERS[key]
 
 
 class NotOffered(ValueError):
@@ -97,7 +110,7 @@ def period_two_branch(result: BranchResult, index: int, *,
     j = min(regular, key=lambda k: (abs(k - index), k > index))
     lam_j = float(result.rows[j]["parameter_value"])
     cfg_j = step_problem.config_at(lam_j)
-    solver = StrideSolver(cfg_j, unequal_rows=True)
+    solver = _stride_solver(cfg_j)
     doubled = solver.solve(cfg_j, x0=solver.step_guess(cfg_j, step=result.gaits[j]))
     out = StrideBranchResult(parameter=result.parameter, start=doubled, config=cfg_j)
     if not doubled.converged:

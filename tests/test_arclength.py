@@ -347,6 +347,28 @@ def test_switch_at_a_pitchfork_in_rotated_coordinates():
         set(np.unique(halves[0])) == {-1.0} and set(np.unique(halves[1])) == {1.0}
 
 
+class BlindTranscritical(Transcritical):
+    """The transcritical crossing with no solution reported (a non-finite residual) for
+    ``|lam| < HOLE``: the location of its branch point cannot get closer than that."""
+
+    HOLE = 1e-4
+
+    def residual(self, u, lam):
+        return np.full(1, np.nan) if abs(lam) < self.HOLE else super().residual(u, lam)
+
+
+def test_a_branch_point_is_bracketed_as_tightly_as_the_corrector_allows():
+    problem = BlindTranscritical()
+    branch = continuation(problem, np.array([0.0]), -1.0, lam_range=(-1.0, 1.0), ds=0.1,
+                          ds_max=0.2)
+    (bp,) = branch.specials("branch_point")
+    assert bp.data["located"] is False
+    # the bracket closes in on the hole around the true branch point at lam = 0
+    assert bp.data["lam_bracket"] < 4 * problem.HOLE
+    assert problem.HOLE <= abs(bp.lam) < 4 * problem.HOLE
+    assert "bracketed to" in bp.data["note"]
+
+
 def test_switch_refuses_a_regular_point():
     problem = RotatedPitchfork()
     branch = continuation(problem, problem.R @ np.array([0.0, -0.5]), -1.0,

@@ -30,7 +30,7 @@ from collections.abc import Callable
 import numpy as np
 from scipy.optimize import brentq, linear_sum_assignment
 
-from .linalg import smallest_singular_value
+from .linalg import SingularMatrix, smallest_singular_value
 from .state import State
 
 FOLD = "fold"
@@ -74,19 +74,51 @@ def locate(phi: Callable[[float], State], psi: Callable[[State], float], s0: flo
         f(s0), f(s1)
         return float(brentq(f, s0, s1, xtol=xtol, maxiter=200))
     except LocationFailed as exc:
-        exc.bracket = _tightest(seen, s0, s1)
+        exc.bracket = _narrowed(f, seen, xtol)
         raise
 
 
-def _tightest(seen: dict, s0: float, s1: float) -> tuple[float, float] | None:
-    """The tightest sign-change bracket among the evaluated points, if narrower than
-    ``[s0, s1]``: ``(sigma of its end with the smaller |psi|, width in lam)``."""
+def _narrowed(f, seen: dict, xtol: float, max_tries: int = 200) -> tuple[float, float] | None:
+    """Bisection on the tightest sign-change bracket of the points in ``seen`` that steps
+    around the points where the corrector fails: the midpoint, else the quarter points,
+    else the eighth points... (a hole in the branch where it cannot be corrected, next to
+    a singular point); it stops when the bracket is below ``xtol`` or every candidate
+    fails. Returns ``(sigma of its end with the smaller |psi|, width in lam)``, or None
+    if the bracket never shrank."""
     order = sorted(seen)
-    for lo, hi in zip(order[:-1], order[1:]):
-        (p_lo, l_lo), (p_hi, l_hi) = seen[lo], seen[hi]
-        if p_lo * p_hi <= 0 and (lo, hi) != (s0, s1):
-            return (lo if abs(p_lo) <= abs(p_hi) else hi), abs(l_hi - l_lo)
-    return None
+    pairs = [(lo, hi) for lo, hi in zip(order[:-1], order[1:])
+             if seen[lo][0] * seen[hi][0] <= 0]
+    if not pairs:
+        return None
+    lo, hi = pairs[0]
+    start = (order[0], order[-1])
+    tries = 0
+    while hi - lo > xtol and tries < max_tries:
+        width, moved = hi - lo, False
+        for denominator in (2, 4, 8, 16):
+            for c in sorted({lo + width * k / denominator for k in range(1, denominator)},
+                            key=lambda c: abs(c - (lo + hi) / 2)):
+                if c in seen:
+                    continue
+                tries += 1
+                try:
+                    value = f(c)
+                except (LocationFailed, SingularMatrix, ValueError):
+                    continue
+                if value * seen[lo][0] > 0:
+                    lo = c
+                else:
+                    hi = c
+                moved = True
+                break
+            if moved:
+                break
+        if not moved:
+            break
+    if (lo, hi) == start:
+        return None
+    (p_lo, l_lo), (p_hi, l_hi) = seen[lo], seen[hi]
+    return (lo if abs(p_lo) <= abs(p_hi) else hi), abs(l_hi - l_lo)
 
 
 # --- folds and branch points ---------------------------------------------------------------

@@ -8,12 +8,11 @@ orthogonal to ``t0`` (exact for a symmetry-breaking pitchfork; for a transcritic
 crossing the other tangent lies in the same plane and the corrector moves onto it).
 ``t0`` is not the tangent stored at the branch point: there the bordered system that gives
 it is (nearly) singular, and its tangent is polluted by the other branch's direction; it
-is the mean of the tangents of the regular neighbours on either side, projected onto
-the kernel plane. The
-first point of the new branch solves ``G = 0``, ``t1 . (x - x*) = ds`` (the
-pseudo-arclength corrector with direction ``t1``); the branch is then followed from
-there with its tangent oriented along ``t1`` (AUTO-07p's and BifurcationKit's
-"perpendicular" switch, Keller 1977).
+is the mean of the tangents of the regular neighbours on either side
+(:func:`followed_tangent`). The first point of the new branch solves ``G = 0``,
+``t1 . (x - x*) = ds`` (the pseudo-arclength corrector with direction ``t1``); the branch
+is then followed from there with its tangent oriented along ``t1`` (AUTO-07p's and
+BifurcationKit's "perpendicular" switch, Keller 1977).
 
 ``t1`` is the near-null vector of the bordered matrix ``[[Ju, G_lam], [t0^T]]``, by
 inverse iteration with its sparse LU. The branch point need not be exact: at a point within
@@ -128,7 +127,8 @@ def switch(problem: Problem, branch: Branch, index: int, *, lam_range: tuple[flo
     -------
     Branch
         Its first point is the branch point (``status="switch"``, ``data["t1"]``,
-        ``data["kernel_ratio"]``), then the new branch from its first corrected point on.
+        ``data["kernel_ratio"]``: the ``ratio`` of :func:`switch_direction`), then the new
+        branch from its first corrected point on.
 
     Raises
     ------
