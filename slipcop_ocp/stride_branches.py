@@ -15,8 +15,9 @@ Start: SLIP and SLIP_COP mu = 0 at the config's scale. SLIP_COP mu = 1: the stri
 unequal legs are singular at equal legs, where two stride branches cross (a branch point,
 ``docs/formulation.md``); a start at scale 1 is moved to the lower end of the range (far
 from the branch point), else below 1 by :data:`START_OFFSETS`, and the branch is traced
-both ways from there, past scale 1 by :data:`BRANCH_POINT_MARGIN` so that the branch point
-is bracketed (noted in the result). :func:`switch_stride` then follows the other branch
+from there (up from the range's lower end, both ways from a start inside it), past scale 1
+by :data:`BRANCH_POINT_MARGIN` so that the branch point is bracketed (noted in the
+result). :func:`switch_stride` then follows the other branch
 through it (:func:`slipcop_ocp.arclength.switch`), both ways from equal legs.
 
 :func:`trace_stride` returns a :class:`~slipcop_ocp.branches.BranchResult` whose rows have
@@ -81,7 +82,9 @@ class StrideBranchProblem:
     Parameters
     ----------
     config : Config
-        A stride config (unequal legs); every other condition stays at its value.
+        A stride config (unequal legs; or equal legs with a ``solver`` built with
+        ``unequal_rows``, as for the period-2 branches of :mod:`slipcop_ocp.
+        period_doubling`); every other condition stays at its value.
     parameter : str
         One of :data:`STRIDE_BRANCH_PARAMETERS`: ``legs.left.stiffness_scale`` (the
         asymmetry study), ``apex.speed`` (with the Table 2 relations where the config
