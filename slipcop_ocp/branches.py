@@ -502,13 +502,16 @@ class BranchResult:
     def specials(self, kind: str) -> list[dict]:
         return [r for r in self.rows if r["special"] == kind]
 
+    #: the row columns of ``branch.csv`` (a subclass with other rows sets its own)
+    columns = BRANCH_COLUMNS
+
     def write_csv(self, path) -> Path:
         path = Path(path)
         with open(path, "w", newline="") as fh:
-            writer = csv.DictWriter(fh, fieldnames=BRANCH_COLUMNS)
+            writer = csv.DictWriter(fh, fieldnames=self.columns)
             writer.writeheader()
             for row in self.rows:
-                writer.writerow({k: row.get(k, "") for k in BRANCH_COLUMNS})
+                writer.writerow({k: row.get(k, "") for k in self.columns})
         return path
 
     def save(self, directory) -> Path:

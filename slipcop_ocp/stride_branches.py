@@ -17,7 +17,7 @@ unequal legs are singular at equal legs, where two stride branches cross (a bran
 from the branch point), else below 1 by :data:`START_OFFSETS`, and the branch is traced
 from there (up from the range's lower end, both ways from a start inside it), past scale 1
 by :data:`BRANCH_POINT_MARGIN` so that the branch point is bracketed (noted in the
-result). :func:`switch_stride` then follows the other branch
+result). :func:`slipcop_ocp.branches.switch_branch` then follows the other branch
 through it (:func:`slipcop_ocp.arclength.switch`), both ways from equal legs.
 
 :func:`trace_stride` returns a :class:`~slipcop_ocp.branches.BranchResult` whose rows have
@@ -28,7 +28,6 @@ legs.left.stiffness_scale`` calls it. :func:`asymmetry_figure` draws the study.
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import time
@@ -267,14 +266,7 @@ class StrideBranchProblem:
 class StrideBranchResult(BranchResult):
     """A branch of strides; rows carry :data:`STRIDE_BRANCH_COLUMNS`."""
 
-    def write_csv(self, path) -> Path:
-        path = Path(path)
-        with open(path, "w", newline="") as fh:
-            writer = csv.DictWriter(fh, fieldnames=STRIDE_BRANCH_COLUMNS)
-            writer.writeheader()
-            for row in self.rows:
-                writer.writerow({k: row.get(k, "") for k in STRIDE_BRANCH_COLUMNS})
-        return path
+    columns = STRIDE_BRANCH_COLUMNS
 
 
 def _row(problem, i, point, gait) -> dict:
@@ -352,13 +344,6 @@ def trace_stride(config: Config, lo: float, hi: float, *, direction: str = "down
     follow(problem, u0, scale0, direction, kwargs, result, PARAMETER, _row)
     result.wall_time_s = time.perf_counter() - t0
     return result
-
-
-def switch_stride(result: StrideBranchResult, index: int | None = None,
-                  ds: float = 0.01) -> StrideBranchResult:
-    """The other stride branch through a branch point of ``result`` (a branch of
-    :func:`trace_stride`), both ways from it: :func:`slipcop_ocp.branches.switch_branch`."""
-    return switch_branch(result, index, ds)
 
 
 def trace_stride_conditions(config: Config, parameter: str, lo: float, hi: float, *,
@@ -439,7 +424,7 @@ def asymmetry_figure(results: dict, fig=None):
 
 __all__ = ["PARAMETER", "STRIDE_BRANCH_COLUMNS", "STRIDE_BRANCH_PARAMETERS",
            "StrideBranchProblem", "StrideBranchResult", "asymmetry_section", "asymmetry_study",
-           "asymmetry_figure", "switch_stride", "trace_stride", "trace_stride_conditions"]
+           "asymmetry_figure", "trace_stride", "trace_stride_conditions"]
 
 
 STUDY_RANGE = (0.6, 1.0)
@@ -450,7 +435,8 @@ def asymmetry_study(config: Config, out, *, scale_range=STUDY_RANGE, max_points:
     """Trace the stride branch in the left stiffness scale for every ``sweep.models``
     entry of ``config`` over ``scale_range`` (from the config's scale, equal legs by
     default, down), and the other branch at every branch point it finds
-    (:func:`switch_stride`, label ``"<model> (switched)"``); write ``asymmetry.png``,
+    (:func:`~slipcop_ocp.branches.switch_branch`, label ``"<model> (switched)"``); write
+    ``asymmetry.png``,
     ``asymmetry.md`` (the special points), ``<model>/branch.csv`` and
     ``<model>/switched/branch.csv`` into ``out``."""
     from .sweep import entry_config
@@ -466,7 +452,7 @@ def asymmetry_study(config: Config, out, *, scale_range=STUDY_RANGE, max_points:
         folder = out / (cfg.model + ("" if cfg.mu is None else f"_mu{cfg.mu}"))
         found = {label: res}
         if res.ok and res.specials("branch_point"):  # the other branch through it
-            found[f"{label} (switched)"] = switch_stride(res)
+            found[f"{label} (switched)"] = switch_branch(res)
         for name, r in found.items():
             results[name] = r
             sub = folder if r is res else folder / "switched"
