@@ -254,14 +254,8 @@ class StrideTranscription:
 
     @cached_property
     def cop_speed_state_index(self) -> np.ndarray:
-        out = []
-        for phase in STRIDE_PHASES:
-            for leg in phase.stance:
-                m = phase.index(f"fd_{leg}")
-                for block in (f"{phase.name}.colloc", f"{phase.name}.ends"):
-                    if block in self.layout.blocks:
-                        out.append(self.layout.indices(block)[..., m].ravel())
-        return np.concatenate(out)
+        """Indices of every stance leg's COP speed state (``fd``) in the vector."""
+        return self.colloc.state_index(self.layout, lambda leg: f"fd_{leg}")
 
     def trajectory(self, w, p) -> list:
         starts = [np.asarray(o).ravel() for o in self.starts(w, p)]

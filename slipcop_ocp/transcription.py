@@ -175,6 +175,18 @@ class _Collocation:
             if not self.end_is_collocated:
                 layout.add(f"{phase.name}.ends", (n, phase.n_states))
 
+    def state_index(self, layout: Layout, name_of) -> np.ndarray:
+        """Indices in the vector of one state per stance leg at every node of every
+        phase: ``name_of(leg)`` names it (e.g. ``fd_<leg>``, the COP speed)."""
+        out = []
+        for phase in self.phases:
+            for leg in phase.stance:
+                m = phase.index(name_of(leg))
+                for block in (f"{phase.name}.colloc", f"{phase.name}.ends"):
+                    if block in layout.blocks:
+                        out.append(layout.indices(block)[..., m].ravel())
+        return np.concatenate(out)
+
     def phase(self, ip, v, start, duration, k, rows: _Rows, path):
         """Collocation rows of phase ``ip`` from ``start``; returns its end state.
 
@@ -393,14 +405,7 @@ class GaitTranscription:
     @cached_property
     def cop_speed_state_index(self) -> np.ndarray:
         """Indices of every stance leg's COP speed state (``fd``) in the vector."""
-        out = []
-        for phase in self.colloc.phases:
-            for leg in phase.stance:
-                m = phase.index(f"fd_{leg}")
-                for block in (f"{phase.name}.colloc", f"{phase.name}.ends"):
-                    if block in self.layout.blocks:
-                        out.append(self.layout.indices(block)[..., m].ravel())
-        return np.concatenate(out)
+        return self.colloc.state_index(self.layout, lambda leg: f"fd_{leg}")
 
     # -- trajectories ---------------------------------------------------------------
     def half_trajectory(self, w, p) -> list:
