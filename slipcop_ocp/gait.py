@@ -82,6 +82,19 @@ def liftoff_reset(state):
     return list(state[:4]) + [state[6], state[7]]
 
 
+def stride_phase_start(ip, end, left, right):
+    """Start of stride phase ``ip`` (1 to 4, :data:`~slipcop_ocp.model.STRIDE_PHASES`)
+    from the end of the phase before: 1 and 3 begin with the left and the right touchdown
+    (``left``, ``right``: ``(sin theta0, cos theta0, touchdown COP speed)`` of that leg),
+    2 and 4 with the trailing leg's lift-off. One sequence for the stride's collocation,
+    shooting and verification."""
+    if ip in (1, 3):
+        return touchdown_reset(end, *(left if ip == 1 else right))
+    if ip in (2, 4):
+        return liftoff_reset(end)
+    raise ValueError(f"stride phase {ip} starts from the apex, not from a phase before")
+
+
 def touchdown_event(state, sin_td):
     """Zero when the swing (left) leg reaches the ground: ``y - sin(theta0)``."""
     return state[2] - sin_td

@@ -183,21 +183,17 @@ class StrideTranscription:
         path = _stance_path(sin_l, touchdown_point, before_touchdown="single_stance_r")
         rows = _Rows()
         T = v["durations"]
-        starts = [[a, xd0, y0, 0 * a, 0 * a, fd0]]
-        end = co.phase(0, v, starts[0], T[0], k, rows, path)
-        rows.equal(gait.touchdown_event(end, sin_l), "touchdown_l")
-        starts.append(gait.touchdown_reset(end, sin_l, cos_l, fd_l))
-        end = co.phase(1, v, starts[1], T[1], k, rows, path)
-        rows.equal(gait.liftoff_event(end), "liftoff_r")
-        starts.append(gait.liftoff_reset(end))
-        end = co.phase(2, v, starts[2], T[2], k, rows, path)
-        rows.equal(gait.touchdown_event(end, sin_r), "touchdown_r")
-        starts.append(gait.touchdown_reset(end, sin_r, cos_r, fd_r))
-        end = co.phase(3, v, starts[3], T[3], k, rows, path)
-        rows.equal(gait.liftoff_event(end), "liftoff_l")
-        starts.append(gait.liftoff_reset(end))
-        end = co.phase(4, v, starts[4], T[4], k, rows, path)
-        rows.equal(gait.apex_event(end), "apex")
+        events = (("touchdown_l", lambda e: gait.touchdown_event(e, sin_l)),
+                  ("liftoff_r", gait.liftoff_event),
+                  ("touchdown_r", lambda e: gait.touchdown_event(e, sin_r)),
+                  ("liftoff_l", gait.liftoff_event), ("apex", gait.apex_event))
+        starts, end = [], None
+        for ip, (name, event) in enumerate(events):
+            starts.append([a, xd0, y0, 0 * a, 0 * a, fd0] if ip == 0 else
+                          gait.stride_phase_start(ip, end, (sin_l, cos_l, fd_l),
+                                                  (sin_r, cos_r, fd_r)))
+            end = co.phase(ip, v, starts[ip], T[ip], k, rows, path)
+            rows.equal(event(end), name)
         error = stride_error(end, xd0, y0, a, fd0)
         for name in s.imposed:
             if name == "equal_touchdown_cop_speeds":

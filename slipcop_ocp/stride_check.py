@@ -169,12 +169,9 @@ def verify_stride(result, tolerances: VerificationConfig | None = None) -> dict:
     grid = np.linspace(0.0, 1.0, EVENT_GRID + 1)
     F_args = (tol.rtol / GLOBAL_ERROR_FACTOR, tol.atol / GLOBAL_ERROR_FACTOR)
     for ip, phase in enumerate(STRIDE_PHASES):
-        if ip == 1:
-            s = np.array(gait.touchdown_reset(s, sin_l, cos_l, fd_l), float)
-        elif ip == 3:
-            s = np.array(gait.touchdown_reset(s, sin_r, cos_r, fd_r), float)
-        elif ip in (2, 4):
-            s = np.array(gait.liftoff_reset(s), float)
+        if ip > 0:
+            s = np.array(gait.stride_phase_start(ip, s, (sin_l, cos_l, fd_l),
+                                                 (sin_r, cos_r, fd_r)), float)
         leg = _Leg(phase, k, mu)
         T = float(durations[ip])
         try:

@@ -117,12 +117,9 @@ def simulate_stride(config: Config, params: dict, blend: float = 1.0, *, start=N
     s = np.array([params["apex_offset"], xd0, y0, 0.0, 0.0, fd0], float)
     phases, durations, t0 = [], [], 0.0
     for ip, phase in enumerate(STRIDE_PHASES):
-        if ip == 1:
-            s = np.array(gait.touchdown_reset(s, sin_l, cos_l, fd_l), float)
-        elif ip == 3:
-            s = np.array(gait.touchdown_reset(s, sin_r, cos_r, fd_r), float)
-        elif ip in (2, 4):
-            s = np.array(gait.liftoff_reset(s), float)
+        if ip > 0:
+            s = np.array(gait.stride_phase_start(ip, s, (sin_l, cos_l, fd_l),
+                                                 (sin_r, cos_r, fd_r)), float)
         names, events = zip(*_events(ip, phase, sin_r, sin_l))
 
         def rhs(t, z, phase=phase):
