@@ -34,6 +34,7 @@ from . import gait
 from .config import VerificationConfig
 from .model import STRIDE_PHASES, Phase, leg_length, stance_dynamics
 from .stability import floquet
+from .verify import cvodes_grid
 
 INTEGRATOR = "cvodes"
 EVENT_GRID = 40
@@ -52,12 +53,7 @@ def _integrator(n_legs: int, grid: tuple, reltol: float, abstol: float) -> ca.Fu
     p = ca.SX.sym("p", 5)
     f = ca.vertcat(*stance_dynamics(phase, [s[i] for i in range(n)], {"a": p[0], "b": p[1]},
                                     {"a": p[2], "b": p[3]}, True))
-    opts = {"abstol": abstol, "reltol": reltol, "linear_multistep_method": "adams",
-            "nonlinear_solver_iteration": "functional", "max_num_steps": 20000}
-    integ = ca.integrator("verify_stride_phase", "cvodes", {"x": s, "p": p, "ode": p[4] * f},
-                          0.0, list(grid), opts)
-    s0, pp = ca.MX.sym("s0", n), ca.MX.sym("p", 5)
-    return ca.Function("verify_stride_grid", [s0, pp], [integ(x0=s0, p=pp)["xf"]])
+    return cvodes_grid("verify_stride_phase", s, p, p[4] * f, grid, reltol, abstol)
 
 
 class _Leg:

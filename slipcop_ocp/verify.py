@@ -96,12 +96,19 @@ def _phase_integrator(n_legs: int, grid: tuple, reltol: float, abstol: float) ->
     s = ca.SX.sym("s", n)
     p = ca.SX.sym("p", 3)  # k, mu, T
     f = ca.vertcat(*stance_dynamics(phase, [s[i] for i in range(n)], p[0], p[1], True))
+    return cvodes_grid("verify_phase", s, p, p[2] * f, grid, reltol, abstol)
+
+
+def cvodes_grid(name: str, s, p, ode, grid: tuple, reltol: float,
+                abstol: float) -> ca.Function:
+    """``(s0, p) -> states on grid`` of ``ds/dtau = ode(s, p)`` by CVODES (Adams,
+    functional iteration: the stance dynamics are not stiff), one column per grid point;
+    the integrator of the step's and the stride's verification."""
     opts = {"abstol": abstol, "reltol": reltol, "linear_multistep_method": "adams",
             "nonlinear_solver_iteration": "functional", "max_num_steps": 20000}
-    integ = ca.integrator("verify_phase", "cvodes", {"x": s, "p": p, "ode": p[2] * f},
-                          0.0, list(grid), opts)
-    s0, pp = ca.MX.sym("s0", n), ca.MX.sym("p", 3)
-    return ca.Function("verify_phase_grid", [s0, pp], [integ(x0=s0, p=pp)["xf"]])
+    integ = ca.integrator(name, "cvodes", {"x": s, "p": p, "ode": ode}, 0.0, list(grid), opts)
+    s0, pp = ca.MX.sym("s0", s.size1()), ca.MX.sym("p", p.size1())
+    return ca.Function(f"{name}_grid", [s0, pp], [integ(x0=s0, p=pp)["xf"]])
 
 
 def _integrate(n_legs, grid, s0, k, mu, duration, tol) -> np.ndarray:
