@@ -1,3 +1,4 @@
+import csv
 import os
 import subprocess
 import sys
@@ -30,3 +31,9 @@ def run_cli(*args, cwd=None, timeout=600):
     """Run ``slipcop-ocp`` (as ``python -m slipcop_ocp``) and capture its output."""
     return subprocess.run([sys.executable, "-m", "slipcop_ocp", *map(str, args)], cwd=cwd,
                           capture_output=True, text=True, timeout=timeout)
+
+
+def csv_rows(path) -> list:
+    """The rows of a CSV file (``branch.csv``, ``sweep.csv``, ...) as dicts of strings."""
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))

@@ -10,9 +10,7 @@ shooting baseline started from a switched stride converges to it.
 
 from __future__ import annotations
 
-import csv
-
-from conftest import TABLE1
+from conftest import TABLE1, csv_rows
 
 from slipcop_ocp import load_config
 from slipcop_ocp.cli import main
@@ -20,11 +18,6 @@ from slipcop_ocp.stride import with_legs
 
 K_TABLE1_MU1 = 11.6116  # Table 1 (issue 2's independent value), 4 decimals
 METHODS_TOL = 1e-8
-
-
-def _rows(path):
-    with open(path) as fh:
-        return list(csv.DictReader(fh))
 
 
 def test_continue_switches_onto_the_other_stride_branch_at_equal_legs(tmp_path):
@@ -35,14 +28,14 @@ def test_continue_switches_onto_the_other_stride_branch_at_equal_legs(tmp_path):
                "legs.left.stiffness_scale", "--range", "0.97", "1.0", "--direction", "down",
                "--switch", "--out", str(out), "--no-progress"])
     assert rc == 0
-    followed = _rows(out / "branch.csv")
+    followed = csv_rows(out / "branch.csv")
     (bp_index,) = [i for i, r in enumerate(followed) if r["special"] == "branch_point"]
     bp = followed[bp_index]
     assert abs(float(bp["parameter_value"]) - 1.0) < 1e-4
     assert abs(float(bp["stiffness"]) - K_TABLE1_MU1) < 1e-3
     folder = out / f"switched-{bp_index:04d}"
     assert (folder / "branch.png").stat().st_size > 10000
-    switched = _rows(folder / "branch.csv")
+    switched = csv_rows(folder / "branch.csv")
     head = [r for r in switched if r["status"] == "switch"]
     assert len(head) == 1 and head[0]["special"] == "branch_point"
     assert abs(float(head[0]["stiffness"]) - float(bp["stiffness"])) < 1e-9

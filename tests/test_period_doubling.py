@@ -12,10 +12,8 @@ same stiffness); the shooting baseline started from a period-2 stride converges 
 
 from __future__ import annotations
 
-import csv
-
 import pytest
-from conftest import TABLE1
+from conftest import TABLE1, csv_rows
 
 from slipcop_ocp import load_config
 from slipcop_ocp.cli import main
@@ -27,11 +25,6 @@ METHODS_TOL = 1e-8
 SAME_POINT_TOL = 1e-7
 
 
-def _rows(path):
-    with open(path) as fh:
-        return list(csv.DictReader(fh))
-
-
 def test_continue_switches_onto_the_period_two_branch(tmp_path):
     from slipcop_ocp.stride_shooting import StrideShootingSolver
 
@@ -39,11 +32,11 @@ def test_continue_switches_onto_the_period_two_branch(tmp_path):
     rc = main(["continue", str(TABLE1["slip"]), "--parameter", "apex.speed", "--range", "0.312",
                "0.38", "--direction", "up", "--switch", "--out", str(out), "--no-progress"])
     assert rc == 0
-    steps = _rows(out / "branch.csv")
+    steps = csv_rows(out / "branch.csv")
     (pd_index,) = [i for i, r in enumerate(steps)
                    if r["special"] == "stability" and r["kind"] == "-1"]
     lam_pd = float(steps[pd_index]["parameter_value"])
-    rows = _rows(out / f"period2-{pd_index:04d}" / "branch.csv")
+    rows = csv_rows(out / f"period2-{pd_index:04d}" / "branch.csv")
     (head,) = [r for r in rows if r["status"] == "switch"]
     assert abs(float(head["parameter_value"]) - lam_pd) < SAME_POINT_TOL
     assert abs(float(head["stiffness"]) - float(steps[pd_index]["stiffness"])) < 1e-5

@@ -9,13 +9,12 @@ one landed row agrees with an independent cold solve of its point by the stride 
 
 from __future__ import annotations
 
-import csv
 import json
 
 import numpy as np
 import pytest
 import yaml
-from conftest import ROOT, TABLE1, run_cli
+from conftest import ROOT, TABLE1, csv_rows, run_cli
 
 from slipcop_ocp import load_config
 from slipcop_ocp.schema import solution_schema, sweep_row_schema, typed_row, validate
@@ -45,8 +44,7 @@ def stride_sweep_run(tmp_path_factory):
     path.write_text(yaml.safe_dump(tiny_stride_sweep()))
     out = tmp / "out"
     proc = run_cli("sweep", path, "--out", out, "--jobs", "1")
-    with open(out / "sweep.csv", newline="") as fh:
-        rows = list(csv.DictReader(fh))
+    rows = csv_rows(out / "sweep.csv")
     return path, out, proc, rows
 
 
@@ -139,8 +137,7 @@ def test_continue_in_apex_speed_on_unequal_legs_follows_the_stride_branch(tmp_pa
                    "--parameter", "apex.speed", "--range", "0.335", "0.345", "--out", out,
                    "--no-progress")
     assert proc.returncode == 0, proc.stderr
-    with open(out / "branch.csv", newline="") as fh:
-        rows = list(csv.DictReader(fh))
+    rows = csv_rows(out / "branch.csv")
     assert "stiffness_left" in rows[0] and "si_step_length_m" in rows[0]
     assert {r["parameter"] for r in rows} == {"apex.speed"}
     assert all(r["gait_status"] == "converged" for r in rows)
@@ -186,8 +183,7 @@ def test_shipped_stride_sweep_and_its_report(tmp_path):
     proc = run_cli("sweep", ROOT / "configs" / "stride_sweep.yaml", "--out", out,
                    "--jobs", "2")
     assert proc.returncode == 0, proc.stderr
-    with open(out / "sweep.csv", newline="") as fh:
-        rows = list(csv.DictReader(fh))
+    rows = csv_rows(out / "sweep.csv")
     assert rows and all(r["period"] == "stride" and r["status"] == "converged" for r in rows)
     proc = run_cli("report", out, "--out", out / "report")
     assert proc.returncode == 0, proc.stderr
