@@ -104,7 +104,7 @@ def period_two_branch(result: BranchResult, index: int, *,
     step_problem = result.problem
     lam_pd = float(result.rows[index]["parameter_value"])
     regular = [j for j, r in enumerate(result.rows) if not r["special"]
-               and result.gaits[j].converged and abs(r["parameter_value"] - lam_pd) > 0]
+               and result.gaits[j].converged and r["parameter_value"] != lam_pd]
     if not regular:
         raise NotOffered("no regular converged row next to the period doubling")
     j = min(regular, key=lambda k: (abs(k - index), k > index))

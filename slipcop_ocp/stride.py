@@ -545,9 +545,10 @@ class StrideSolver:
         n = E_w.shape[0]
         ia = int(tr.layout.indices("apex_offset"))
         p_cols = [0, 1, 5][:n - 1]
-        rows, W = tr.map_rows, tr.map_unknowns
-        R_W = J[rows][:, W].tocsc()
-        R_z = np.column_stack([J[rows][:, [ia]].toarray().ravel(), G_p[rows][:, p_cols]])
+        R = J[tr.map_rows]
+        W = tr.map_unknowns
+        R_W = R[:, W].tocsc()
+        R_z = np.column_stack([R[:, [ia]].toarray().ravel(), G_p[tr.map_rows][:, p_cols]])
         dW = -splu(R_W).solve(R_z)
         E_z = np.column_stack([E_w[:, ia], E_p[:, p_cols]])
         return E_z + E_w[:, W] @ dW
