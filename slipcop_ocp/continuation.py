@@ -36,52 +36,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .config import Config, from_dict, touchdown_angle_at
+from .sweep.plan import LineSpec  # the sweep's line: one definition for both walkers
 
 DIRECTIONS = ("speed", "height")
-
-
-@dataclass(frozen=True)
-class LineSpec:
-    """What one continuation line computes (plain data, so it can be sent to a worker).
-
-    Attributes
-    ----------
-    line_id : str
-        Unique name of the line in a sweep.
-    direction : str
-        ``"speed"``: ``values`` are apex speeds, ``fixed`` the apex-height fraction;
-        ``"height"``: ``values`` are apex-height fractions, ``fixed`` the apex speed.
-    model_label : str
-        ``slip``, ``slip_cop_mu0`` or ``slip_cop_mu1``.
-    branch : str
-        Label of the branch the seed selects (recorded in every row).
-    base : dict
-        The line's full config as plain data (:func:`slipcop_ocp.config.to_dict`):
-        model, mu, touchdown angle, COP rule, branch guesses, transcription, solver.
-    values : tuple of float
-        Grid of the continuation parameter, increasing.
-    fixed : float
-    seed_index : int
-        Grid point solved first, from the default guess.
-    step_halvings : int
-        Smallest step = grid spacing / 2**step_halvings.
-    method : str
-        ``"collocation"`` or ``"shooting"``.
-    """
-
-    line_id: str
-    direction: str
-    model_label: str
-    branch: str
-    base: dict
-    values: tuple
-    fixed: float
-    seed_index: int
-    step_halvings: int = 3
-    method: str = "collocation"
-
-    def parameter_name(self) -> str:
-        return "apex speed" if self.direction == "speed" else "apex-height fraction"
 
 
 @dataclass

@@ -173,7 +173,7 @@ def height_line(values, seed, halvings=2):
     cfg = from_dict({"model": "slip", "touchdown_angle_deg": 76.33,
                      "apex": {"speed": 0.335, "height": 0.986}})
     return LineSpec("height-test", "height", "slip", "b", to_dict(cfg), tuple(values), 0.335,
-                    seed, halvings)
+                    seed, step_halvings=halvings)
 
 
 def heights_of(line, fractions):
