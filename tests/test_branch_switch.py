@@ -10,7 +10,7 @@ shooting baseline started from a switched stride converges to it.
 
 from __future__ import annotations
 
-from conftest import TABLE1, csv_rows
+from conftest import TABLE1, assert_stride_shooting_returns, csv_rows
 
 from slipcop_ocp import load_config
 from slipcop_ocp.cli import main
@@ -21,8 +21,6 @@ METHODS_TOL = 1e-8
 
 
 def test_continue_switches_onto_the_other_stride_branch_at_equal_legs(tmp_path):
-    from slipcop_ocp.stride_shooting import StrideShootingSolver
-
     out = tmp_path / "mu1"
     rc = main(["continue", str(TABLE1["slipcop_mu1"]), "--parameter",
                "legs.left.stiffness_scale", "--range", "0.97", "1.0", "--direction", "down",
@@ -57,10 +55,7 @@ def test_continue_switches_onto_the_other_stride_branch_at_equal_legs(tmp_path):
                     stiffness_scale=float(low["parameter_value"]))
     x0 = [float(low[k]) for k in ("stiffness", "apex_offset", "cop_speed_touchdown",
                                   "cop_speed_touchdown_right")]
-    sh = StrideShootingSolver(cfg).solve(cfg, x0=x0)
-    assert sh.converged, sh.failure
-    assert abs(sh.stiffness - x0[0]) < METHODS_TOL
-    assert abs(sh.legs["apex_offset"] - x0[1]) < METHODS_TOL
+    assert_stride_shooting_returns(cfg, x0, METHODS_TOL)
 
 
 def test_switch_without_a_branch_point_says_so():

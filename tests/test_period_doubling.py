@@ -13,7 +13,7 @@ same stiffness); the shooting baseline started from a period-2 stride converges 
 from __future__ import annotations
 
 import pytest
-from conftest import TABLE1, csv_rows
+from conftest import TABLE1, assert_stride_shooting_returns, csv_rows
 
 from slipcop_ocp import load_config
 from slipcop_ocp.cli import main
@@ -26,8 +26,6 @@ SAME_POINT_TOL = 1e-7
 
 
 def test_continue_switches_onto_the_period_two_branch(tmp_path):
-    from slipcop_ocp.stride_shooting import StrideShootingSolver
-
     out = tmp_path / "speed"
     rc = main(["continue", str(TABLE1["slip"]), "--parameter", "apex.speed", "--range", "0.312",
                "0.38", "--direction", "up", "--switch", "--out", str(out), "--no-progress"])
@@ -55,10 +53,7 @@ def test_continue_switches_onto_the_period_two_branch(tmp_path):
     # the shooting baseline from one period-2 stride converges to it
     cfg = load_config(TABLE1["slip"], [f"apex.speed={float(a['parameter_value'])!r}"])
     x0 = [float(a["stiffness"]), float(a["apex_offset"])]
-    sh = StrideShootingSolver(cfg).solve(cfg, x0=x0)
-    assert sh.converged, sh.failure
-    assert abs(sh.stiffness - x0[0]) < METHODS_TOL
-    assert abs(sh.legs["apex_offset"] - x0[1]) < METHODS_TOL
+    assert_stride_shooting_returns(cfg, x0, METHODS_TOL)
 
 
 def test_a_row_that_is_no_period_doubling_is_refused():
