@@ -33,12 +33,17 @@
 ``judge_time_s``              wall time of the judge (collocation: with the completion
                               to the full step; apex-error check, re-simulation,
                               Floquet multipliers, metrics), seconds
-``period``                    ``"step"`` (equal legs, the symmetric step) or ``"stride"``
-                              (unequal legs: 5 phases, :mod:`slipcop_ocp.stride`)
-``legs``                      null for a step; for a stride: ``stiffness_scale``,
-                              ``apex_offset``, ``right`` / ``left`` (stiffness, mu,
-                              touchdown angle, touchdown COP speed, per-leg metrics) and
-                              ``symmetry_index`` / ``ratio`` per metric (docs/metrics.md)
+``period``                    what the gait is periodic over (its cycle,
+                              :mod:`slipcop_ocp.cycle`): ``"step"`` (3 phases),
+                              ``"stride"`` (two steps, 5 phases) or ``"<n>_steps"``
+                              (``2 n + 1`` phases)
+``apex_offset``               ``x - f`` at the starting apex (0 for the symmetric step;
+                              absent in older files: 0)
+``legs``                      null for equal legs with one touchdown COP speed; else
+                              ``stiffness_scale``, ``apex_offset``, ``right`` / ``left``
+                              (stiffness, mu, touchdown angle, touchdown COP speed,
+                              per-leg metrics) and ``symmetry_index`` / ``ratio`` per
+                              metric (docs/metrics.md)
 ``package_version``           slipcop_ocp version
 ``library_versions``          {casadi, numpy, scipy, python}
 ``provenance``                what produced the file: ``command`` (the command line,
@@ -50,8 +55,9 @@
 
 ``trajectory.csv`` columns: ``t, phase, x, xd, y, yd, f_r, fd_r, f_l, fd_l, F_r, F_l``
 (time from the starting apex; COP states of a leg in swing are ``nan``; leg force
-magnitudes are 0 for a leg in swing); a stride, ``period: "stride"``, has phases 1..5,
-:data:`slipcop_ocp.model.STRIDE_PHASES`, and each leg's force uses its own stiffness).
+magnitudes are 0 for a leg in swing); phases are numbered 1.. in the order of the
+cycle's segments (:func:`slipcop_ocp.cycle.cycle_of_period`), and with ``legs`` each leg's
+force uses its own stiffness).
 
 Both files are described in ``docs/outputs.md``; the JSON Schema of ``solution.json``
 ships in the package (:func:`slipcop_ocp.schema.solution_schema`) and :func:`load_result`
@@ -76,7 +82,8 @@ from pathlib import Path
 import numpy as np
 
 from .config import ConfigError
-from .model import STEP_PHASES, leg_forces
+from .cycle import cycle_of_period, phase_named
+from .model import leg_forces
 
 SCHEMA_VERSION = 1
 RESULT_FILES = ("solution.json", "trajectory.csv")
@@ -154,7 +161,7 @@ class PhaseTrajectory:
 
     @property
     def phase(self):
-        return next(p for p in STEP_PHASES if p.name == self.name)
+        return phase_named(self.name)
 
 
 @dataclass
@@ -185,8 +192,9 @@ class GaitResult:
     metrics: dict | None = None
     branch: str | None = None
     judge_time_s: float | None = None
-    period: str = "step"  # "step" (equal legs) or "stride" (unequal legs)
+    period: str = "step"  # the cycle: "step", "stride" or "<n>_steps" (slipcop_ocp.cycle)
     legs: dict | None = None  # per-leg parameters and metrics, symmetry indices (strides)
+    apex_offset: float = 0.0  # x - f at the starting apex (0: the symmetric step)
     package_version: str = field(default_factory=package_version)
     library_versions: dict = field(default_factory=library_versions)
     provenance: dict | None = field(default_factory=provenance)  # null in older files
@@ -249,8 +257,16 @@ class GaitResult:
         return np.array(rows, float).reshape(-1, len(CSV_COLUMNS))
 
     def leg_stiffness(self):
-        """The stiffness the leg forces use: one for both legs (a stride: per leg)."""
-        return self.stiffness
+        """The stiffness the leg forces use: one for both legs, or ``{"r": .., "l": ..}``
+        with per-leg parameters (``legs``)."""
+        if not self.legs:
+            return self.stiffness
+        return {"r": self.stiffness, "l": self.legs.get("stiffness_scale", 1.0) * self.stiffness}
+
+    @property
+    def cycle(self):
+        """The apex-to-apex :class:`~slipcop_ocp.cycle.Cycle` the gait is periodic over."""
+        return cycle_of_period(self.period)
 
     def trajectory_columns(self) -> dict:
         """The trajectory as ``{column name: array}`` in :data:`CSV_COLUMNS` order."""
@@ -399,7 +415,7 @@ def load_result(path) -> GaitResult:
         except (OSError, ValueError) as exc:
             raise ResultFileError(csv, "<file>", f"cannot be read as a trajectory: {exc}",
                                   "columns " + ", ".join(CSV_COLUMNS)) from None
-        for ip, ph in enumerate(STEP_PHASES):
+        for ip, ph in enumerate(cycle_of_period(data.get("period", "step")).phases):
             rows = table[table[:, 1] == ip + 1] if table.size else table.reshape(0, 12)
             cols = [CSV_COLUMNS.index(n) for n in ph.state_names]
             trajectory.append(PhaseTrajectory(ph.name, rows[:, 0], rows[:, cols]))

@@ -6,7 +6,8 @@ The schemas ship with the package (``slipcop_ocp/schemas/solution.schema.json``,
 row is read into JSON values by :func:`typed_row`. :func:`validate` understands the
 keywords ``type`` (one name or a list), ``const``, ``enum``, ``required``,
 ``properties``, ``additionalProperties`` (a boolean or a schema), ``items``,
-``minItems``, ``maxItems``, ``minimum`` and ``exclusiveMinimum``; any other keyword is
+``minItems``, ``maxItems``, ``minimum``, ``exclusiveMinimum`` and ``pattern`` (a
+regular expression a string must match from its start); any other keyword is
 refused so that the schema cannot silently say more than is checked.
 """
 
@@ -14,12 +15,13 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from functools import cache
 from importlib import resources
 
 KNOWN = {"$schema", "$id", "title", "description", "type", "const", "enum", "required",
          "properties", "additionalProperties", "items", "minItems", "maxItems", "minimum",
-         "exclusiveMinimum"}
+         "exclusiveMinimum", "pattern"}
 _TYPES = {
     "object": lambda v: isinstance(v, dict),
     "array": lambda v: isinstance(v, list),
@@ -110,6 +112,9 @@ def validate(instance, schema: dict, path: str = "$") -> list:
                                     for e in schema["enum"]):
         errors.append(f"{path}: expected one of {schema['enum']!r}, got "
                       f"{_describe(instance)}")
+    if "pattern" in schema and isinstance(instance, str) and not re.search(schema["pattern"],
+                                                                          instance):
+        errors.append(f"{path}: {instance!r} does not match {schema['pattern']!r}")
     if _TYPES["number"](instance):
         if "minimum" in schema and instance < schema["minimum"]:
             errors.append(f"{path}: {instance!r} < minimum {schema['minimum']!r}")
