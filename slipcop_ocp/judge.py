@@ -36,18 +36,51 @@ METHOD_ERROR_TOLERANCE = 1e-8
 
 def gait_result(config: Config, method: str, *, stiffness, cop_speed_apex, cop_speed_touchdown,
                 phase_durations, periodicity_error, trajectory, solver_status, iterations,
-                solve_time_s, warm_start=None) -> GaitResult:
-    """The one builder of a (not yet judged) result, for every method."""
+                solve_time_s, warm_start=None, period: str = "step", apex_offset=0.0,
+                cop_speed_touchdown_right=None) -> GaitResult:
+    """The one builder of a (not yet judged) result, for every method and every cycle.
+
+    Parameters
+    ----------
+    period : str
+        The cycle the gait is periodic over (:func:`slipcop_ocp.cycle.period_name`): its
+        ``phase_durations`` has one entry per segment.
+    apex_offset : float
+        ``x - f`` at the starting apex (0 for the symmetric step).
+    cop_speed_touchdown, cop_speed_touchdown_right : float
+        The touchdown COP speed of the left leg, and of the right leg when the cycle has
+        both legs touch down (default: the left's).
+
+    A result with per-leg parameters (unequal legs, or a cycle of more than one step)
+    carries the ``legs`` block (right and left stiffness, mu, touchdown angle and COP
+    speed, the stiffness scale and the apex offset).
+    """
+    c = config
+    cop = c.model == "slip_cop"
+    b_l = float(cop_speed_touchdown)
+    b_r = b_l if cop_speed_touchdown_right is None else float(cop_speed_touchdown_right)
+    legs = None
+    if c.stride or period != "step":
+        scale = c.legs.left.stiffness_scale
+        legs = {"stiffness_scale": scale, "apex_offset": float(apex_offset),
+                "right": {"stiffness": float(stiffness), "mu": c.mu,
+                          "touchdown_angle_rad": c.touchdown_angle_rad,
+                          "cop_speed_touchdown": b_r if cop else 0.0},
+                "left": {"stiffness": float(scale * stiffness), "mu": c.left_mu,
+                         "touchdown_angle_rad": c.left_touchdown_angle_rad,
+                         "cop_speed_touchdown": b_l if cop else 0.0}}
     return GaitResult(
-        model=config.model, mu=config.mu, method=method, status="failed",
+        model=c.model, mu=c.mu, method=method, status="failed",
         solver_status=solver_status, iterations=int(iterations), solve_time_s=solve_time_s,
-        apex_speed=config.apex.speed, apex_height=config.apex.height,
-        touchdown_angle_rad=config.touchdown_angle_rad, stiffness=float(stiffness),
-        cop_speed_apex=float(cop_speed_apex), cop_speed_touchdown=float(cop_speed_touchdown),
+        apex_speed=c.apex.speed, apex_height=c.apex.height,
+        touchdown_angle_rad=c.touchdown_angle_rad, stiffness=float(stiffness),
+        cop_speed_apex=float(cop_speed_apex) if cop else 0.0,
+        cop_speed_touchdown=b_l if cop else 0.0,
         phase_durations=[float(v) for v in phase_durations],
         periodicity_error=[float(v) for v in periodicity_error],
-        cop_bounds=list(config.cop_bounds) if config.model == "slip_cop" else [0.0, 0.0],
-        config=to_dict(config), trajectory=trajectory, warm_start=warm_start)
+        cop_bounds=list(c.cop_bounds) if cop else [0.0, 0.0],
+        config=to_dict(c), trajectory=trajectory, warm_start=warm_start, period=period,
+        legs=legs, apex_offset=float(apex_offset))
 
 
 def judge(result: GaitResult, success: bool, return_map=None, *, verifier=None,
