@@ -14,6 +14,11 @@ polynomial through ``tau_0 = 0`` and the ``d`` collocation points
 
 Legendre points are the Gauss-Legendre roots (order ``2d``); Radau points are the
 Radau IIA points (order ``2d - 1``, the last one at ``tau = 1``).
+
+:class:`PhaseCollocation` applies a scheme to consecutive contact phases: each phase on
+normalised time ``tau in [0, 1]`` with ``dx/dtau = T f(x)``, ``n`` equal intervals, one
+Lagrange polynomial of degree ``d`` per interval; it is written for numeric and CasADi
+arguments alike (the transcription passes SX symbols).
 """
 
 from __future__ import annotations
@@ -22,6 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.polynomial import legendre as npleg
+
+from .model import stance_dynamics
 
 SCHEMES = ("legendre", "radau")
 
@@ -112,3 +119,112 @@ def collocation_scheme(degree: int, scheme: str) -> CollocationScheme:
     D = _barycentric_basis(tau, np.array([1.0]))[0]
     B = _quadrature_weights(degree, scheme)
     return CollocationScheme(scheme, degree, tau, C, D, B)
+
+
+class PhaseCollocation:
+    """Collocation of consecutive contact phases (the segments of a cycle).
+
+    ``structure`` gives the scheme, the degree, the model (``cop_moves``) and the COP mode
+    (``mu_value``, one or per leg); ``phases`` the :class:`~slipcop_ocp.model.Phase` of
+    each segment and ``intervals`` their numbers of intervals.
+    """
+
+    def __init__(self, structure, phases, intervals):
+        self.structure = structure
+        self.phases = tuple(phases)
+        self.intervals = tuple(intervals)
+        self.scheme = collocation_scheme(structure.degree, structure.scheme)
+        # Radau's last point is the interval end: no separate end states, no continuity rows
+        self.end_is_collocated = bool(abs(self.scheme.points[-1] - 1.0) < 1e-14)
+
+    def add_blocks(self, layout):
+        d = self.structure.degree
+        for phase, n in zip(self.phases, self.intervals):
+            layout.add(f"{phase.name}.colloc", (n, d, phase.n_states))
+            if not self.end_is_collocated:
+                layout.add(f"{phase.name}.ends", (n, phase.n_states))
+
+    def state_index(self, layout, name_of) -> np.ndarray:
+        """Indices in the vector of one state per stance leg at every node of every
+        phase: ``name_of(leg)`` names it (e.g. ``fd_<leg>``, the COP speed)."""
+        out = []
+        for phase in self.phases:
+            for leg in phase.stance:
+                m = phase.index(name_of(leg))
+                for block in (f"{phase.name}.colloc", f"{phase.name}.ends"):
+                    if block in layout.blocks:
+                        out.append(layout.indices(block)[..., m].ravel())
+        return np.concatenate(out)
+
+    def phase(self, ip, v, start, duration, k, rows, path):
+        """Collocation rows of phase ``ip`` from ``start``; returns its end state.
+
+        ``path(rows, name, interval, j, state)`` adds the path constraints at one
+        collocation point.
+        """
+        s, sch = self.structure, self.scheme
+        phase, n = self.phases[ip], self.intervals[ip]
+        colloc = v[f"{phase.name}.colloc"]
+        h = duration / n
+        x_begin = list(start)
+        for i in range(n):
+            points = [x_begin] + [list(colloc[i, j]) for j in range(s.degree)]
+            for j in range(1, s.degree + 1):
+                xj = points[j]
+                rate = stance_dynamics(phase, xj, k, s.mu_value, s.cop_moves)
+                for m in range(phase.n_states):
+                    slope = sum(sch.C[r, j - 1] * points[r][m] for r in range(s.degree + 1))
+                    rows.equal(h * rate[m] - slope, f"{phase.name}[{i}].colloc{j}.{m}")
+                path(rows, phase, i, j, xj)
+            if self.end_is_collocated:
+                x_begin = points[-1]
+                continue
+            ends = v[f"{phase.name}.ends"]
+            for m in range(phase.n_states):
+                end = sum(sch.D[r] * points[r][m] for r in range(s.degree + 1))
+                rows.equal(ends[i, m] - end, f"{phase.name}[{i}].continuity.{m}")
+            x_begin = list(ends[i])
+        return x_begin
+
+    def trajectory(self, vals: dict, starts) -> list:
+        """Per phase ``(tau, states)`` at all nodes in time order, from ``tau = 0`` to 1."""
+        out = []
+        pts = self.scheme.points
+        d = self.structure.degree
+        for phase, n, x0 in zip(self.phases, self.intervals, starts):
+            colloc = vals[f"{phase.name}.colloc"]
+            ends = vals[f"{phase.name}.ends"] if not self.end_is_collocated else colloc[:, -1]
+            taus, states = [0.0], [np.asarray(x0, float)]
+            for i in range(n):
+                for j in range(d):
+                    if pts[j + 1] < 1.0:
+                        taus.append((i + pts[j + 1]) / n)
+                        states.append(colloc[i, j])
+                taus.append((i + 1) / n)
+                states.append(ends[i])
+            out.append((np.array(taus), np.array(states)))
+        return out
+
+    def evaluate(self, vals: dict, starts, ip: int, tau) -> np.ndarray:
+        """States of phase ``ip`` at normalised times ``tau`` from its polynomials."""
+        phase, n = self.phases[ip], self.intervals[ip]
+        colloc = vals[f"{phase.name}.colloc"]
+        ends = vals.get(f"{phase.name}.ends")
+        tau = np.clip(np.atleast_1d(np.asarray(tau, float)), 0.0, 1.0)
+        i = np.minimum((tau * n).astype(int), n - 1)
+        basis = self.scheme.basis(tau * n - i)  # (len(tau), d + 1)
+        begins = np.vstack([np.asarray(starts[ip], float)[None, :],
+                            colloc[:-1, -1] if ends is None else ends[:-1]])
+        nodes = np.concatenate([begins[:, None, :], colloc], axis=1)  # (n, d + 1, n_x)
+        return np.einsum("kr,krm->km", basis, nodes[i])
+
+    def sample_into(self, vals: dict, sample_phase):
+        """Fill the state blocks from ``sample_phase(ip, tau) -> states (len(tau), n_x)``."""
+        pts = self.scheme.points
+        d = self.structure.degree
+        for ip, (phase, n) in enumerate(zip(self.phases, self.intervals)):
+            tau = (np.arange(n)[:, None] + pts[None, 1:]) / n
+            vals[f"{phase.name}.colloc"] = sample_phase(ip, tau.ravel()).reshape(n, d, -1)
+            if not self.end_is_collocated:
+                vals[f"{phase.name}.ends"] = sample_phase(ip, np.arange(1, n + 1) / n)
+        return vals

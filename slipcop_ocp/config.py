@@ -202,6 +202,25 @@ class ShootingConfig:
                        "a number > 0", _positive)
 
 
+GAIT_CYCLES = ("symmetric_step", "step")
+
+
+@dataclass(frozen=True)
+class GaitConfig:
+    cycle: str = _key(
+        "symmetric_step", "The cycle solved (docs/formulation.md, 'The cycle'): "
+        "symmetric_step, the half step closed by the symmetric-point conditions (the apex "
+        "above the stance COP); step, the full step with the apex offset x - f free "
+        "(periodic with the legs relabelled), which also finds the asymmetric period-1 "
+        "gaits (SLIP, or SLIP_COP with mu = 0 and a fixed apex COP speed). Unequal legs "
+        "(legs.left.*) always solve a stride.", " | ".join(GAIT_CYCLES),
+        lambda v: v in GAIT_CYCLES, types=(str,))
+    apex_offset_guess: float = _key(
+        0.0, "Starting apex offset x - f, units L0, of a full step (gait.cycle: step): held "
+        "while the stiffness that returns it is found, then freed.", "a number in "
+        "[-0.5, 0.5]", lambda v: -0.5 <= v <= 0.5)
+
+
 @dataclass(frozen=True)
 class PhysicalConfig:
     leg_length_m: float = _key(1.0, "Rest leg length L0 used to dimensionalise.",
@@ -377,6 +396,7 @@ class Config:
     output: OutputConfig = field(default_factory=OutputConfig)
     sweep: SweepConfig = field(default_factory=SweepConfig)
     legs: LegsConfig = field(default_factory=LegsConfig)
+    gait: GaitConfig = field(default_factory=GaitConfig)
     source: str = field(default="<dict>", compare=False, metadata={"internal": True})
 
     # -- derived quantities, all from one place -------------------------------------
@@ -432,6 +452,13 @@ class Config:
         if height is not None:
             raw["apex"]["height"] = float(height)
         return from_dict(raw, source=self.source)
+
+
+def with_legs(config: Config, **left) -> Config:
+    """A copy of ``config`` with ``legs.left`` keys replaced (validated like the file)."""
+    raw = to_dict(config)
+    raw["legs"]["left"].update(left)
+    return from_dict(raw, source=config.source)
 
 
 def touchdown_angle_at(config: Config, apex_speed: float) -> float:
@@ -553,7 +580,7 @@ _SECTIONS = {
     "walking_domain": WalkingDomainConfig, "transcription": TranscriptionConfig,
     "solver": SolverConfig, "verification": VerificationConfig, "shooting": ShootingConfig,
     "physical": PhysicalConfig,
-    "output": OutputConfig, "sweep": SweepConfig, "legs": LegsConfig,
+    "output": OutputConfig, "sweep": SweepConfig, "legs": LegsConfig, "gait": GaitConfig,
 }
 # sections inside sections
 _SUBSECTIONS = {LegsConfig: {"left": LegConfig}}
@@ -667,6 +694,15 @@ def _validate_legs(cfg: Config) -> None:
         raise ConfigError(s, "legs.left.touchdown_angle_deg", f"sin(theta0) = "
                           f"{math.sin(theta):.6f} >= apex.height {cfg.apex.height}",
                           "an angle whose touchdown height is below the apex")
+    if cfg.gait.cycle == "step" and cfg.stride:
+        raise ConfigError(s, "gait.cycle", "step with unequal legs (legs.left.*): their gait "
+                          "is periodic over a stride", "symmetric_step (a stride is solved)")
+    if cfg.gait.cycle == "step" and cfg.model == "slip_cop" and (
+            cfg.mu != 0 or cfg.cop.selection not in FIXING_SELECTIONS):
+        raise ConfigError(s, "gait.cycle", f"step with slip_cop mu = {cfg.mu} and "
+                          f"cop.selection {cfg.cop.selection!r}: the full step's periodicity "
+                          "rows are square only where xd returns on its own (SLIP; SLIP_COP "
+                          "mu = 0 with a fixed apex COP speed)", "symmetric_step")
     if cfg.model == "slip_cop" and cfg.stride and cfg.cop.selection not in FIXING_SELECTIONS:
         raise ConfigError(s, "cop.selection", f"{cfg.cop.selection!r} with unequal legs "
                           "(legs.left.*): the stride problem needs a fixed apex COP speed",

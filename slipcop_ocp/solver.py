@@ -1,120 +1,141 @@
-"""The collocation method: the gait system solved by Newton (warm) or IPOPT (cold).
+"""The collocation method for any gait cycle: Newton (warm) or IPOPT (cold), then the judge.
 
-:class:`GaitSolver` builds the gait system (:class:`~slipcop_ocp.transcription.
-GaitTranscription`, the symmetric half step) once for a config's structure, and re-solves
-it for any apex speed, apex height, touchdown angle and bounds:
+:class:`GaitSolver` builds the collocated cycle of a config's structure
+(:class:`~slipcop_ocp.transcription.CycleTranscription`) once, and re-solves it for any apex
+speed, apex height, touchdown angles, leg parameters and bounds. The cycle is the config's
+(:func:`config_cycle`): the symmetric half step by default, the full step with the apex
+offset free (``gait.cycle: step``), the stride for unequal legs; any other cycle of
+:mod:`slipcop_ocp.cycle` can be passed (the period-2 gaits of equal legs are
+``cycle.steps(2)``).
 
-- a **warm** step (a previous or predicted solution) with the apex COP speed fixed is
-  corrected by Newton's method on the square equality system
-  (:mod:`slipcop_ocp.corrector`), then every inequality and bound is checked; if Newton
-  fails or a check fails, IPOPT is started from the same point;
-- a **cold** start (the default guess, a simulation of the step) and the objective
-  selections (``min_stiffness``, ``target_mean_speed``) go to IPOPT.
+- a **warm** start (a previous or predicted solution) of a square structure is corrected
+  by Newton's method on the square equality system (:mod:`slipcop_ocp.corrector`), then
+  every inequality and bound is checked; if Newton fails or a check fails, IPOPT is
+  started from the same point;
+- a **cold** start goes to IPOPT from the default guess: for the half step a simulation
+  of the step (:mod:`slipcop_ocp.initial_guess`); for a periodic cycle the symmetric step
+  gait, repeated over the cycle's steps and corrected by Newton first
+  (:mod:`slipcop_ocp.cold_start`: the homotopy in the legs, the held apex offset).
 
-Every solution is then completed to a collocated full step (the step map,
-:class:`~slipcop_ocp.transcription.StepMapTranscription`, corrected by Newton from the
-half step and its mirror image), whose five-component apex error and return-map Jacobian
-(by the implicit function theorem on its Jacobian) the judge uses
-(:mod:`slipcop_ocp.judge`). :func:`solve` is the one-call API.
+A half step is then completed to a collocated full step (:class:`~slipcop_ocp.cycle_map.
+CycleMap` of ``steps(1)``): its five-component apex error and return map are the judge's
+(:mod:`slipcop_ocp.judge`); a periodic cycle brings its own. :func:`solve` is the one-call
+API.
 """
 
 from __future__ import annotations
 
 import time
-from functools import cache, cached_property
+from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
+from . import cold_start
+from . import cycle as cyc
 from .config import Config, as_config
 from .corrector import DenseOutputs, SparseSystem
-from .initial_guess import guess_parameters, phase_sampler
+from .cycle_map import CycleMap
 from .judge import gait_result, judge
-from .model import STEP_PHASES
-from .problem import (
-    apex_cop_speed_guess,
-    conditions_of,
-    cop_apex_bounds,
-    cop_touchdown_bounds,
-    structure_of,
-)
+from .problem import cop_apex_bounds, cop_touchdown_bounds, structure_of
 from .result import GaitResult, PhaseTrajectory
-from .stability import floquet, section_jacobian
-from .transcription import PARAMETERS, GaitTranscription, StepMapTranscription, Structure
+from .stability import floquet, trivial_multipliers
+from .stride_check import equal_cop_speeds, stride_trivial_multipliers
+from .transcription import APEX_OFFSET_BOUNDS, PARAMETERS, CycleTranscription, Structure
 
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 NEWTON_SUCCESS = "Newton_Converged"
 NEWTON_MAX_ITER = 20
-# max |equation| of a Newton root: the rows are O(1) sums of a few O(10) terms, so their
-# rounding floor is about 1e-14; 1e-12 costs at most one more step than 1e-10
+# the square systems are well scaled (k ~ 10-60, states ~ 1): Newton reaches ~1e-14 in
+# a few steps from a good start
 NEWTON_TOLERANCE = 1e-12
-# iterative refinement of dW/dq with a kept factorisation: at most this many steps, to
-# a residual of REFINEMENT_TOLERANCE relative to G_q (the multipliers need about 1e-7; the
-# step map's Jacobian has condition numbers up to about 1e5 on the paper's grid)
-REFINEMENT_STEPS = 6
-REFINEMENT_TOLERANCE = 1e-10
 BOUNDS_CACHE_SIZE = 64
 FULL_STEP_CACHE_SIZE = 4  # completed full steps kept (GaitSolver._full_step)
-# Largest violation of a bound or inequality row accepted after Newton or IPOPT (the
-# inequalities are not part of the Newton system, so they are checked on their own):
-# IPOPT's own relaxation of bounds (bound_relax_factor 1e-8, relative to max(1, |bound|))
-# plus an absolute 1e-9.
+# IPOPT moves bounds by its bound_relax_factor (1e-8 relative, default) before solving; a
+# solution it returns may lie that far outside a bound. The feasibility check accepts the
+# same slack, plus the absolute FEASIBILITY_TOLERANCE for equations near zero.
 BOUND_RELAX_FACTOR = 1e-8
 FEASIBILITY_TOLERANCE = 1e-9
-# Largest |equation| of a solution IPOPT calls successful: its tol (1e-10) bounds a
-# scaled error, so the raw rows are checked too before anything else is done.
+# equation residual of an accepted solution: IPOPT's tol (1e-10 by default) bounds a
+# scaled error, Newton polishes to 1e-12; this accepts both with margin
 EQUATION_TOLERANCE = 1e-8
-
-# MUMPS's matrix permutation and scaling cost more than they give on these small, well
-# scaled KKT systems (benchmarks/results.md, "levers"). solver.ipopt overrides.
+# MUMPS' scaling and permutation cost more than they help on these small banded systems
 LINEAR_SOLVER_OPTIONS = {"mumps_permuting_scaling": 0, "mumps_scaling": 0}
-
+# IPOPT started at a converged neighbour with its multipliers: few barrier iterations
 WARM_START_OPTIONS = {
     "warm_start_init_point": "yes",
     "warm_start_bound_push": 1e-9,
-    "warm_start_bound_frac": 1e-9,
     "warm_start_slack_bound_push": 1e-9,
-    "warm_start_slack_bound_frac": 1e-9,
     "warm_start_mult_bound_push": 1e-9,
     "mu_init": 1e-6,
 }
 
+__all__ = ["GaitSolver", "config_cycle", "nlp_parameters", "solve", "transcription_structure"]
 
-def nlp_parameters(config: Config) -> np.ndarray:
-    """The gait system's parameter vector (:data:`~slipcop_ocp.transcription.PARAMETERS`)
-    of a config: the conditions, and the objective's targets (non-dimensional)."""
+
+def config_cycle(config: Config) -> cyc.Cycle:
+    """The cycle a config solves: a stride for unequal legs, else ``gait.cycle``."""
+    if config.stride:
+        return cyc.steps(2)
+    if config.gait.cycle == "step":
+        return cyc.steps(1)
+    return cyc.half_step()
+
+
+def nlp_parameters(config: Config, blend: float = 1.0) -> np.ndarray:
+    """The parameter vector (:data:`~slipcop_ocp.transcription.PARAMETERS`) of a config:
+    the conditions, the objective's targets (non-dimensional), and the left leg's touchdown
+    angle and stiffness scale, moved by ``blend`` in [0, 1] from the right leg's values
+    (0) to the configured ones (1) (the homotopy of a stride)."""
     target = config.cop.target_mean_speed or 0.0
     distance = (config.cop.target_cop_distance_m or 0.0) / config.physical.leg_length_m
+    th_r, th_l = config.touchdown_angle_rad, config.left_touchdown_angle_rad
+    scale = config.legs.left.stiffness_scale
     values = dict(apex_speed=config.apex.speed, apex_height=config.apex.height,
-                  touchdown_angle_rad=config.touchdown_angle_rad,
-                  target_mean_cop_speed=target, target_cop_distance=distance)
+                  touchdown_angle_rad=th_r, target_mean_cop_speed=target,
+                  target_cop_distance=distance,
+                  touchdown_angle_left_rad=th_r + blend * (th_l - th_r),
+                  stiffness_scale=1.0 + blend * (scale - 1.0))
     return np.array([values[n] for n in PARAMETERS], float)
 
 
-def transcription_structure(config: Config) -> Structure:
-    """The collocation's structure: the gait problem's and the transcription's."""
+def transcription_structure(config: Config, cycle: cyc.Cycle | None = None,
+                            xd_row: bool = False) -> Structure:
+    """The collocation's structure: the cycle, the gait problem's and the transcription's.
+
+    ``xd_row``: a periodic SLIP_COP cycle imposes ``xd = xd0`` whatever the legs (the
+    general rows: regular at unequal legs, singular at equal legs; the continuation in the
+    stiffness scale uses them)."""
     ps = structure_of(config)
     t = config.transcription
-    return Structure(ps.model, ps.mu, t.scheme, t.degree, config.intervals, ps.objective)
+    return Structure(ps.model, ps.mu, t.scheme, t.degree, config.intervals, ps.objective,
+                     cycle=cycle or config_cycle(config),
+                     mu_left=config.left_mu if ps.model == "slip_cop" else None,
+                     equal_legs=not config.stride, xd_row=xd_row)
 
 
 class GaitSolver:
-    """The collocation gait system built once, re-solved for new conditions.
+    """The collocated cycle built once, re-solved for new conditions.
 
     Parameters
     ----------
     config : Config
-        Fixes the structure (model, mu, transcription, objective) and the IPOPT options.
-        Later :meth:`solve` calls may pass other configs of the same structure (other
-        apex speed, height, angle, bounds, guesses).
+        Fixes the structure (model, mu, cycle, transcription, objective) and the IPOPT
+        options. Later :meth:`solve` calls may pass other configs of the same structure.
+    cycle : Cycle, optional
+        Default: the config's (:func:`config_cycle`).
+    xd_row : bool
+        See :func:`transcription_structure`.
     """
 
     method = "collocation"
 
-    def __init__(self, config: Config):
-        self.structure = transcription_structure(config)
+    def __init__(self, config: Config, cycle: cyc.Cycle | None = None, xd_row: bool = False):
+        self.xd_row = xd_row
+        self.structure = transcription_structure(config, cycle, xd_row)
+        self.cycle = self.structure.cycle
         t0 = time.perf_counter()
-        self.transcription = GaitTranscription(self.structure)
+        self.transcription = CycleTranscription(self.structure)
         opts = {"ipopt.tol": config.solver.tol, "ipopt.max_iter": config.solver.max_iter,
                 "ipopt.print_level": config.solver.print_level, "ipopt.sb": "yes",
                 "print_time": False}
@@ -124,7 +145,9 @@ class GaitSolver:
         self._solvers = {}
         self._bounds = {}
         self._full_steps = {}
-        self._solver(warm=False)
+        self.step_solvers = {}  # the symmetric step's solvers a cold start uses, built once
+        if not self.structure.periodic:
+            self._solver(warm=False)
         self.build_time_s = time.perf_counter() - t0
 
     def _solver(self, warm: bool):
@@ -132,8 +155,8 @@ class GaitSolver:
             opts = dict(self._options)
             if warm:
                 opts.update({f"ipopt.{k}": v for k, v in WARM_START_OPTIONS.items()})
-            self._solvers[warm] = ca.nlpsol("gait_half_step", "ipopt", self.transcription.nlp,
-                                            opts)
+            self._solvers[warm] = ca.nlpsol(f"gait_{self.cycle.name}", "ipopt",
+                                            self.transcription.nlp, opts)
         return self._solvers[warm]
 
     @cached_property
@@ -153,49 +176,46 @@ class GaitSolver:
         return DenseOutputs(self.transcription.constraints)
 
     @cached_property
-    def step_map(self):
-        """The collocated full step and its Newton system (built on first use)."""
-        sm = StepMapTranscription(self.structure)
-        W = ca.SX.sym("W", sm.n)
-        q = ca.SX.sym("q", sm.system.size1_in(1))
-        out = sm.system(W, q)
-        system = SparseSystem(ca.Function("step_newton", [W, q], [out[0], out[1]]))
-        sensitivities = DenseOutputs(ca.Function("step_sens", [W, q],
-                                                 [out[2], out[3], out[4], out[5]]))
-        return sm, system, sensitivities
+    def cycle_map(self) -> CycleMap:
+        """The map rows of the periodic cycle, or of the full step a half step completes to
+        (built on first use)."""
+        if self.structure.periodic:
+            return CycleMap(self.transcription)
+        s = self.structure
+        step = Structure(s.model, s.mu, s.scheme, s.degree, s.intervals, "none",
+                         cycle=cyc.steps(1), mu_left=s.mu_left)
+        return CycleMap(CycleTranscription(step))
 
-    # -- inputs ---------------------------------------------------------------------
-    def parameters(self, config: Config) -> np.ndarray:
-        return nlp_parameters(config)
+    # -- inputs -----------------------------------------------------------------------
+    def parameters(self, config: Config, blend: float = 1.0) -> np.ndarray:
+        return nlp_parameters(config, blend)
+
+    def scalar_bounds(self, config: Config) -> dict:
+        """``{scalar: (lo, hi)}`` of the config (equal ends fix a value)."""
+        st = config.stiffness
+        out = {"stiffness": (st.lower, st.upper), "apex_offset": APEX_OFFSET_BOUNDS,
+               "cop_speed_apex": cop_apex_bounds(config),
+               "cop_speed_touchdown": cop_touchdown_bounds(config)}
+        if config.model == "slip_cop":
+            out["cop_speed_touchdown_left"] = tuple(config.left_cop_bounds)
+            out["cop_speed_touchdown_right"] = tuple(config.cop_bounds)
+        else:
+            out["cop_speed_touchdown_left"] = out["cop_speed_touchdown_right"] = (0.0, 0.0)
+        return {n: out[n] for n in self.transcription.scalars}
 
     def bounds(self, config: Config):
-        st = config.stiffness
-        key = ((st.lower, st.upper), cop_apex_bounds(config), cop_touchdown_bounds(config))
+        key = tuple(sorted(self.scalar_bounds(config).items()))
         if key not in self._bounds:  # a few distinct bounds per branch: keep them
             if len(self._bounds) >= BOUNDS_CACHE_SIZE:
                 self._bounds.clear()
-            self._bounds[key] = self.transcription.variable_bounds(*key)
+            self._bounds[key] = self.transcription.variable_bounds(dict(key))
         return tuple(b.copy() for b in self._bounds[key])
 
     def default_guess(self, config: Config) -> np.ndarray:
-        """Decision vector from a simulation of the step (see :mod:`initial_guess`)."""
-        cond = conditions_of(config)
-        gp = guess_parameters(cond, config.stiffness.guess,
-                              (config.stiffness.lower, config.stiffness.upper),
-                              apex_cop_speed_guess(config), config.cop.touchdown_speed_guess,
-                              cop_touchdown_bounds(config))
-        sample, durations = phase_sampler(gp.simulation, cond, gp.cop_speed_touchdown)
+        """Decision vector of a cold start (:mod:`slipcop_ocp.cold_start`)."""
+        return cold_start.default_guess(self, config)
 
-        def half(ip, tau):  # the half step covers the first half of double stance
-            return sample(ip, np.asarray(tau) if ip == 0 else np.asarray(tau) / 2)
-
-        vals = self.transcription.guess_from_states(
-            half, [durations[0], durations[1] / 2],
-            {"stiffness": gp.stiffness, "cop_speed_apex": gp.cop_speed_apex,
-             "cop_speed_touchdown": gp.cop_speed_touchdown})
-        return self.transcription.layout.pack(vals)
-
-    # -- solve ----------------------------------------------------------------------
+    # -- solve ------------------------------------------------------------------------
     def solve(self, config: Config, warm_start: dict | None = None, x0=None) -> GaitResult:
         """Solve for the gait of ``config``, then judge it.
 
@@ -210,28 +230,32 @@ class GaitSolver:
         x0 : array_like, optional
             Primal guess for a cold solve (default: :meth:`default_guess`).
         """
-        if transcription_structure(config) != self.structure:
+        if transcription_structure(config, self.cycle, self.xd_row) != self.structure:
             raise ValueError("config has another structure; build a new GaitSolver")
-        if config.stride:
-            raise ValueError("the legs differ (legs.left.*): the gait is a stride; use "
-                             "slipcop_ocp.solve or slipcop_ocp.stride.StrideSolver")
+        if config.stride and not self.cycle.per_leg:
+            raise ValueError(f"the legs differ (legs.left.*): the gait is a stride, not a "
+                             f"{self.cycle.name}; use slipcop_ocp.solve")
         p = self.parameters(config)
         lbx, ubx = self.bounds(config)
         t0 = time.perf_counter()
         w = status = None
+        iterations = 0
         if warm_start is not None and self.newton_system is not None:
-            w, status, iterations = self._newton(warm_start["x"], p, lbx, ubx, config)
+            w, status, iterations = self.newton(warm_start["x"], p, lbx, ubx)
+        elif warm_start is None and x0 is None and self.structure.periodic:
+            w, status, iterations, x0 = cold_start.periodic(self, config, p, lbx, ubx)
         if status != NEWTON_SUCCESS:
-            w, status, iterations, warm = self._ipopt(config, p, lbx, ubx, warm_start, x0)
+            w, status, it, warm = self._ipopt(config, p, lbx, ubx, warm_start, x0)
+            iterations += it
             success = status in SUCCESS_STATUSES
             if success and self.newton_system is not None:
                 # IPOPT's tol bounds a scaled error (k to about 1e-8); Newton polishes the
                 # root of the square system to the NEWTON_TOLERANCE in a step or two
-                polished, _, _ = self._newton(w, p, lbx, ubx, config)
+                polished, _, _ = self.newton(w, p, lbx, ubx)
                 if polished is not None:
                     w = warm["x"] = polished
             if success:
-                problem = self._infeasibility(w, p, lbx, ubx)
+                problem = self.infeasibility(w, p, lbx, ubx)
                 if problem:
                     success, status = False, f"{status} ({problem})"
         else:
@@ -241,25 +265,41 @@ class GaitSolver:
         return self._judged(config, w, p, status, iterations, elapsed, warm, success)
 
     def judge_at(self, config: Config, w) -> GaitResult:
-        """Judge a root ``w`` of the gait system at ``config`` as it is (no correction, no
-        feasibility check: a continuation step checks its own bounds), e.g. a point of a
-        branch (:mod:`slipcop_ocp.branches`)."""
+        """Judge a root ``w`` at ``config`` as it is (no correction, no feasibility check:
+        a continuation step checks its own bounds), e.g. a point of a branch."""
         w = np.asarray(w, float)
         return self._judged(config, w, self.parameters(config), NEWTON_SUCCESS, 0, 0.0,
                             {"x": w}, True)
 
     def multipliers_at(self, config: Config, w) -> list | None:
-        """Floquet multipliers (``[re, im]`` pairs) of the collocated full step through a
-        root ``w``, whether or not it passes the judge; None if the step map's Newton fails."""
+        """Floquet multipliers (``[re, im]`` pairs) of the collocated cycle through a root
+        ``w``, whether or not it passes the judge; None if its map does not close."""
         w = np.asarray(w, float)
-        vals = self.transcription.layout.unpack(w)
-        full = self._full_step(w, self.parameters(config), vals["stiffness"],
-                               vals["cop_speed_apex"], vals["cop_speed_touchdown"], config)
-        if full is None:
-            return None
-        return floquet(full[3](), config.model, config.mu)[0]
+        p = self.parameters(config)
+        if self.structure.periodic:
+            W, s = self.cycle_map.split(w)
+            M = self.cycle_map.return_map(W, s, p)
+        else:
+            full = self._full_step(w, p, config)
+            if full is None:
+                return None
+            M = full[3]()
+        return floquet(M, config.model, config.mu, trivial=self.trivial_multipliers(config,
+                                                                                     w))[0]
 
-    def _newton(self, w0, p, lbx, ubx, config):
+    def trivial_multipliers(self, config: Config, w) -> tuple:
+        """The multipliers the structure fixes at ``w`` (:mod:`slipcop_ocp.stability`)."""
+        if not self.cycle.per_leg:
+            return trivial_multipliers(config.model, config.mu)
+        vals = self.transcription.layout.unpack(w)
+        legs = {"left": {"cop_speed_touchdown": vals["cop_speed_touchdown_left"]},
+                "right": {"cop_speed_touchdown": vals["cop_speed_touchdown_right"]}}
+        return stride_trivial_multipliers(config.model, config.mu, not config.stride,
+                                          equal_cop_speeds(legs))
+
+    def newton(self, w0, p, lbx, ubx):
+        """Newton on the square system from ``w0``: ``(w, status, iterations)``, ``w``
+        None unless it converged inside the walking domain."""
         tr = self.transcription
         w = np.clip(np.asarray(w0, float), lbx, ubx)
         c = lbx[tr.fixed_index]
@@ -268,7 +308,7 @@ class GaitSolver:
         if not res.converged:
             return None, f"Newton: {res.status}", res.iterations
         w[tr.free_index] = res.u
-        if self._infeasibility(w, p, lbx, ubx):
+        if self.infeasibility(w, p, lbx, ubx):
             return None, "Newton: outside the walking domain", res.iterations
         return w, NEWTON_SUCCESS, res.iterations
 
@@ -290,8 +330,9 @@ class GaitSolver:
                 {"x": w, "lam_x": np.asarray(sol["lam_x"]).ravel(),
                  "lam_g": np.asarray(sol["lam_g"]).ravel()})
 
-    def _infeasibility(self, w, p, lbx, ubx) -> str | None:
-        """Which bound, inequality or equation a solution violates, or None."""
+    def infeasibility(self, w, p, lbx, ubx) -> str | None:
+        """Which bound, inequality or equation a solution violates, or None (the one
+        feasibility rule of every cycle)."""
         tr = self.transcription
         g = self._constraints(w, p)[0].ravel()
         eq = tr.equality
@@ -307,32 +348,50 @@ class GaitSolver:
             return f"bound of variable {int(np.argmax(viol_x))} violated"
         return None
 
-    # -- the full step and the judge ------------------------------------------------
+    # -- the judge --------------------------------------------------------------------
     def _judged(self, config, w, p, status, iterations, elapsed, warm, success) -> GaitResult:
         t0 = time.perf_counter()
-        vals = self.transcription.layout.unpack(w)
-        k, fd_apex, fd_td = (vals[n] for n in ("stiffness", "cop_speed_apex",
-                                                "cop_speed_touchdown"))
-        full = self._full_step(w, p, k, fd_apex, fd_td, config) if success else None
-        if full is None:
-            T1, Th = vals["durations"]
-            durations, error, trajectory, return_map = [T1, 2 * Th, T1], [np.nan] * 5, [], None
-            if success:
-                success, status = False, f"{status} (the full step did not close)"
+        tr = self.transcription
+        vals = tr.layout.unpack(w)
+        if self.structure.periodic:
+            cycle_map = self.cycle_map
+            W, s = cycle_map.split(w)
+            durations = [float(v) for v in vals["durations"]]
+            error = np.asarray(tr.error(w, p)).ravel()
+            trajectory = self._trajectory(tr, w, p, durations)
+            return_map = cycle_map.deferred_return_map(W, s, p)
         else:
-            durations, error, trajectory, return_map = full
-        result = gait_result(config, self.method, stiffness=k, cop_speed_apex=fd_apex,
-                             cop_speed_touchdown=fd_td, phase_durations=durations,
-                             periodicity_error=error, trajectory=trajectory,
-                             solver_status=status, iterations=iterations,
-                             solve_time_s=elapsed, warm_start=warm)
+            full = self._full_step(w, p, config) if success else None
+            if full is None:
+                T1, Th = vals["durations"]
+                durations, error, trajectory, return_map = [T1, 2 * Th, T1], [np.nan] * 5, [], None
+                if success:
+                    success, status = False, f"{status} (the full step did not close)"
+            else:
+                durations, error, trajectory, return_map = full
+        td = cyc.touchdown_speed_of_leg(self.cycle)
+        result = gait_result(
+            config, self.method, stiffness=vals["stiffness"],
+            cop_speed_apex=vals["cop_speed_apex"], cop_speed_touchdown=vals[td["l"]],
+            cop_speed_touchdown_right=vals[td["r"]], phase_durations=durations,
+            periodicity_error=error, trajectory=trajectory, solver_status=status,
+            iterations=iterations, solve_time_s=elapsed, warm_start=warm,
+            period=self.cycle.period, apex_offset=vals.get("apex_offset", 0.0))
         result = judge(result, success=success, return_map=return_map)
         result.judge_time_s = time.perf_counter() - t0  # with the completion to the full step
         return result
 
-    def _full_step(self, w, p, k, fd_apex, fd_td, config):
-        """The collocated full step from the half step: ``(durations, apex error,
-        trajectory, return_map)``, or None if the step map's Newton fails.
+    @staticmethod
+    def _trajectory(tr, w, p, durations) -> list:
+        out, t_start = [], 0.0
+        for (tau, states), phase, Tp in zip(tr.trajectory(w, p), tr.cycle.phases, durations):
+            out.append(PhaseTrajectory(phase.name, t_start + tau * Tp, states))
+            t_start += Tp
+        return out
+
+    def _full_step(self, w, p, config):
+        """The collocated full step of a half step: ``(durations, apex error, trajectory,
+        return_map)``, or None if its map rows do not close.
 
         The last few are kept by ``(w, p)``: a branch point whose multipliers the
         continuation monitor asked for (:meth:`multipliers_at`) and that then becomes a
@@ -341,56 +400,25 @@ class GaitSolver:
         if key not in self._full_steps:
             if len(self._full_steps) >= FULL_STEP_CACHE_SIZE:
                 self._full_steps.pop(next(iter(self._full_steps)))
-            self._full_steps[key] = self._complete(w, p, k, fd_apex, fd_td, config)
+            self._full_steps[key] = self._complete(w, p)
         return self._full_steps[key]
 
-    def _complete(self, w, p, k, fd_apex, fd_td, config):
-        sm, system, sensitivities = self.step_map
+    def _complete(self, w, p):
+        cm = self.cycle_map
+        step = cm.transcription
+        vals = self.transcription.layout.unpack(w)
         sample, durations = self.transcription.full_step_sampler(w, p)
-        W0 = sm.guess_from_states(sample, durations)
-        q = sm.inputs(config.apex.speed, config.apex.height, fd_apex, k, fd_td,
-                      config.touchdown_angle_rad)
-        # along a branch the factorisation of the previous gait's step map is kept (a chord
-        # step; the corrector refactorises when it is far or slow)
-        res = system.newton(W0, q, tol=NEWTON_TOLERANCE, max_iter=NEWTON_MAX_ITER)
-        if not res.converged:
+        scalars = {n: vals[n] for n in ("stiffness", "cop_speed_apex", "cop_speed_touchdown")}
+        w0 = step.guess_from_states(sample, durations, scalars)
+        W0, s = cm.split(w0)
+        W = cm.complete(W0, s, p)
+        if W is None:
             return None
-        W = res.u
-        system.evaluate(W, q)
-        J_W = system.jacobian()
-        G_q, E, E_W, E_q = sensitivities(W, q)
-
-        @cache
-        def return_map():
-            # dW/dq = -J_W^-1 G_q by iterative refinement on the kept factorisation; a
-            # fresh one (at W) only if that does not converge, then refined as far as it goes
-            lu = system.lu if system.lu is not None else system.factorize()
-            scale = REFINEMENT_TOLERANCE * max(1.0, float(np.max(np.abs(G_q))))
-            dW = -lu.solve(G_q)
-            for _ in range(REFINEMENT_STEPS):
-                r = J_W @ dW + G_q
-                if np.max(np.abs(r)) <= scale:
-                    return section_jacobian(E_q + E_W @ dW, config.model)
-                dW -= lu.solve(r)
-            system.evaluate(W, q)  # the buffer may hold another point's Jacobian by now
-            lu = system.factorize()
-            dW = -lu.solve(G_q)
-            for _ in range(REFINEMENT_STEPS):
-                r = J_W @ dW + G_q
-                if np.max(np.abs(r)) <= scale:
-                    break
-                dW -= lu.solve(r)
-            return section_jacobian(E_q + E_W @ dW, config.model)
-
-        end = E.ravel()
-        error = [end[1] - config.apex.speed, end[0] - end[4], end[2] - config.apex.height,
-                 end[3], end[5] - fd_apex]
-        trajectory, t_start = [], 0.0
-        T = sm.layout.unpack(W)["durations"]
-        for (tau, states), phase, Tp in zip(sm.trajectory(W, q), STEP_PHASES, T):
-            trajectory.append(PhaseTrajectory(phase.name, t_start + tau * Tp, states))
-            t_start += Tp
-        return [float(v) for v in T], error, trajectory, return_map
+        w_full = np.concatenate([s, W])
+        error = np.asarray(step.error(w_full, p)).ravel()
+        T = [float(v) for v in step.layout.unpack(w_full)["durations"]]
+        trajectory = self._trajectory(step, w_full, p, T)
+        return T, [float(v) for v in error], trajectory, cm.deferred_return_map(W, s, p)
 
 
 def _excess(values, lower, upper) -> np.ndarray:
@@ -405,9 +433,8 @@ def _excess(values, lower, upper) -> np.ndarray:
 
 def solve(config: Config | str, warm_start: dict | None = None,
           solver: GaitSolver | None = None) -> GaitResult:
-    """Solve one gait of a config: build the gait system (unless ``solver`` is given),
-    solve, judge. With unequal legs (``config.stride``) the stride problem is solved
-    instead (:func:`slipcop_ocp.stride.solve_stride`).
+    """Solve one gait of a config: build its collocated cycle (unless ``solver`` is
+    given), solve, judge. The cycle is the config's (:func:`config_cycle`).
 
     ``config`` is a :class:`~slipcop_ocp.config.Config` or the path of a YAML config
     (anything else: ``TypeError``).
@@ -420,13 +447,6 @@ def solve(config: Config | str, warm_start: dict | None = None,
     ('converged', 28.562)
     """
     config = as_config(config, "solve")
-    if config.stride:  # unequal legs: periodic over a stride (slipcop_ocp.stride)
-        from .stride import solve_stride
-
-        return solve_stride(config, warm_start=warm_start,
-                            solver=solver if getattr(solver, "stride", False) else None)
-    solver = solver or GaitSolver(config)
+    if solver is None or solver.cycle != config_cycle(config):
+        solver = GaitSolver(config)
     return solver.solve(config, warm_start=warm_start)
-
-
-__all__ = ["GaitSolver", "nlp_parameters", "solve", "transcription_structure"]

@@ -1,366 +1,292 @@
-"""Direct collocation of the gait: the half-step gait system and the full-step map.
+"""Direct collocation of any gait cycle: one transcription, built once per structure.
 
-Two transcriptions of the same phases (:mod:`slipcop_ocp.gait`), each built once per
-structure and re-evaluated with new parameters (CasADi SX):
+A :class:`~slipcop_ocp.cycle.Cycle` (segments, terminal events, resets, closure) and the
+collocation's scheme, degree and intervals fix a :class:`Structure`; :class:`CycleTranscription`
+builds its equations once (CasADi SX) and they are re-evaluated for new parameters:
 
-:class:`GaitTranscription` -- the **gait system**. The symmetric half step: from the apex
-(``single_stance_1`` on the right leg) through touchdown into ``double_stance`` up to its
-symmetric point, where the reversibility conditions are imposed::
+- the start state at the apex (``x = a``, ``f_r = 0``, ``xd = xd0``, ``y = y0``,
+  ``yd = 0``, ``fd_r = fd0``; ``a = 0`` for the half step);
+- per segment: the collocation equations (:class:`~slipcop_ocp.collocation.PhaseCollocation`),
+  the path inequalities (stance legs compressed ``L^2 <= 1``; in the segment from the apex
+  no touchdown before its event, ``y >= sin theta``, at every collocation point but the
+  touchdown itself), the terminal event row, and the reset into the next segment;
+- the closure: the half step's symmetric-point conditions (``yd = 0``,
+  ``2x - f_r - f_l = 0``, [SLIP_COP] ``fd_r - fd_l = 0``), or the periodicity rows that
+  :func:`~slipcop_ocp.cycle.imposed_rows` names (the others follow; ``docs/formulation.md``).
 
-    touchdown      y = sin(theta0)                 (end of single stance 1)
-    symmetric      yd = 0,  2 x - f_r - f_l = 0,  [SLIP_COP] fd_r - fd_l = 0
+Decision vector (:class:`~slipcop_ocp.layout.Layout`, scalars first)::
 
-Every root of these equations is a periodic gait (its mirror image completes the step
-back to an apex above the new stance COP), and every periodic gait from an apex above its
-COP has such a symmetric point: the argument and the count of equations against unknowns
-are in ``docs/formulation.md``. With the apex COP speed fixed, the equality system is
-square; the NLP (with its inequalities and an optional objective) goes to IPOPT, the
-square system to Newton (:mod:`slipcop_ocp.corrector`).
+    half step:      stiffness, cop_speed_apex, cop_speed_touchdown, durations[2], states
+    periodic cycle: stiffness, apex_offset, cop_speed_apex, touchdown COP speed(s),
+                    durations[n_segments], states
 
-:class:`StepMapTranscription` -- the **step map**. The full step ``single_stance_1 ->
-double_stance -> single_stance_2`` from a given apex state to the next apex (events
-``y = sin theta0``, ``L_r = 1``, ``yd = 0``), with nothing periodic imposed. Its equations
-are square in the states and durations, so a gait of the gait system is completed here to
-a collocated full step (its five-component apex error is then a real check), and the
-implicit function theorem on its Jacobian gives the Jacobian of the apex return map
-(Floquet multipliers) at no further cost.
+The scalars a structure fixes (SLIP: the COP speeds, at 0; a fixed apex COP speed) are
+:attr:`CycleTranscription.fixed_names`; with them fixed the equality system is square
+(:attr:`CycleTranscription.square`). Every equation but the closure maps the apex state to
+the end of the cycle: those **map rows** are square in the durations and states ``W``, so
+the implicit-function theorem on them gives the Jacobian of the cycle's return map, and
+with the scalars fixed they complete a half step to a collocated full step
+(:attr:`CycleTranscription.map_functions`). Inequalities: the path rows above, and
+``fd >= 0`` at every node (the COP moves forward), as bounds.
 
-Each phase ``p`` runs on normalised time ``tau in [0, 1]`` with ``dx/dtau = T_p f(x)``,
-split into ``n_p`` equal intervals, each carrying a Lagrange polynomial of degree ``d``
-(Radau IIA or Gauss-Legendre points). The first state of each phase is an expression, not
-a variable: the apex state, or the touchdown / lift-off reset of the previous phase's end.
-
-Decision vector of the gait system (:class:`Layout`, the one place it is sliced)::
-
-    stiffness k, cop_speed_apex fd_r(0), cop_speed_touchdown fd_l(TD),
-    durations [T_1, T_2/2],
-    per phase: colloc[n_p, d, n_x]  (states at the collocation points)
-               ends[n_p, n_x]       (interval ends; Legendre only)
-
-Inequalities: stance legs compressed (``L^2 <= 1``) and no touchdown before the event
-(``y >= sin theta0`` in single stance 1, at every collocation point but the touchdown
-itself, where the event equation holds); COP moving forward (``fd >= 0``, bounds).
+Non-dimensional throughout (lengths / L0, time / sqrt(L0/g)); angles enter through
+``sin`` and ``cos`` of the parameters.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import casadi as ca
 import numpy as np
 
+from . import cycle as cyc
 from . import gait
-from .collocation import collocation_scheme
-from .model import STEP_PHASES, stance_dynamics
+from .collocation import PhaseCollocation, collocation_scheme
+from .layout import Layout, Rows
 from .problem import OBJECTIVES
 
+# the parameter vector of every transcription, in order (the first five as ever)
 PARAMETERS = ("apex_speed", "apex_height", "touchdown_angle_rad", "target_mean_cop_speed",
-              "target_cop_distance")
+              "target_cop_distance", "touchdown_angle_left_rad", "stiffness_scale")
 DURATION_BOUNDS = (1e-3, 5.0)
-GAIT_SCALARS = ("stiffness", "cop_speed_apex", "cop_speed_touchdown")
-# inputs of the step map besides its states: the apex state on the section yd = 0 (with
-# the stance COP at the origin), the gait's parameters, and theta0
-STEP_MAP_INPUTS = ("x0", "xd0", "y0", "fd_r0", "stiffness", "cop_speed_touchdown",
-                   "touchdown_angle_rad")
-HALF_PHASES = STEP_PHASES[:2]
+APEX_OFFSET_BOUNDS = (-0.5, 0.5)
+HALF_STEP_SCALARS = ("stiffness", "cop_speed_apex", "cop_speed_touchdown")
+# the section coordinates of a return map, and where they come from at the start
+SECTION = ("x_minus_f", "xd", "y", "fd")
 
-__all__ = ["DURATION_BOUNDS", "GaitTranscription", "Layout", "OBJECTIVES", "PARAMETERS",
-           "StepMapTranscription", "Structure", "half_step_intervals"]
-
-
-class Layout:
-    """Named blocks of a flat vector: the one place where the vector is sliced."""
-
-    def __init__(self):
-        self.blocks = {}
-        self.size = 0
-
-    def add(self, name, shape):
-        shape = tuple(shape)
-        n = int(np.prod(shape)) if shape else 1
-        self.blocks[name] = (self.size, shape)
-        self.size += n
-        return name
-
-    def indices(self, name) -> np.ndarray:
-        start, shape = self.blocks[name]
-        n = int(np.prod(shape)) if shape else 1
-        return np.arange(start, start + n).reshape(shape) if shape else np.array(start)
-
-    def symbols(self, vector):
-        """``{name: array of symbols}`` views of a symbolic vector."""
-        out = {}
-        for name, (start, shape) in self.blocks.items():
-            n = int(np.prod(shape)) if shape else 1
-            flat = [vector[start + i] for i in range(n)]
-            out[name] = np.array(flat, dtype=object).reshape(shape) if shape else flat[0]
-        return out
-
-    def unpack(self, vector) -> dict:
-        vector = np.asarray(vector, float).ravel()
-        out = {}
-        for name, (start, shape) in self.blocks.items():
-            n = int(np.prod(shape)) if shape else 1
-            block = vector[start:start + n]
-            out[name] = block.reshape(shape) if shape else float(block[0])
-        return out
-
-    def pack(self, values: dict, fill=0.0) -> np.ndarray:
-        vector = np.full(self.size, fill, float)
-        for name, value in values.items():
-            start, shape = self.blocks[name]
-            n = int(np.prod(shape)) if shape else 1
-            vector[start:start + n] = np.broadcast_to(np.asarray(value, float), shape).ravel()
-        return vector
+__all__ = ["APEX_OFFSET_BOUNDS", "CycleTranscription", "DURATION_BOUNDS", "Layout",
+           "OBJECTIVES", "PARAMETERS", "SECTION", "Structure", "scalar_names",
+           "segment_intervals"]
 
 
 @dataclass(frozen=True)
 class Structure:
-    """What fixes a transcription's shape: the gait problem's and the collocation's."""
+    """What fixes a transcription's shape: the cycle, the gait problem's and the collocation's.
+
+    Attributes
+    ----------
+    model, mu : the model and its COP mode (right leg; ``mu_left`` the left's, None: the same)
+    scheme, degree : the collocation scheme
+    intervals : tuple
+        Intervals of a step's three phases (single stance 1, double stance, single stance
+        2); :func:`segment_intervals` spreads them over the cycle's segments.
+    objective : str
+        One of :data:`~slipcop_ocp.problem.OBJECTIVES` (``"none"``: square).
+    cycle : Cycle
+        The cycle (default the symmetric half step).
+    equal_legs : bool
+        Whether the configured legs are equal (the imposed rows of a periodic SLIP_COP
+        cycle depend on it, :func:`~slipcop_ocp.cycle.imposed_rows`).
+    xd_row : bool
+        Impose ``xd = xd0`` whatever the legs (the general rows of SLIP_COP).
+    """
 
     model: str
     mu: int | None
     scheme: str
     degree: int
-    intervals: tuple  # of the full step: single stance 1, double stance, single stance 2
-    objective: str  # one of OBJECTIVES
+    intervals: tuple
+    objective: str
+    cycle: cyc.Cycle = field(default_factory=cyc.half_step)
+    mu_left: int | None = None
+    equal_legs: bool = True
+    xd_row: bool = False
 
     @property
     def cop_moves(self) -> bool:
         return self.model == "slip_cop"
 
     @property
-    def mu_value(self) -> float:
-        return float(self.mu) if self.cop_moves else 0.0
+    def mu_value(self):
+        """The COP mode of each leg: one float, or ``{"r": .., "l": ..}`` when they differ."""
+        if not self.cop_moves:
+            return 0.0
+        left = self.mu if self.mu_left is None else self.mu_left
+        return float(self.mu) if left == self.mu else {"r": float(self.mu), "l": float(left)}
+
+    @property
+    def periodic(self) -> bool:
+        return self.cycle.closure == "periodic"
+
+    @property
+    def imposed(self) -> tuple:
+        """Names of the closure rows (periodic cycles; docs/formulation.md)."""
+        left = self.mu if self.mu_left is None else self.mu_left
+        return cyc.imposed_rows(self.model, self.cycle, self.mu, left, self.equal_legs,
+                                self.xd_row)
 
 
-def half_step_intervals(intervals) -> tuple:
-    """Intervals of the half step: single stance 1 as in the step, half of double stance."""
-    return (int(intervals[0]), max(1, math.ceil(intervals[1] / 2)))
+def segment_intervals(cycle: cyc.Cycle, intervals) -> tuple:
+    """Intervals per segment from a step's three ``(n1, n2, n3)``: the half step takes
+    ``(n1, ceil(n2 / 2))``; ``n`` steps take ``n1, n2``, then ``n3 + n1, n2`` for each
+    later step (a single stance through an apex), and ``n3`` for the last single stance."""
+    n1, n2, n3 = (int(v) for v in intervals)
+    if cycle.closure == "symmetric_point":
+        return (n1, max(1, math.ceil(n2 / 2)))
+    return (n1, n2) + (n3 + n1, n2) * (cycle.n_steps - 1) + (n3,)
 
 
-class _Rows:
-    """Constraint rows with bounds and names, in the order they are added."""
-
-    def __init__(self):
-        self.g, self.lbg, self.ubg, self.names = [], [], [], []
-
-    def add(self, expr, lo, hi, name):
-        self.g.append(expr)
-        self.lbg.append(lo)
-        self.ubg.append(hi)
-        self.names.append(name)
-
-    def equal(self, expr, name):
-        self.add(expr, 0.0, 0.0, name)
+def scalar_names(structure: Structure) -> tuple:
+    """The scalars of the decision vector, in order (the one place they are named)."""
+    if structure.cycle.closure == "symmetric_point":
+        return HALF_STEP_SCALARS
+    return ("stiffness", "apex_offset", "cop_speed_apex") + cyc.touchdown_speed_names(
+        structure.cycle)
 
 
-class _Collocation:
-    """Collocation of consecutive phases: the shared machinery of both transcriptions."""
-
-    def __init__(self, structure: Structure, phases, intervals):
-        self.structure = structure
-        self.phases = tuple(phases)
-        self.intervals = tuple(intervals)
-        self.scheme = collocation_scheme(structure.degree, structure.scheme)
-        # Radau's last point is the interval end: no separate end states, no continuity rows
-        self.end_is_collocated = bool(abs(self.scheme.points[-1] - 1.0) < 1e-14)
-
-    def add_blocks(self, layout: Layout):
-        d = self.structure.degree
-        for phase, n in zip(self.phases, self.intervals):
-            layout.add(f"{phase.name}.colloc", (n, d, phase.n_states))
-            if not self.end_is_collocated:
-                layout.add(f"{phase.name}.ends", (n, phase.n_states))
-
-    def state_index(self, layout: Layout, name_of) -> np.ndarray:
-        """Indices in the vector of one state per stance leg at every node of every
-        phase: ``name_of(leg)`` names it (e.g. ``fd_<leg>``, the COP speed)."""
-        out = []
-        for phase in self.phases:
-            for leg in phase.stance:
-                m = phase.index(name_of(leg))
-                for block in (f"{phase.name}.colloc", f"{phase.name}.ends"):
-                    if block in layout.blocks:
-                        out.append(layout.indices(block)[..., m].ravel())
-        return np.concatenate(out)
-
-    def phase(self, ip, v, start, duration, k, rows: _Rows, path):
-        """Collocation rows of phase ``ip`` from ``start``; returns its end state.
-
-        ``path(rows, name, interval, j, state)`` adds the path constraints at one
-        collocation point.
-        """
-        s, sch = self.structure, self.scheme
-        phase, n = self.phases[ip], self.intervals[ip]
-        colloc = v[f"{phase.name}.colloc"]
-        h = duration / n
-        x_begin = list(start)
-        for i in range(n):
-            points = [x_begin] + [list(colloc[i, j]) for j in range(s.degree)]
-            for j in range(1, s.degree + 1):
-                xj = points[j]
-                rate = stance_dynamics(phase, xj, k, s.mu_value, s.cop_moves)
-                for m in range(phase.n_states):
-                    slope = sum(sch.C[r, j - 1] * points[r][m] for r in range(s.degree + 1))
-                    rows.equal(h * rate[m] - slope, f"{phase.name}[{i}].colloc{j}.{m}")
-                path(rows, phase, i, j, xj)
-            if self.end_is_collocated:
-                x_begin = points[-1]
-                continue
-            ends = v[f"{phase.name}.ends"]
-            for m in range(phase.n_states):
-                end = sum(sch.D[r] * points[r][m] for r in range(s.degree + 1))
-                rows.equal(ends[i, m] - end, f"{phase.name}[{i}].continuity.{m}")
-            x_begin = list(ends[i])
-        return x_begin
-
-    def trajectory(self, vals: dict, starts) -> list:
-        """Per phase ``(tau, states)`` at all nodes in time order, from ``tau = 0`` to 1."""
-        out = []
-        pts = self.scheme.points
-        d = self.structure.degree
-        for phase, n, x0 in zip(self.phases, self.intervals, starts):
-            colloc = vals[f"{phase.name}.colloc"]
-            ends = vals[f"{phase.name}.ends"] if not self.end_is_collocated else colloc[:, -1]
-            taus, states = [0.0], [np.asarray(x0, float)]
-            for i in range(n):
-                for j in range(d):
-                    if pts[j + 1] < 1.0:
-                        taus.append((i + pts[j + 1]) / n)
-                        states.append(colloc[i, j])
-                taus.append((i + 1) / n)
-                states.append(ends[i])
-            out.append((np.array(taus), np.array(states)))
-        return out
-
-    def evaluate(self, vals: dict, starts, ip: int, tau) -> np.ndarray:
-        """States of phase ``ip`` at normalised times ``tau`` from its polynomials."""
-        phase, n = self.phases[ip], self.intervals[ip]
-        colloc = vals[f"{phase.name}.colloc"]
-        ends = vals.get(f"{phase.name}.ends")
-        tau = np.clip(np.atleast_1d(np.asarray(tau, float)), 0.0, 1.0)
-        i = np.minimum((tau * n).astype(int), n - 1)
-        basis = self.scheme.basis(tau * n - i)  # (len(tau), d + 1)
-        begins = np.vstack([np.asarray(starts[ip], float)[None, :],
-                            colloc[:-1, -1] if ends is None else ends[:-1]])
-        nodes = np.concatenate([begins[:, None, :], colloc], axis=1)  # (n, d + 1, n_x)
-        return np.einsum("kr,krm->km", basis, nodes[i])
-
-    def sample_into(self, vals: dict, sample_phase):
-        """Fill the state blocks from ``sample_phase(ip, tau) -> states (len(tau), n_x)``."""
-        pts = self.scheme.points
-        d = self.structure.degree
-        for ip, (phase, n) in enumerate(zip(self.phases, self.intervals)):
-            tau = (np.arange(n)[:, None] + pts[None, 1:]) / n
-            vals[f"{phase.name}.colloc"] = sample_phase(ip, tau.ravel()).reshape(n, d, -1)
-            if not self.end_is_collocated:
-                vals[f"{phase.name}.ends"] = sample_phase(ip, np.arange(1, n + 1) / n)
-        return vals
+def _fixed_names(structure: Structure) -> tuple:
+    names = scalar_names(structure)
+    cops = tuple(n for n in names if n.startswith("cop_speed"))
+    if structure.model == "slip":
+        return cops
+    if structure.objective == "none":
+        return ("cop_speed_apex",)
+    if structure.periodic:
+        raise ValueError(f"the cycle {structure.cycle.name!r} needs the apex COP speed fixed "
+                         "(cop.selection fixed_apex_speed or apex_speed_fraction), not the "
+                         f"objective {structure.objective!r}")
+    return ()
 
 
-def _stance_path(sin_td, touchdown_point, before_touchdown="single_stance_1"):
-    """Path constraints: stance legs compressed; in the phase ``before_touchdown`` (single
-    stance 1 of a step) no touchdown of the swing leg before its event.
-
-    ``touchdown_point``: ``(interval, j)`` of the collocation point that is the touchdown
-    itself (Radau), where the event equation already holds; None if there is none.
-    """
-    def path(rows, phase, i, j, xj):
-        for leg_i, leg in enumerate(phase.stance):
-            f = xj[4 + 2 * leg_i]
-            rows.add((xj[0] - f) ** 2 + xj[2] ** 2, -ca.inf, 1.0,
-                     f"{phase.name}[{i}].compressed{j}.{leg}")
-        if phase.name == before_touchdown and (i, j) != touchdown_point:
-            rows.add(xj[2] - sin_td, 0.0, ca.inf, f"{phase.name}[{i}].above_td{j}")
-    return path
-
-
-class GaitTranscription:
-    """The gait system (symmetric half step) of one structure, built once.
+class CycleTranscription:
+    """The collocated equations of one structure's cycle, built once.
 
     Attributes
     ----------
     layout : Layout
-        Decision-vector layout.
+        Decision-vector layout (scalars, ``durations``, each segment's states).
     nlp : dict
         ``{"x", "p", "f", "g"}`` for ``casadi.nlpsol``.
-    lbg, ubg : ndarray
-        Row bounds; equality rows have ``lbg == ubg``.
-    constraint_names : list of str
-    equality : ndarray of bool
-        Which rows are equations.
+    lbg, ubg, equality, constraint_names
+        Rows, their bounds, which are equations, and their names.
     fixed_names : tuple of str
-        Scalars that the structure fixes (SLIP: both COP speeds, at 0; SLIP_COP with a
-        fixed apex COP speed: that speed). With these fixed the equations are square.
+        Scalars the structure fixes; with them fixed the equations are square.
+    scalars : tuple of str
+        The decision vector's scalars (:func:`scalar_names`).
     """
 
     def __init__(self, structure: Structure):
         self.structure = s = structure
-        self.colloc = _Collocation(s, HALF_PHASES, half_step_intervals(s.intervals))
+        self.cycle = c = s.cycle
+        if c.closure == "open":
+            raise ValueError("an open cycle is the map rows of its periodic cycle "
+                             "(CycleTranscription.map_functions)")
+        self.colloc = PhaseCollocation(s, c.phases, segment_intervals(c, s.intervals))
+        self.scheme = collocation_scheme(s.degree, s.scheme)
         lay = self.layout = Layout()
-        for name in GAIT_SCALARS:
+        self.scalars = scalar_names(s)
+        for name in self.scalars:
             lay.add(name, ())
-        lay.add("durations", (2,))
+        lay.add("durations", (c.n_segments,))
         self.colloc.add_blocks(lay)
-        if s.model == "slip":
-            self.fixed_names = ("cop_speed_apex", "cop_speed_touchdown")
-        elif s.objective == "none":
-            self.fixed_names = ("cop_speed_apex",)
-        else:
-            self.fixed_names = ()
+        self.fixed_names = _fixed_names(s)
+        self._held = {}
         w = ca.SX.sym("w", lay.size)
         p = ca.SX.sym("p", len(PARAMETERS))
         self._build(w, p)
 
-    def _build(self, w, p):
-        s, co = self.structure, self.colloc
-        v = self.layout.symbols(w)
-        apex_speed, apex_height, theta0, target, target_distance = (p[i] for i in range(5))
-        sin_td, cos_td = ca.sin(theta0), ca.cos(theta0)
+    # -- the equations ----------------------------------------------------------------
+    def _legs(self, v, p):
+        """Per-leg stiffness, touchdown trigonometry and COP speeds of the cycle."""
+        c = self.cycle
+        theta_r, theta_l, scale = p[2], p[5], p[6]
         k = v["stiffness"]
-        rows = _Rows()
+        if c.per_leg:
+            k = {"r": k, "l": scale * k}
+            sin = {"r": ca.sin(theta_r), "l": ca.sin(theta_l)}
+            cos = {"r": ca.cos(theta_r), "l": ca.cos(theta_l)}
+        else:
+            sin = {"r": ca.sin(theta_r), "l": ca.sin(theta_r)}
+            cos = {"r": ca.cos(theta_r), "l": ca.cos(theta_r)}
+        names = cyc.touchdown_speed_of_leg(c)
+        b = {leg: v[names[leg]] for leg in ("r", "l")}
+        return k, cyc.Legs(sin, cos, b)
+
+    def _path(self, legs, touchdown_point):
+        def path(rows, phase, i, j, xj):
+            for leg_i, leg in enumerate(phase.stance):
+                f = xj[4 + 2 * leg_i]
+                rows.add((xj[0] - f) ** 2 + xj[2] ** 2, -ca.inf, 1.0,
+                         f"{phase.name}[{i}].compressed{j}.{leg}")
+            seg = self._segment_of[phase.name]
+            if seg.guard and (i, j) != touchdown_point:
+                rows.add(xj[2] - legs.sin[seg.end.leg], 0.0, ca.inf,
+                         f"{phase.name}[{i}].above_td{j}")
+        return path
+
+    def _build(self, w, p):
+        s, c, co = self.structure, self.cycle, self.colloc
+        v = self.layout.symbols(w)
+        self._segment_of = {seg.name: seg for seg in c.segments}
+        k, legs = self._legs(v, p)
+        apex_speed, apex_height = p[0], p[1]
+        a = v.get("apex_offset", 0 * v["stiffness"])
+        fd0 = v["cop_speed_apex"]
         touchdown_point = (co.intervals[0] - 1, s.degree) if co.end_is_collocated else None
-        path = _stance_path(sin_td, touchdown_point)
-
-        start1 = gait.apex_state(apex_speed, apex_height, v["cop_speed_apex"])
-        end1 = co.phase(0, v, start1, v["durations"][0], k, rows, path)
-        rows.equal(gait.touchdown_event(end1, sin_td), "touchdown")
-        start2 = gait.touchdown_reset(end1, sin_td, cos_td, v["cop_speed_touchdown"])
-        end2 = co.phase(1, v, start2, v["durations"][1], k, rows, path)
-        for name, expr in zip(gait.SYMMETRY_CONDITIONS,
-                              gait.symmetric_point_conditions(end2, s.cop_moves)):
-            rows.equal(expr, f"symmetric.{name}")
-
-        # mean COP speed over one stance: by the symmetry, touchdown -> lift-off of a leg
-        # travels twice (2 x_mid - f_l(TD)) in 2 (T_1 + T_2) = 2 (T_1 + 2 T_half)
-        T1, Th = v["durations"][0], v["durations"][1]
-        cop_distance = 2 * (2 * end2[0] - start2[6])
-        mean_cop = cop_distance / (2 * (T1 + 2 * Th))
-        f = {"target_mean_speed": (mean_cop - target) ** 2,
-             "target_cop_distance": (cop_distance - target_distance) ** 2,
-             "min_stiffness": k}.get(s.objective, ca.SX(0))
+        path = self._path(legs, touchdown_point)
+        rows = Rows()
+        T = v["durations"]
+        starts, end = [], None
+        for i, seg in enumerate(c.segments):
+            start = (cyc.start_state(a, apex_speed, apex_height, fd0) if i == 0
+                     else cyc.reset(c.segments[i - 1].end, end, legs))
+            starts.append(start)
+            end = co.phase(i, v, start, T[i], k, rows, path)
+            if seg.end.kind == "symmetric_point":
+                for name, expr in zip(gait.SYMMETRY_CONDITIONS,
+                                      gait.symmetric_point_conditions(end, s.cop_moves)):
+                    rows.equal(expr, f"symmetric.{name}")
+            else:
+                tag = seg.end.kind if seg.end.leg is None else f"{seg.end.kind}_{seg.end.leg}"
+                rows.equal(cyc.event_value(seg.end, end, legs), tag)
+        self._n_map_rows = int(sum(1 for lo, hi in zip(rows.lbg, rows.ubg) if lo == hi))
+        objective = ca.SX(0)
+        if c.closure == "symmetric_point":
+            objective = self._objective(w, v, p, starts, end)
+            error = None
+        else:
+            error = cyc.periodicity_error(end, a, apex_speed, apex_height, fd0)
+            names = cyc.touchdown_speed_names(c)
+            for name in s.imposed:
+                if name == cyc.EQUAL_COP_ROW:
+                    rows.equal(v[names[0]] - v[names[1]], name)
+                else:
+                    rows.equal(error[cyc.PERIODICITY_COMPONENTS.index(name)], f"periodic.{name}")
         g = ca.vertcat(*rows.g)
-        self.nlp = {"x": w, "p": p, "f": f, "g": g}
+        self.nlp = {"x": w, "p": p, "f": objective, "g": g}
         self.lbg, self.ubg = np.array(rows.lbg, float), np.array(rows.ubg, float)
         self.constraint_names = rows.names
         self.equality = self.lbg == self.ubg
         self.constraints = ca.Function("constraints", [w, p], [g])
-        self.starts = ca.Function("starts", [w, p], [ca.vertcat(*start1), ca.vertcat(*start2)])
-        self.mean_cop_speed = ca.Function("mean_cop_speed", [w, p], [mean_cop])
+        self.starts = ca.Function("starts", [w, p], [ca.vertcat(*st) for st in starts])
+        self.end_state = ca.Function("end_state", [w, p], [ca.vertcat(*end[:6])])
+        if error is not None:
+            self.error = ca.Function("periodicity_error", [w, p], [ca.vertcat(*error)])
         self._w, self._p, self._g = w, p, g
 
-    # -- the square system ----------------------------------------------------------
+    def _objective(self, w, v, p, starts, end):
+        """The objective that selects one half step of a family (``structure.objective``)."""
+        # mean COP speed over one stance: by the symmetry, touchdown -> lift-off of a leg
+        # travels twice (2 x_mid - f_l(TD)) in 2 (T_1 + T_2) = 2 (T_1 + 2 T_half)
+        T1, Th = v["durations"][0], v["durations"][1]
+        cop_distance = 2 * (2 * end[0] - starts[1][6])
+        mean_cop = cop_distance / (2 * (T1 + 2 * Th))
+        self.mean_cop_speed = ca.Function("mean_cop_speed", [w, p], [mean_cop])
+        return {"target_mean_speed": (mean_cop - p[3]) ** 2,
+                "target_cop_distance": (cop_distance - p[4]) ** 2,
+                "min_stiffness": v["stiffness"]}.get(self.structure.objective, ca.SX(0))
+
+    # -- the square system --------------------------------------------------------------
     @cached_property
     def free_index(self) -> np.ndarray:
-        fixed = {int(self.layout.indices(n)) for n in self.fixed_names}
-        return np.array([i for i in range(self.layout.size) if i not in fixed], int)
+        return self._free_of(self.fixed_index)
 
     @cached_property
     def fixed_index(self) -> np.ndarray:
-        return np.array([int(self.layout.indices(n)) for n in self.fixed_names], int)
+        return self._index_of(self.fixed_names)
 
     @cached_property
     def square(self) -> ca.Function:
@@ -372,31 +298,91 @@ class GaitTranscription:
         ValueError
             If the structure leaves the equations underdetermined (an objective).
         """
-        n_eq = int(self.equality.sum())
-        if n_eq != self.free_index.size:
-            raise ValueError(f"the gait system is not square: {n_eq} equations, "
-                             f"{self.free_index.size} free variables")
-        u = ca.SX.sym("u", self.free_index.size)
-        c = ca.SX.sym("c", self.fixed_index.size)
-        parts = [None] * self.layout.size
-        for j, i in enumerate(self.free_index):
-            parts[i] = u[j]
-        for j, i in enumerate(self.fixed_index):
-            parts[i] = c[j]
-        w = ca.vertcat(*parts)
-        g_eq = ca.Function("eq", [self._w, self._p], [self._g[np.flatnonzero(self.equality)
-                                                              .tolist()]])
-        G = g_eq(w, self._p)
+        u, c, G = self._system(self.fixed_names, ())
         return ca.Function("square", [u, c, self._p],
                            [G, ca.jacobian(G, u), ca.jacobian(G, c), ca.jacobian(G, self._p)])
 
-    # -- bounds ---------------------------------------------------------------------
-    def variable_bounds(self, stiffness_bounds, cop_apex_bounds, cop_touchdown_bounds):
-        """``(lbx, ubx)`` for the given bounds (equal ends fix a value)."""
-        lo = {"stiffness": stiffness_bounds[0], "cop_speed_apex": cop_apex_bounds[0],
-              "cop_speed_touchdown": cop_touchdown_bounds[0], "durations": DURATION_BOUNDS[0]}
-        hi = {"stiffness": stiffness_bounds[1], "cop_speed_apex": cop_apex_bounds[1],
-              "cop_speed_touchdown": cop_touchdown_bounds[1], "durations": DURATION_BOUNDS[1]}
+    def held(self, hold: tuple, drop: tuple) -> tuple:
+        """``(function, free_index, fixed_index)`` of the equations with the scalars
+        ``hold`` fixed as well and the rows named ``drop`` left out: ``function(u, c, p) ->
+        (G, dG/du)``. Built on first use per ``(hold, drop)`` (a cold start's first stage,
+        e.g. the apex offset held while the stiffness that returns it is found)."""
+        key = (tuple(hold), tuple(drop))
+        if key not in self._held:
+            names = self.fixed_names + tuple(hold)
+            u, c, G = self._system(names, drop)
+            fixed = self._index_of(names)
+            self._held[key] = (ca.Function("held", [u, c, self._p], [G, ca.jacobian(G, u)]),
+                               self._free_of(fixed), fixed)
+        return self._held[key]
+
+    def _index_of(self, names) -> np.ndarray:
+        return np.array([int(self.layout.indices(n)) for n in names], int)
+
+    def _free_of(self, fixed) -> np.ndarray:
+        fixed = set(np.asarray(fixed).tolist())
+        return np.array([i for i in range(self.layout.size) if i not in fixed], int)
+
+    def _system(self, fixed_names, drop):
+        """``(u, c, G)``: symbols of the free and fixed variables, and the equations but
+        the rows ``drop``, in them; square or a ValueError."""
+        fixed = self._index_of(fixed_names)
+        free = self._free_of(fixed)
+        rows = [i for i in np.flatnonzero(self.equality) if self.constraint_names[i] not in drop]
+        if len(rows) != free.size:
+            raise ValueError(f"the {self.cycle.name} system is not square: {len(rows)} "
+                             f"equations, {free.size} free variables")
+        u = ca.SX.sym("u", free.size)
+        c = ca.SX.sym("c", fixed.size)
+        parts = [None] * self.layout.size
+        for j, i in enumerate(free):
+            parts[i] = u[j]
+        for j, i in enumerate(fixed):
+            parts[i] = c[j]
+        G = ca.Function("eq", [self._w, self._p], [self._g[rows]])(ca.vertcat(*parts), self._p)
+        return u, c, G
+
+    # -- the map rows: the return map and the completion of a half step -----------------
+    @cached_property
+    def map_functions(self) -> tuple:
+        """``(system, sensitivities)`` of the map rows (every equation but the closure).
+
+        ``system``: ``(W, s, p) -> (R, dR/dW)`` with ``W`` the durations and states
+        (``w[n_scalars:]``) and ``s`` the scalars; square in ``W``. ``sensitivities``:
+        ``(W, s, p) -> (dR/ds, dR/dp, E, dE/dW, dE/ds, dE/dp)`` with ``E`` the state at
+        the end of the cycle ``(x, xd, y, yd, f, fd)``.
+        """
+        if not self.structure.periodic:
+            raise ValueError("the map rows are those of a periodic cycle")
+        n_s = len(self.scalars)
+        W = ca.SX.sym("W", self.layout.size - n_s)
+        sc = ca.SX.sym("s", n_s)
+        w = ca.vertcat(sc, W)
+        eq = np.flatnonzero(self.equality)[:self._n_map_rows].tolist()
+        R = ca.Function("map_rows", [self._w, self._p], [self._g[eq]])(w, self._p)
+        E = self.end_state(w, self._p)
+        system = ca.Function("map_system", [W, sc, self._p], [R, ca.jacobian(R, W)])
+        sens = ca.Function("map_sensitivities", [W, sc, self._p],
+                           [ca.jacobian(R, sc), ca.jacobian(R, self._p), E,
+                            ca.jacobian(E, W), ca.jacobian(E, sc), ca.jacobian(E, self._p)])
+        return system, sens
+
+    def section_columns(self) -> tuple:
+        """Where the start's section coordinates ``(a, xd0, y0[, fd0])`` enter:
+        ``(("s", index of apex_offset), ("p", 0), ("p", 1)[, ("s", index of fd0)])``."""
+        cols = [("s", self.scalars.index("apex_offset")), ("p", 0), ("p", 1)]
+        if self.structure.cop_moves:
+            cols.append(("s", self.scalars.index("cop_speed_apex")))
+        return tuple(cols)
+
+    # -- bounds ---------------------------------------------------------------------------
+    def variable_bounds(self, bounds: dict):
+        """``(lbx, ubx)`` from ``{scalar name: (lo, hi)}`` (equal ends fix a value); the
+        durations in :data:`DURATION_BOUNDS`, ``fd >= 0`` at every node for SLIP_COP."""
+        lo = {"durations": DURATION_BOUNDS[0]}
+        hi = {"durations": DURATION_BOUNDS[1]}
+        for name, (a, b) in bounds.items():
+            lo[name], hi[name] = a, b
         lbx, ubx = self.layout.pack(lo, fill=-np.inf), self.layout.pack(hi, fill=np.inf)
         if self.structure.cop_moves:
             lbx[self.cop_speed_state_index] = 0.0  # the COP moves forward during stance
@@ -407,20 +393,24 @@ class GaitTranscription:
         """Indices of every stance leg's COP speed state (``fd``) in the vector."""
         return self.colloc.state_index(self.layout, lambda leg: f"fd_{leg}")
 
-    # -- trajectories ---------------------------------------------------------------
-    def half_trajectory(self, w, p) -> list:
-        """Per phase of the half step ``(tau, states)`` at all nodes (``tau`` in [0, 1])."""
+    # -- trajectories ---------------------------------------------------------------------
+    def trajectory(self, w, p) -> list:
+        """Per segment ``(tau, states)`` at all nodes (``tau`` in [0, 1])."""
         starts = [np.asarray(o).ravel() for o in self.starts(w, p)]
         return self.colloc.trajectory(self.layout.unpack(w), starts)
 
-    def guess_from_states(self, sample_phase, durations, params) -> dict:
-        """Layout values from ``sample_phase(ip, tau) -> states`` over the half step."""
-        return self.colloc.sample_into({"durations": durations, **params}, sample_phase)
+    def guess_from_states(self, sample_phase, durations, scalars: dict) -> np.ndarray:
+        """Decision vector from ``sample_phase(ip, tau) -> states`` of each segment."""
+        vals = self.colloc.sample_into({"durations": durations}, sample_phase)
+        vals.update({n: scalars.get(n, 0.0) for n in self.scalars})
+        return self.layout.pack(vals)
 
     def full_step_sampler(self, w, p):
-        """``(sample(ip, tau), durations)`` of the full step that a gait-system solution
+        """``(sample(ip, tau), durations)`` of the full step that a half-step solution
         stands for: the half step and its mirror image (time reversed, legs swapped)
         about the symmetric point."""
+        if self.cycle.closure != "symmetric_point":
+            raise ValueError("full_step_sampler is the half step's")
         vals = self.layout.unpack(w)
         starts = [np.asarray(o).ravel() for o in self.starts(w, p)]
         T1, Th = vals["durations"]
@@ -442,60 +432,3 @@ class GaitTranscription:
             return out
 
         return sample, [T1, 2 * Th, T1]
-
-
-class StepMapTranscription:
-    """The full step from an apex state to the next apex, collocated (square in W).
-
-    Unknowns ``W``: the three phase durations and the collocation states. Inputs ``q``
-    (:data:`STEP_MAP_INPUTS`): the apex state on the section ``yd = 0`` with the stance
-    COP at the origin (``x0, xd0, y0, fd_r0``), ``k``, ``fd_touchdown`` and ``theta0``.
-    Equations: collocation and the three events. Output: the state at the next apex.
-    """
-
-    def __init__(self, structure: Structure):
-        self.structure = s = structure
-        self.colloc = _Collocation(s, STEP_PHASES, s.intervals)
-        lay = self.layout = Layout()
-        lay.add("durations", (3,))
-        self.colloc.add_blocks(lay)
-        W = ca.SX.sym("W", lay.size)
-        q = ca.SX.sym("q", len(STEP_MAP_INPUTS))
-        v = lay.symbols(W)
-        x0, xd0, y0, fd0, k, fd_td, theta0 = (q[i] for i in range(len(STEP_MAP_INPUTS)))
-        sin_td, cos_td = ca.sin(theta0), ca.cos(theta0)
-        rows = _Rows()
-
-        def no_path(rows, phase, i, j, xj):
-            return None
-
-        resets = (lambda end: [x0, xd0, y0, 0 * x0, 0 * x0, fd0],
-                  lambda end: gait.touchdown_reset(end, sin_td, cos_td, fd_td),
-                  gait.liftoff_reset)
-        events = (("touchdown", lambda end: gait.touchdown_event(end, sin_td)),
-                  ("liftoff", gait.liftoff_event), ("apex", gait.apex_event))
-        end, starts = None, []
-        for ip, (reset, (name, event)) in enumerate(zip(resets, events)):
-            start = reset(end)
-            starts.append(ca.vertcat(*start))
-            end = self.colloc.phase(ip, v, start, v["durations"][ip], k, rows, no_path)
-            rows.equal(event(end), name)
-        G = ca.vertcat(*rows.g)
-        E = ca.vertcat(*end)
-        self.n = lay.size
-        self.system = ca.Function("step_map", [W, q], [G, ca.jacobian(G, W), ca.jacobian(G, q),
-                                                       E, ca.jacobian(E, W), ca.jacobian(E, q)])
-        self.starts = ca.Function("starts", [W, q], starts)
-
-    def inputs(self, apex_speed, apex_height, cop_speed_apex, stiffness, cop_speed_touchdown,
-               theta0, x0=0.0) -> np.ndarray:
-        return np.array([x0, apex_speed, apex_height, cop_speed_apex, stiffness,
-                         cop_speed_touchdown, theta0], float)
-
-    def trajectory(self, W, q) -> list:
-        starts = [np.asarray(o).ravel() for o in self.starts(W, q)]
-        return self.colloc.trajectory(self.layout.unpack(W), starts)
-
-    def guess_from_states(self, sample_phase, durations) -> np.ndarray:
-        return self.layout.pack(self.colloc.sample_into({"durations": durations},
-                                                        sample_phase))
