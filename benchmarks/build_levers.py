@@ -37,20 +37,23 @@ INTEGRATE_NEEDS_OPTIMIZE = ("import sys, scipy.integrate; "
 BUILD_SCRIPT = """
 import casadi as ca
 from slipcop_ocp.config import load_config
+from slipcop_ocp import cycle
 from slipcop_ocp.solver import transcription_structure
-from slipcop_ocp.transcription import GaitTranscription, StepMapTranscription
-st = transcription_structure(load_config("configs/table1_slip.yaml"))
+from slipcop_ocp.transcription import CycleTranscription
+cfg = load_config("configs/table1_slip.yaml")
+st = transcription_structure(cfg)
+st_step = transcription_structure(cfg, cycle.steps(1))
 out, opts = {}, {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes"}
 def timed(name, f):
     t = time.perf_counter()
     value = f()
     out[name] = time.perf_counter() - t
     return value
-tr = timed("half_step_transcription_s", lambda: GaitTranscription(st))
+tr = timed("half_step_transcription_s", lambda: CycleTranscription(st))
 timed("nlpsol_s", lambda: ca.nlpsol("s", "ipopt", tr.nlp, opts))
-sm = timed("step_map_s", lambda: StepMapTranscription(st))
+sm = timed("step_map_s", lambda: CycleTranscription(st_step).map_functions[0])
 nlp = ca.Function("nlp", [tr.nlp["x"], tr.nlp["p"]], [tr.nlp["g"]])
-blobs = {"nlp": nlp.serialize(), "step_map": sm.system.serialize()}
+blobs = {"nlp": nlp.serialize(), "step_map": sm.serialize()}
 g = timed("nlp_load_s", lambda: ca.Function.deserialize(blobs["nlp"]))
 x, p = ca.SX.sym("x", nlp.size1_in(0)), ca.SX.sym("p", nlp.size1_in(1))
 timed("nlpsol_from_loaded_s", lambda: ca.nlpsol(

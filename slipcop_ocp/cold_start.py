@@ -111,7 +111,12 @@ def _step_solver(solver, step_cfg: Config):
     key = (repr(step_cfg.transcription), step_cfg.model, step_cfg.mu,
            step_cfg.cop.selection, repr(step_cfg.solver))
     if key not in solver.step_solvers:
-        solver.step_solvers[key] = type(solver)(step_cfg, cyc.half_step())
+        # a full-step solver's own map rows are those its half step completes to
+        own = solver.cycle_map if solver.cycle == cyc.steps(1) else None
+        half = type(solver)(step_cfg, cyc.half_step(), completion=own)
+        if own is not None and half.completion_structure != solver.structure:
+            del half.__dict__["cycle_map"]  # another structure: the half step builds its own
+        solver.step_solvers[key] = half
     return solver.step_solvers[key]
 
 

@@ -126,12 +126,18 @@ class GaitSolver:
         Default: the config's (:func:`config_cycle`).
     xd_row : bool
         See :func:`transcription_structure`.
+    completion : CycleMap, optional
+        A half step's map of the full step, if one of this structure is built already (a
+        full-step solver hands its own to the half-step solver of its cold start).
     """
 
     method = "collocation"
 
-    def __init__(self, config: Config, cycle: cyc.Cycle | None = None, xd_row: bool = False):
+    def __init__(self, config: Config, cycle: cyc.Cycle | None = None, xd_row: bool = False,
+                 completion: CycleMap | None = None):
         self.xd_row = xd_row
+        if completion is not None:
+            self.__dict__["cycle_map"] = completion  # the cached property, given
         self.structure = transcription_structure(config, cycle, xd_row)
         self.cycle = self.structure.cycle
         t0 = time.perf_counter()
@@ -181,10 +187,14 @@ class GaitSolver:
         (built on first use)."""
         if self.structure.periodic:
             return CycleMap(self.transcription)
+        return CycleMap(CycleTranscription(self.completion_structure))
+
+    @property
+    def completion_structure(self) -> Structure:
+        """The structure of the full step a half step completes to."""
         s = self.structure
-        step = Structure(s.model, s.mu, s.scheme, s.degree, s.intervals, "none",
+        return Structure(s.model, s.mu, s.scheme, s.degree, s.intervals, "none",
                          cycle=cyc.steps(1), mu_left=s.mu_left)
-        return CycleMap(CycleTranscription(step))
 
     # -- inputs -----------------------------------------------------------------------
     def parameters(self, config: Config, blend: float = 1.0) -> np.ndarray:
@@ -230,11 +240,11 @@ class GaitSolver:
         x0 : array_like, optional
             Primal guess for a cold solve (default: :meth:`default_guess`).
         """
-        if transcription_structure(config, self.cycle, self.xd_row) != self.structure:
-            raise ValueError("config has another structure; build a new GaitSolver")
         if config.stride and not self.cycle.per_leg:
             raise ValueError(f"the legs differ (legs.left.*): the gait is a stride, not a "
                              f"{self.cycle.name}; use slipcop_ocp.solve")
+        if transcription_structure(config, self.cycle, self.xd_row) != self.structure:
+            raise ValueError("config has another structure; build a new GaitSolver")
         p = self.parameters(config)
         lbx, ubx = self.bounds(config)
         t0 = time.perf_counter()
@@ -297,12 +307,41 @@ class GaitSolver:
         return stride_trivial_multipliers(config.model, config.mu, not config.stride,
                                           equal_cop_speeds(legs))
 
+    def return_map(self, config: Config, w) -> np.ndarray:
+        """The collocated return map ``M`` on the section ``(x - f, xd, y[, fd])`` through a
+        root ``w`` (a periodic cycle's own map; a half step's completed full step's)."""
+        w = np.asarray(w, float)
+        p = self.parameters(config)
+        if self.structure.periodic:
+            return self.cycle_map.return_map(*self.cycle_map.split(w), p)
+        full = self._full_step(w, p, config)
+        if full is None:
+            raise ValueError("the full step of this half step does not close")
+        return full[3]()
+
+    def equality_jacobian(self, config: Config, w) -> np.ndarray:
+        """The square system's Jacobian ``dG/du`` at ``w`` (dense; for checks of rank)."""
+        tr = self.transcription
+        w = np.asarray(w, float)
+        sys_ = self.newton_system
+        sys_.evaluate(w[tr.free_index], w[tr.fixed_index], self.parameters(config))
+        return sys_.jacobian().toarray()
+
+    def jacobian_rank(self, w, config: Config) -> tuple:
+        """``(rank, rows)`` of the square system's Jacobian at ``w`` (the count check)."""
+        J = self.equality_jacobian(config, w)
+        return int(np.linalg.matrix_rank(J)), J.shape[0]
+
     def newton(self, w0, p, lbx, ubx):
         """Newton on the square system from ``w0``: ``(w, status, iterations)``, ``w``
         None unless it converged inside the walking domain."""
         tr = self.transcription
         w = np.clip(np.asarray(w0, float), lbx, ubx)
         c = lbx[tr.fixed_index]
+        if self.structure.periodic:
+            # a periodic cycle's starts (a homotopy's steps, a branch's fallbacks) lie far
+            # apart: a factorisation kept from another point would draw its chord steps off
+            self.newton_system.lu = None
         res = self.newton_system.newton(w[tr.free_index], c, p, tol=NEWTON_TOLERANCE,
                                         max_iter=NEWTON_MAX_ITER)
         if not res.converged:

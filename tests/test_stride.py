@@ -7,26 +7,30 @@
 - the symmetry indices vanish for equal legs and not for unequal ones.
 """
 
-import dataclasses
 import json
 
 import numpy as np
 import pytest
 from conftest import ROOT, TABLE1, run_cli
 
-from slipcop_ocp import load_config
+from slipcop_ocp import cycle, load_config
 from slipcop_ocp.shooting import shoot
-from slipcop_ocp.solver import solve
-from slipcop_ocp.stride import (
-    StrideSolver,
-    StrideTranscription,
-    stride_parameters,
-    stride_structure,
-    stride_unknowns,
-)
+from slipcop_ocp.solver import GaitSolver, solve
 from slipcop_ocp.symmetry import LEG_METRICS
 
 TWO_COPIES_TOL = 1e-8
+
+
+def StrideSolver(cfg, xd_row=False):  # noqa: N802 - the one solver on the stride's cycle
+    return GaitSolver(cfg, cycle.steps(2), xd_row=xd_row)
+
+
+def stride_unknowns(model):
+    """The stride's free scalars (its imposed rows are as many)."""
+    solver_scalars = ("stiffness", "apex_offset")
+    return solver_scalars if model == "slip" else solver_scalars + (
+        "cop_speed_touchdown_left", "cop_speed_touchdown_right")
+
 METHODS_TOL = 1e-8
 
 
@@ -36,8 +40,7 @@ def equal_leg_strides(table1_gaits):
     for name, path in TABLE1.items():
         cfg = load_config(path)
         assert not cfg.stride
-        out[name] = (StrideSolver(cfg).solve(cfg, step=table1_gaits[name]),
-                     table1_gaits[name])
+        out[name] = (StrideSolver(cfg).solve(cfg), table1_gaits[name])
     return out
 
 
@@ -56,7 +59,7 @@ def test_collocated_stride_map_matches_the_dop853_stride_map(name):
     solver = StrideSolver(cfg)
     res = solver.solve(cfg)
     assert res.converged, res.failure
-    M = solver.return_map(res.warm_start["x"], stride_parameters(cfg))
+    M = solver.return_map(cfg, res.warm_start["x"])
     M_fd = stride_return_map(res)
     assert M.shape == M_fd.shape == ((3, 3) if cfg.model == "slip" else (4, 4))
     assert np.max(np.abs(M - M_fd)) < RETURN_MAP_TOL
@@ -170,7 +173,7 @@ def test_the_stride_system_is_square_and_regular(name, scale):
     res = solver.solve(cfg)
     assert res.converged, res.failure
     rank, rows = solver.jacobian_rank(res.warm_start["x"], cfg)
-    assert rank == rows == solver.transcription.layout.size
+    assert rank == rows == solver.transcription.free_index.size
     assert len(stride_unknowns(cfg.model)) == len(solver.structure.imposed)
 
 
@@ -200,11 +203,8 @@ def test_unequal_rows_are_singular_at_equal_legs(name):
     cfg = load_config(TABLE1[name])
     root = StrideSolver(cfg).solve(cfg)
     assert root.converged
-    general = StrideTranscription(dataclasses.replace(stride_structure(cfg), equal_legs=False,
-                                                      xd_row=True))
-    sys_ = general.newton_system
-    sys_.evaluate(root.warm_start["x"], stride_parameters(cfg))
-    sv = np.linalg.svd(sys_.jacobian().toarray(), compute_uv=False)
+    general = StrideSolver(cfg, xd_row=True)
+    sv = np.linalg.svd(general.equality_jacobian(cfg, root.warm_start["x"]), compute_uv=False)
     assert sv[-1] < 1e-10 * sv[0] and sv[-2] > 1e-5 * sv[0]  # rank deficient by one
     assert abs(root.periodicity_error[0]) < 1e-10  # xd returns though not imposed
 

@@ -1,0 +1,149 @@
+"""The gait cycle as data, and the full step with the apex offset free (issue 17).
+
+The full step's gaits are checked against an independent event-driven integration written
+here (scipy ``solve_ivp`` with its own event functions and resets, and ``fsolve`` on the
+apex offset and height): none of the package's simulation, collocation or verification
+code is used for the reference.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.optimize import fsolve
+
+from slipcop_ocp import cycle as cyc
+from slipcop_ocp.config import ConfigError, load_config
+from slipcop_ocp.solver import GaitSolver
+
+SLIP = "configs/table1_slip.yaml"
+# the conditions of issue 17: a SLIP speed past the branch point of the asymmetric gaits
+CONDITIONS = ["apex.speed=0.366", "apex.height=0.986", "touchdown_angle_deg=76.33"]
+# the reference integrates at rtol 1e-12; the collocation's discretisation error in k and
+# a at the default transcription is below 1e-9 (measured: about 1e-11)
+REFERENCE_TOL = 1e-8
+
+
+def test_steps_have_two_segments_per_step_and_one_apex():
+    for n in (1, 2, 3, 4):
+        c = cyc.steps(n)
+        assert c.n_segments == 2 * n + 1
+        assert [s.end.kind for s in c.segments].count("apex") == 1
+        assert [s.end.kind for s in c.segments].count("touchdown") == n
+        assert c.relabelled == (n % 2 == 1)
+        assert cyc.steps_of_period(c.period) == n
+        # the stance legs alternate and every reset keeps the trailing leg first
+        assert c.segments[0].stance == ("r",) and c.segments[-1].stance == (
+            ("l",) if n % 2 else ("r",))
+        for a, b in zip(c.segments, c.segments[1:]):
+            if a.end.kind == "touchdown":
+                assert b.stance == a.stance + (a.end.leg,)
+            else:
+                assert b.stance == a.stance[1:]
+        assert c.segments[0].guard and not any(s.guard for s in c.segments[1:])
+    assert cyc.half_step().closure == "symmetric_point"
+    with pytest.raises(ValueError):
+        cyc.steps_of_period("2_steps")
+
+
+def _reference_step(k, a, xd0, y0, theta):
+    """Apex (x = a above the stance foot at 0) to the next apex, scipy only: returns
+    ``(x - f_l, xd, y)`` there."""
+    s, c = math.sin(theta), math.cos(theta)
+
+    def leg(x, y, f):
+        L = math.hypot(x - f, y)
+        F = k * (1 - L)
+        return F * (x - f) / L, F * y / L
+
+    def single(t, z, f):
+        fx, fy = leg(z[0], z[2], f)
+        return [z[1], fx, z[3], fy - 1]
+
+    def double(t, z, f1, f2):
+        ax, ay = (sum(v) for v in zip(leg(z[0], z[2], f1), leg(z[0], z[2], f2)))
+        return [z[1], ax, z[3], ay - 1]
+
+    def touchdown(t, z, f):
+        return z[2] - s
+
+    def liftoff(t, z, f1, f2):
+        return math.hypot(z[0] - f1, z[2]) - 1
+
+    def apex(t, z, f):
+        return z[3]
+
+    for ev, d in ((touchdown, -1), (liftoff, 1), (apex, -1)):
+        ev.terminal, ev.direction = True, d
+    opts = dict(rtol=1e-12, atol=1e-12)
+    r = solve_ivp(single, (0, 5), [a, xd0, y0, 0.0], args=(0.0,), events=touchdown, **opts)
+    z = r.y_events[0][0]
+    f_l = z[0] + c
+    r = solve_ivp(double, (0, 5), z, args=(0.0, f_l), events=liftoff, **opts)
+    r = solve_ivp(single, (0, 5), r.y_events[0][0], args=(f_l,), events=apex, **opts)
+    z = r.y_events[0][0]
+    return z[0] - f_l, z[1], z[2]
+
+
+def _reference_gait(k0, a0, xd0, y0, theta):
+    def residual(v):
+        xf, _, y = _reference_step(v[0], v[1], xd0, y0, theta)
+        return [xf - v[1], y - y0]
+
+    sol, _, ier, msg = fsolve(residual, [k0, a0], xtol=1e-13, full_output=True)
+    assert ier == 1, msg
+    return sol
+
+
+@pytest.fixture(scope="module")
+def full_step_gaits():
+    base = load_config(SLIP, CONDITIONS + ["gait.cycle=step"])
+    solver = GaitSolver(base)
+    out = {}
+    for a0 in (-0.04, 0.0):
+        cfg = load_config(SLIP, CONDITIONS + ["gait.cycle=step", f"gait.apex_offset_guess={a0}"])
+        out[a0] = solver.solve(cfg)
+    return base, out
+
+
+def test_full_step_from_an_offset_finds_the_asymmetric_gait(full_step_gaits):
+    base, gaits = full_step_gaits
+    g = gaits[-0.04]
+    assert g.status == "converged", g.failure
+    assert g.period == "step" and abs(g.apex_offset) > 0.01
+    assert g.verification["passed"]
+    k, a = _reference_gait(g.stiffness, g.apex_offset, base.apex.speed, base.apex.height,
+                           base.touchdown_angle_rad)
+    assert abs(a) > 0.01
+    assert g.stiffness == pytest.approx(k, abs=REFERENCE_TOL)
+    assert g.apex_offset == pytest.approx(a, abs=REFERENCE_TOL)
+    # an asymmetric gait: single stance 1 and 2 differ, the apex speed returns
+    T = g.phase_durations
+    assert abs(T[0] - T[2]) > 0.01
+    assert abs(_reference_step(k, a, base.apex.speed, base.apex.height,
+                               base.touchdown_angle_rad)[1] - base.apex.speed) < 1e-9
+
+
+def test_full_step_from_zero_offset_is_the_symmetric_gait(full_step_gaits):
+    base, gaits = full_step_gaits
+    g = gaits[0.0]
+    assert g.status == "converged", g.failure
+    assert abs(g.apex_offset) < 1e-10
+    assert g.phase_durations[0] == pytest.approx(g.phase_durations[2], abs=1e-9)
+    half = GaitSolver(load_config(SLIP, CONDITIONS))
+    symmetric = half.solve(load_config(SLIP, CONDITIONS))
+    assert g.stiffness == pytest.approx(symmetric.stiffness, abs=REFERENCE_TOL)
+    k, a = _reference_gait(g.stiffness, 0.0, base.apex.speed, base.apex.height,
+                           base.touchdown_angle_rad)
+    assert g.stiffness == pytest.approx(k, abs=REFERENCE_TOL) and abs(a) < 1e-9
+
+
+def test_full_step_is_refused_where_its_rows_are_not_square(tmp_path):
+    with pytest.raises(ConfigError, match="gait.cycle"):
+        load_config("configs/table1_slipcop_mu1.yaml", ["gait.cycle=step"])
+    with pytest.raises(ConfigError, match="gait.cycle"):
+        load_config(SLIP, ["gait.cycle=step", "legs.left.stiffness_scale=0.8"])
+    with pytest.raises(ConfigError, match="gait.apex_offset_guess"):
+        load_config(SLIP, ["gait.cycle=step", "gait.apex_offset_guess=0.7"])
+    assert np.isfinite(load_config(SLIP, ["gait.cycle=step"]).apex.speed)
