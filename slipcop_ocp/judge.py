@@ -1,16 +1,23 @@
 """The judge: a method's gait -> a result whose status can be trusted, and its one builder.
 
-Both methods (collocation, shooting) hand :func:`judge` a :class:`GaitResult` with their own
-five-component apex error (``periodicity_error``) and, optionally, their own Jacobian of
-the apex return map. The judge, in order of cost:
+Every method (collocation, shooting) and every cycle (step, step with a free apex offset,
+stride, n steps) hands :func:`judge` a :class:`GaitResult` with its own five-component
+apex error (``periodicity_error``) and, optionally, its own Jacobian of the cycle's
+return map. The judge, in order of cost:
 
 1. rejects a result that is not finite or whose solver did not succeed;
 2. rejects a result whose own apex error exceeds :data:`METHOD_ERROR_TOLERANCE` (a root
-   of the method's equations that is not a one-step cycle costs nothing more);
-3. re-simulates the step independently (:func:`slipcop_ocp.verify.verify`) and rejects
+   of the method's equations that is not a cycle of the gait costs nothing more);
+3. re-simulates the cycle independently (:func:`slipcop_ocp.verify.verify`) and rejects
    what does not return to its apex;
-4. for a converged gait: Floquet multipliers (from the method's return-map Jacobian, or
-   from the variational equations when the method has none) and the gait metrics.
+4. for a converged gait: Floquet multipliers (from the method's return-map Jacobian, or,
+   for a step of equal legs, from the variational equations when the method has none),
+   with the trivial multipliers of the cycle and its legs excluded from ``stable``
+   (:func:`slipcop_ocp.stability.result_trivial_multipliers`); then the metrics: the
+   step's gait metrics (:func:`slipcop_ocp.metrics.gait_metrics`) for a one-step result
+   of equal legs, the per-leg metrics and symmetry indices
+   (:func:`slipcop_ocp.symmetry.leg_metrics`, merged into ``legs``) for a stride with the
+   ``legs`` block.
 
 ``judge_time_s`` records the time of all of it.
 """
@@ -24,7 +31,8 @@ import numpy as np
 from .config import Config, to_dict
 from .metrics import gait_metrics
 from .result import GaitResult
-from .stability import floquet, stability
+from .stability import floquet, result_trivial_multipliers, return_map_jacobian
+from .symmetry import leg_metrics
 from .verify import verify
 
 # Largest |component| of a method's own five-component apex error for its gait to be
@@ -83,26 +91,21 @@ def gait_result(config: Config, method: str, *, stiffness, cop_speed_apex, cop_s
         legs=legs, apex_offset=float(apex_offset))
 
 
-def judge(result: GaitResult, success: bool, return_map=None, *, verifier=None,
-          on_converged=None, error_name: str = "apex error") -> GaitResult:
+def judge(result: GaitResult, success: bool, return_map=None) -> GaitResult:
     """Set a result's status: converged only if every check passes (module docstring).
 
     Parameters
     ----------
     result : GaitResult
+        Of any cycle (``result.period``), with or without the ``legs`` block.
     success : bool
         Whether the method's solver reported success.
     return_map : callable, optional
-        ``() -> M``, the method's Jacobian of the apex return map (rows and columns
-        ``(x - f, xd, y[, fd])``); without it the variational equations are integrated.
-    verifier : callable, optional
-        ``result -> verification dict``: the independent re-simulation (default
-        :func:`slipcop_ocp.verify.verify`, a step; a stride passes its own).
-    on_converged : callable, optional
-        ``result -> None``, run on a verified gait instead of the step's Floquet
-        multipliers and metrics (a stride computes its own).
-    error_name : str
-        What the method's own error is called in the failure text.
+        ``() -> M``, the method's Jacobian of the cycle's return map on the section
+        (rows and columns ``(x - f, xd, y[, fd])``, parameters fixed), or None when it
+        cannot give one. Without it the variational equations of the step are integrated
+        for a one-step result of equal legs; other cycles then get no multipliers
+        (``floquet_multipliers`` and ``stable`` stay null).
     """
     t0 = time.perf_counter()
     error = np.asarray(result.periodicity_error, float)
@@ -121,23 +124,45 @@ def judge(result: GaitResult, success: bool, return_map=None, *, verifier=None,
     elif np.max(np.abs(error)) > METHOD_ERROR_TOLERANCE:
         result.verification = {"passed": False, "message": "not verified: the method's own "
                                "apex error is too large"}
-        result.failure = (f"{result.method}: {error_name} {np.max(np.abs(error)):.2e} > "
+        result.failure = (f"{result.method}: apex error {np.max(np.abs(error)):.2e} > "
                           f"{METHOD_ERROR_TOLERANCE:.0e} (not a cycle of the gait)")
     else:
-        result.verification = (verifier or verify)(result)
+        result.verification = verify(result)
         if not result.verification["passed"]:
             result.failure = f"verification: {result.verification['message']}"
         else:
             result.status, result.failure = "converged", None
-            if on_converged is not None:
-                on_converged(result)
-            else:
-                result.floquet_multipliers, result.stable = (
-                    floquet(return_map(), result.model, result.mu) if return_map is not None
-                    else stability(result))
-                result.metrics = gait_metrics(result) if result.trajectory else None
+            _stability(result, return_map)
+            _metrics(result)
     result.judge_time_s = time.perf_counter() - t0
     return result
+
+
+def _one_step_of_equal_legs(result) -> bool:
+    return result.period == "step" and not result.legs
+
+
+def _stability(result: GaitResult, return_map) -> None:
+    """Floquet multipliers and ``stable`` of a verified gait (module docstring, step 4)."""
+    if return_map is not None:
+        M = return_map()
+    elif _one_step_of_equal_legs(result):
+        M = return_map_jacobian(result)
+    else:
+        M = None
+    if M is not None:
+        result.floquet_multipliers, result.stable = floquet(
+            M, result.model, result.mu, result_trivial_multipliers(result))
+
+
+def _metrics(result: GaitResult) -> None:
+    """The metrics of a verified gait: the step's, or per leg with ``legs``."""
+    if not result.trajectory:
+        return
+    if _one_step_of_equal_legs(result):
+        result.metrics = gait_metrics(result)
+    elif result.legs and result.period == "stride":
+        result.legs = {**result.legs, **leg_metrics(result)}
 
 
 __all__ = ["METHOD_ERROR_TOLERANCE", "gait_result", "judge"]

@@ -1,92 +1,109 @@
-"""Independent check of a gait: re-simulation of its step by another integrator.
+"""Independent check of a gait: re-simulation of its cycle by another integrator.
 
-The gait's apex state and parameters (stiffness, COP speeds) are integrated phase by
-phase over the gait's **own** phase durations with SUNDIALS CVODES (Adams-Moulton,
-variable order, through CasADi), with the touchdown and lift-off resets of
-:mod:`slipcop_ocp.gait` between the phases. The equations are the paper's
+Any result (a step, a step with its apex off the stance foot, a stride, n steps) is
+checked the same way: its cycle is rebuilt from ``result.period``
+(:func:`slipcop_ocp.cycle.cycle_of_period`), started at the apex state
+:func:`slipcop_ocp.cycle.start_state` (``x = apex_offset``, stance COP at the origin) and
+integrated segment by segment over the gait's **own** phase durations with SUNDIALS
+CVODES (Adams-Moulton, variable order, through CasADi), with the cycle's resets
+(:func:`slipcop_ocp.cycle.reset`) between the segments. Per-leg stiffness, mu, touchdown
+angle and touchdown COP speed come from ``result.legs`` when the result has the block,
+else both legs are the result's one leg. The equations are the paper's
 (:func:`slipcop_ocp.model.stance_dynamics`); what is independent is the numerical
-method: neither the collocation nor the shooting solver's integrator (scipy DOP853 with
-events located by ``solve_ivp``, :mod:`slipcop_ocp.simulate`) nor its event code is
+method: neither the collocation nor the shooting solvers' integrator (scipy DOP853 with
+events located by ``solve_ivp``, :mod:`slipcop_ocp.simulate`) nor their event code is
 used here.
 
-Each phase is checked like this:
+Each segment is checked like this:
 
-1. the phase is integrated over ``tau`` in ``[0, 1]`` with ``ds/dtau = T f(s)`` and the
-   gait's duration ``T`` as a parameter, so one integrator per phase structure (built
-   once, cached) serves every gait; its output grid holds :data:`EVENT_GRID` uniform
-   points and the gait's own trajectory nodes;
-2. the phase's end event ``g`` (touchdown ``y - sin(theta0)``, lift-off ``L_r - 1``,
-   apex ``yd``) is located by Newton on the event time,
-   ``t* = t - g / (dg/ds . f)``, with a short integration from ``T`` to ``t*`` while the
-   correction is larger than :data:`LINEAR_EVENT_STEP` (below it the linear update
-   ``s + f dt`` is exact to ~1e-16); the next phase starts at ``t*``, from the event
-   state, so ``phase_durations`` are the event times and ``duration_error`` is real;
-3. every event that would end the phase earlier (the end event itself, the stance leg
-   lifting off in single stance, the COM turning upward before touchdown, the front
-   leg lifting off first) is checked for a crossing, in its direction, between
-   consecutive points of the output grid (from ``<= 0`` to ``> 0`` times its direction,
-   so an event that starts at zero and moves the wrong way at once, such as ``yd``
-   rising from an apex that is a height minimum, counts at ``t = 0``); the first such
-   crossing fails the gait and the message names it. A crossing and return between two
-   grid points (within 1/:data:`EVENT_GRID` of the phase) is not seen.
+1. the segment is integrated over ``tau`` in ``[0, 1]`` with ``ds/dtau = T f(s)`` and the
+   gait's duration ``T`` as a parameter, so one integrator per number of legs in stance
+   (built once per output grid, cached) serves every gait; its output grid holds
+   :data:`EVENT_GRID` uniform points and the gait's own trajectory nodes;
+2. the segment's terminal event ``g`` (:func:`slipcop_ocp.cycle.event_value`: touchdown
+   ``y - sin(theta_B)``, lift-off of the trailing leg ``L_A - 1``, apex ``yd``) is
+   located by Newton on the event time, ``t* = t - g / (dg/ds . f)``, with a short
+   integration from ``T`` to ``t*`` while the correction is larger than
+   :data:`LINEAR_EVENT_STEP` (below it the linear update ``s + f dt`` is exact to
+   ~1e-16); the next segment starts at ``t*``, from the event state, so
+   ``phase_durations`` are the event times and ``duration_error`` is real;
+3. every event that would end the segment earlier is sought from the segment's data (its
+   end kind and ``through_apex``), :func:`earlier_events`:
 
-   **Ties** (:func:`first_crossing`, the one rule of this check and of the stride's,
-   :mod:`slipcop_ocp.stride_check`): a crossing of the phase's *end* event at a time
-   (linear interpolation on the grid) in the last 1/:data:`EVENT_GRID` of the phase is
-   that end, wherever the grid's points fall; the end is then located by Newton (step 2)
-   and its distance from the given end is the ``duration_error``. So an end met a hair
-   before the given end, as every re-simulated end may be, is never an "earlier" event:
-   the verdict does not depend on the method's node times, which join the grid (a saved
+   - single stance to a touchdown: the touchdown itself, ``flight_before_touchdown``
+     (the stance leg longer than its rest length) and ``no_touchdown`` (``yd`` turning
+     upward; in a segment that runs through an apex, only after ``yd`` has fallen
+     through 0: the ``after_apex`` rule);
+   - double stance: the lift-off itself and ``front_leg_liftoff_first`` (the leading
+     leg lifting off first);
+   - single stance to the apex: the apex itself and ``flight_before_apex``.
+
+   Each is checked for a crossing, in its direction, between consecutive points of the
+   output grid (from ``<= 0`` to ``> 0`` times its direction, so an event that starts at
+   zero and moves the wrong way at once, such as ``yd`` rising from an apex that is a
+   height minimum, counts at ``t = 0``); the first such crossing (linear interpolation)
+   fails the gait and the message names it. A crossing and return between two grid
+   points (within 1/:data:`EVENT_GRID` of the segment) is not seen.
+
+   **Ties** (:func:`first_crossing`, the one rule): a crossing of the segment's *end*
+   event at a time in the last :data:`END_WINDOW` of the segment is that end, wherever
+   the grid's points fall; the end is then located by Newton (step 2) and its distance
+   from the given end is the ``duration_error``. So an end met a hair before the given
+   end, as every re-simulated end may be, is never an "earlier" event: the verdict does
+   not depend on the method's node times, which join the grid (a saved
    ``trajectory.csv`` has 12 significant digits, so its last node can fall 1e-10 before
    the end; the judge's in-memory gait and ``slipcop-ocp verify`` of its files agree).
 
-Recorded (the ``verification`` object of ``solution.json``):
+Recorded for every cycle (the ``verification`` object of ``solution.json``; every field
+is present, null where the check stopped before it):
 
-- ``periodicity_error``: the five-component apex error (:func:`gait.periodicity_error`)
-  at the located end of the step, and ``periodicity_residual`` its max |component|;
+- ``periodicity_error``: the cycle's five components
+  (:func:`slipcop_ocp.cycle.periodicity_error`, ``[xd - xd0, (x - f) - a, y - y0, yd,
+  fd - fd0]``) at the located end, and ``periodicity_residual`` its max |component|;
 - ``max_state_error``: largest difference between the method's trajectory and the
-  re-simulation at the method's own nodes (each phase compared from its own start);
+  re-simulation at the method's own nodes (each segment compared from its own start);
 - ``phase_durations``: the located event times, and ``duration_error``, the largest
   difference from the method's;
 - ``passed``: ``periodicity_residual <= periodicity_tolerance`` and
   ``duration_error <= duration_tolerance`` (``verification.*`` of the config; defaults
-  1e-6 and 1e-5), and no earlier event;
+  1e-6 and 1e-5; both recorded), and no earlier event; ``message`` says which;
 - ``integrator``: ``"cvodes"``; ``rtol``: the config's ``verification.rtol``. CVODES
   controls the local error; its global error over a phase, measured against DOP853 at
-  rtol 1e-12, is about 10x its ``reltol``, so it runs at ``reltol = rtol / 10`` and
-  ``abstol = atol / 10`` to make the recorded ``rtol`` the accuracy of the check.
+  rtol 1e-12, is about 10x its ``reltol``, so it runs at ``reltol = rtol /``
+  :data:`GLOBAL_ERROR_FACTOR` and ``abstol = atol /`` :data:`GLOBAL_ERROR_FACTOR` to make
+  the recorded ``rtol`` the accuracy of the check.
 
-:func:`verify_saved` re-runs the check on saved results (``slipcop-ocp verify``).
+:func:`verify_saved` re-runs the check on saved results of any period
+(``slipcop-ocp verify``).
 """
 
 from __future__ import annotations
 
 import math
-from functools import lru_cache
+from dataclasses import dataclass
+from functools import cache, lru_cache
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-from . import gait
+from . import cycle as cyc
 from .config import VerificationConfig
-from .gait import PERIODICITY_COMPONENTS, GaitConditions
-from .model import STEP_PHASES, leg_length, stance_dynamics
+from .gait import PERIODICITY_COMPONENTS
+from .model import Phase, leg_length, stance_dynamics
+from .result import load_result
 
 INTEGRATOR = "cvodes"
-EVENT_GRID = 40  # uniform output intervals per phase on which earlier events are sought
-# an end-event crossing in this last fraction of a phase is the phase's end (ties: the
+EVENT_GRID = 40  # uniform output intervals per segment on which earlier events are sought
+# an end-event crossing in this last fraction of a segment is the segment's end (ties: the
 # module docstring): one uniform grid interval, whatever other points the grid has
 END_WINDOW = 1.0 / EVENT_GRID
 LINEAR_EVENT_STEP = 1e-7  # event-time corrections below this use s + f dt (error ~f' dt^2)
 EVENT_NEWTON_ITERATIONS = 8
 GLOBAL_ERROR_FACTOR = 10.0  # CVODES reltol = rtol / this (see the module docstring)
 NODE_DIGITS = 10  # node times (as fractions of the phase) are rounded to this for the cache
-
-
-def conditions_of(result) -> GaitConditions:
-    return GaitConditions(result.model, result.mu, result.apex_speed, result.apex_height,
-                          result.touchdown_angle_rad)
+# the integrators' legs in state order ("a" first: in double stance the trailing leg)
+_GENERIC = {1: Phase("one_leg", ("a",)), 2: Phase("two_legs", ("a", "b"))}
 
 
 def tolerances_of(result) -> VerificationConfig:
@@ -94,91 +111,156 @@ def tolerances_of(result) -> VerificationConfig:
     return VerificationConfig(**raw)
 
 
+# -- the gait's parameters ---------------------------------------------------------------
+
+@dataclass(frozen=True)
+class CycleParameters:
+    """What the re-simulation of a result needs besides its durations.
+
+    Attributes
+    ----------
+    stiffness, mu : dict
+        Per leg (``"r"``, ``"l"``); ``mu`` is 0 for SLIP (a fixed pivot is a COP that
+        never moves: ``fdd = mu Fx = 0`` and its speed 0).
+    legs : slipcop_ocp.cycle.Legs
+        Per-leg ``sin`` / ``cos`` of the touchdown angle and touchdown COP speed.
+    apex_offset, cop_speed_apex : float
+        ``x - f`` and the stance COP speed at the starting apex.
+    """
+
+    stiffness: dict
+    mu: dict
+    legs: cyc.Legs
+    apex_offset: float
+    cop_speed_apex: float
+
+
+def cycle_parameters(result) -> CycleParameters:
+    """Per-leg parameters of a result: from ``result.legs`` when present, else equal legs."""
+    cop = result.model == "slip_cop"
+    legs = result.legs
+    if legs:
+        side = {"r": legs["right"], "l": legs["left"]}
+        k = {leg: float(side[leg]["stiffness"]) for leg in side}
+        mu = {leg: float(side[leg]["mu"] or 0) if cop else 0.0 for leg in side}
+        theta = {leg: float(side[leg]["touchdown_angle_rad"]) for leg in side}
+        b = {leg: float(side[leg]["cop_speed_touchdown"]) if cop else 0.0 for leg in side}
+        offset = float(legs.get("apex_offset", result.apex_offset))
+    else:
+        k = dict.fromkeys("rl", float(result.stiffness))
+        mu = dict.fromkeys("rl", float(result.mu or 0) if cop else 0.0)
+        theta = dict.fromkeys("rl", float(result.touchdown_angle_rad))
+        b = dict.fromkeys("rl", float(result.cop_speed_touchdown) if cop else 0.0)
+        offset = float(result.apex_offset or 0.0)
+    trig = cyc.Legs({leg: math.sin(v) for leg, v in theta.items()},
+                    {leg: math.cos(v) for leg, v in theta.items()}, b)
+    return CycleParameters(k, mu, trig, offset,
+                           float(result.cop_speed_apex) if cop else 0.0)
+
+
 # -- the integrators -------------------------------------------------------------------
 
 @lru_cache(maxsize=64)
-def _phase_integrator(n_legs: int, grid: tuple, reltol: float, abstol: float) -> ca.Function:
-    """``(s0, [k, mu, T]) -> states on grid`` of a phase with ``n_legs`` stance legs.
+def _segment_integrator(n_legs: int, grid: tuple, reltol: float, abstol: float) -> ca.Function:
+    """``(s0, [k_a, k_b, mu_a, mu_b, T]) -> states on grid`` of a segment with ``n_legs``
+    stance legs (in state order; the second pair is unused in single stance).
 
-    ``ds/dtau = T f(s)`` on ``tau`` in ``[0, 1]``; the output has one column per grid
-    point (``grid[0] = 0``: the initial state). SLIP is SLIP_COP with ``mu = 0`` and COP
-    speeds 0 (then ``fdd = mu Fx = 0`` exactly), so one integrator serves every model.
+    ``ds/dtau = T f(s)`` on ``tau`` in ``[0, 1]`` by CVODES (Adams, functional iteration:
+    the stance dynamics are not stiff); the output has one column per grid point
+    (``grid[0] = 0``: the initial state). SLIP is SLIP_COP with ``mu = 0`` and COP speeds
+    0 (then ``fdd = mu Fx = 0`` exactly), so one integrator serves every model.
     """
-    phase = STEP_PHASES[0] if n_legs == 1 else STEP_PHASES[1]
+    phase = _GENERIC[n_legs]
     n = phase.n_states
     s = ca.SX.sym("s", n)
-    p = ca.SX.sym("p", 3)  # k, mu, T
-    f = ca.vertcat(*stance_dynamics(phase, [s[i] for i in range(n)], p[0], p[1], True))
-    return cvodes_grid("verify_phase", s, p, p[2] * f, grid, reltol, abstol)
-
-
-def cvodes_grid(name: str, s, p, ode, grid: tuple, reltol: float,
-                abstol: float) -> ca.Function:
-    """``(s0, p) -> states on grid`` of ``ds/dtau = ode(s, p)`` by CVODES (Adams,
-    functional iteration: the stance dynamics are not stiff), one column per grid point;
-    the integrator of the step's and the stride's verification."""
+    p = ca.SX.sym("p", 5)
+    f = ca.vertcat(*stance_dynamics(phase, [s[i] for i in range(n)], {"a": p[0], "b": p[1]},
+                                    {"a": p[2], "b": p[3]}, True))
     opts = {"abstol": abstol, "reltol": reltol, "linear_multistep_method": "adams",
             "nonlinear_solver_iteration": "functional", "max_num_steps": 20000}
-    integ = ca.integrator(name, "cvodes", {"x": s, "p": p, "ode": ode}, 0.0, list(grid), opts)
-    s0, pp = ca.MX.sym("s0", s.size1()), ca.MX.sym("p", p.size1())
-    return ca.Function(f"{name}_grid", [s0, pp], [integ(x0=s0, p=pp)["xf"]])
+    integ = ca.integrator(f"verify_{n_legs}_legs", "cvodes", {"x": s, "p": p, "ode": p[4] * f},
+                          0.0, list(grid), opts)
+    s0, pp = ca.MX.sym("s0", n), ca.MX.sym("p", 5)
+    return ca.Function(f"verify_{n_legs}_legs_grid", [s0, pp], [integ(x0=s0, p=pp)["xf"]])
 
 
-def _integrate(n_legs, grid, s0, k, mu, duration, tol) -> np.ndarray:
-    """States ``(n_states, len(grid))`` of a phase started at ``s0``, over ``duration``."""
-    F = _phase_integrator(n_legs, grid, tol.rtol / GLOBAL_ERROR_FACTOR,
-                          tol.atol / GLOBAL_ERROR_FACTOR)
-    return np.asarray(F(s0, [k, mu, duration]), float)
+class _Stance:
+    """A segment's legs with their stiffness and COP mode, in state order."""
+
+    def __init__(self, segment, params: CycleParameters):
+        self.phase = segment.phase
+        legs = self.phase.stance
+        pad = [0.0] * (2 - len(legs))
+        self.p = ([params.stiffness[leg] for leg in legs] + pad
+                  + [params.mu[leg] for leg in legs] + pad)
+        self.k, self.mu = params.stiffness, params.mu
+
+    def rate(self, s) -> np.ndarray:
+        return np.asarray(stance_dynamics(self.phase, s, self.k, self.mu, True), float)
+
+    def integrate(self, grid, s0, duration, tol) -> np.ndarray:
+        """States ``(n_states, len(grid))`` started at ``s0``, over ``duration``."""
+        F = _segment_integrator(len(self.phase.stance), tuple(grid),
+                                tol.rtol / GLOBAL_ERROR_FACTOR, tol.atol / GLOBAL_ERROR_FACTOR)
+        return np.asarray(F(s0, self.p + [duration]), float)
 
 
 # -- the events ------------------------------------------------------------------------
 
-def _rate(phase, s, k, mu):
-    return np.asarray(stance_dynamics(phase, s, k, mu, True), float)
+@cache
+def _event_function(kind: str, leg, n_states: int) -> ca.Function:
+    """``(s, sin theta of the event's leg) -> (g, dg/ds)`` of a terminal event, from
+    :func:`slipcop_ocp.cycle.event_value` (the cycle's own equation)."""
+    s = ca.SX.sym("s", n_states)
+    h = ca.SX.sym("sin_td")
+    legs = cyc.Legs({"r": h, "l": h}, {"r": 0, "l": 0}, {"r": 0, "l": 0})
+    g = cyc.event_value(cyc.Event(kind, leg), [s[i] for i in range(n_states)], legs)
+    return ca.Function(f"event_{kind}", [s, h], [g, ca.jacobian(g, s)])
 
 
-def _end_event(ip, s, sin_td):
-    """``(g, grad g)`` of the event that ends phase ``ip`` (numpy, from gait.py)."""
-    grad = np.zeros(len(s))
-    if ip == 0:  # touchdown: y - sin(theta0)
-        grad[2] = 1.0
-        return gait.touchdown_event(s, sin_td), grad
-    if ip == 1:  # lift-off of the right leg: L_r - 1
-        L = leg_length(s[0], s[2], s[4])
-        grad[0], grad[2], grad[4] = (s[0] - s[4]) / L, s[2] / L, -(s[0] - s[4]) / L
-        return gait.liftoff_event(s), grad
-    grad[3] = 1.0  # apex: yd
-    return gait.apex_event(s), grad
+def _end_event(segment, s, legs: cyc.Legs):
+    """``(g, grad g)`` of the event that ends ``segment`` at the state ``s`` (numpy)."""
+    end = segment.end
+    h = legs.sin[end.leg] if end.kind == "touchdown" else 0.0
+    g, grad = _event_function(end.kind, end.leg, len(s))(s, h)
+    return float(g), np.asarray(grad, float).ravel()
 
 
-def _events_on_grid(ip, S, sin_td):
-    """``[(name, direction, values, is_end)]`` on the grid states ``S`` (n, m)."""
-    stance_r = leg_length(S[0], S[2], S[4]) - 1
-    if ip == 0:
-        return [("touchdown", -1, gait.touchdown_event(S, sin_td), True),
-                ("flight_before_touchdown", 1, stance_r, False),
-                ("no_touchdown", 1, S[3], False)]
-    if ip == 1:
-        return [("liftoff", 1, gait.liftoff_event(S), True),
-                ("front_leg_liftoff_first", 1, leg_length(S[0], S[2], S[6]) - 1, False)]
-    return [("apex", -1, gait.apex_event(S), True),
-            ("flight_before_apex", 1, stance_r, False)]
+def earlier_events(segment, S, legs: cyc.Legs) -> list:
+    """``[(name, direction, values, is_end, after)]`` of a segment on its grid states
+    ``S`` (n, m), for :func:`first_crossing` (module docstring, step 3)."""
+    stance_leg = leg_length(S[0], S[2], S[4]) - 1  # the stance (or trailing) leg
+    kind = segment.end.kind
+    if kind == "touchdown":
+        after = -1
+        if segment.through_apex:  # yd rises after the lift-off; it may only fall first
+            apex = np.flatnonzero(S[3][:-1] * S[3][1:] <= 0)
+            after = int(apex[0]) if apex.size else S.shape[1]
+        return [("touchdown", -1, S[2] - legs.sin[segment.end.leg], True, -1),
+                ("flight_before_touchdown", 1, stance_leg, False, -1),
+                ("no_touchdown", 1, S[3], False, after)]
+    if kind == "liftoff":
+        return [("liftoff", 1, stance_leg, True, -1),
+                ("front_leg_liftoff_first", 1, leg_length(S[0], S[2], S[6]) - 1, False, -1)]
+    if kind == "apex":
+        return [("apex", -1, S[3], True, -1), ("flight_before_apex", 1, stance_leg, False, -1)]
+    raise ValueError(f"a segment ending at {kind!r} is not re-simulated")
 
 
 def first_crossing(events, tau, duration):
-    """The first event crossed inside a phase, ``(name, t)``, or None (module docstring,
+    """The first event crossed inside a segment, ``(name, t)``, or None (module docstring,
     step 3, and its rule for ties).
 
     Parameters
     ----------
     events : iterable of ``(name, direction, values, is_end, after)``
         An event's values on the grid, the direction in which a crossing counts, whether
-        it is the phase's end event, and the grid index after which its crossings count
+        it is the segment's end event, and the grid index after which its crossings count
         (-1: all).
     tau : array
-        The grid, fractions of the phase in [0, 1].
+        The grid, fractions of the segment in [0, 1].
     duration : float
-        The phase's given duration.
+        The segment's given duration.
     """
     first = None
     for name, direction, g, is_end, after in events:
@@ -196,32 +278,26 @@ def first_crossing(events, tau, duration):
     return first
 
 
-def _earlier_event(ip, tau, S, sin_td, duration):
-    """Name and time of the first event crossed inside the phase, or None."""
-    events = [(name, d, g, is_end, -1) for name, d, g, is_end in _events_on_grid(ip, S, sin_td)]
-    return first_crossing(events, tau, duration)
-
-
-def _locate_end(ip, phase, s_end, duration, k, mu, sin_td, tol):
-    """Newton on the event time from the phase's given end: ``(t*, s(t*))`` or a reason."""
-    n_legs = len(phase.stance)
+def _locate_end(segment, stance: _Stance, s_end, duration, legs, tol):
+    """Newton on the event time from the segment's given end: ``(t*, s(t*), None)`` or
+    ``(None, None, reason)``."""
     t, s = duration, s_end
     for _ in range(EVENT_NEWTON_ITERATIONS):
-        g, grad = _end_event(ip, s, sin_td)
-        rate = float(grad @ _rate(phase, s, k, mu))
+        g, grad = _end_event(segment, s, legs)
+        rate = float(grad @ stance.rate(s))
         if rate == 0.0 or not math.isfinite(rate):
             return None, None, "its end event is not crossed (dg/dt = 0)"
         dt = -g / rate
         if abs(dt) <= LINEAR_EVENT_STEP:
-            s = s + _rate(phase, s, k, mu) * dt
+            s = s + stance.rate(s) * dt
             t += dt
-            g, _ = _end_event(ip, s, sin_td)
+            g, _ = _end_event(segment, s, legs)
             if abs(dt) <= 1e-14 * (1.0 + t) or abs(g) <= 1e-15:
                 return t, s, None
             continue
         if abs(dt) > 0.5 * duration:
             return None, None, f"its end event is {dt:+.3g} from the given end"
-        s = _integrate(n_legs, (0.0, 1.0), s, k, mu, dt, tol)[:, -1]
+        s = stance.integrate((0.0, 1.0), s, dt, tol)[:, -1]
         t += dt
     return t, s, None
 
@@ -240,59 +316,71 @@ def _grid(node_taus) -> tuple:
     return tuple(float(v) for v in grid)
 
 
-def resimulate(result, tol: VerificationConfig) -> dict:
-    """Re-simulate the step of a result over its own phase durations (see the module).
+def _noun(cycle) -> str:
+    """What a cycle is called in messages."""
+    return {"step": "step", "stride": "stride"}.get(cycle.name,
+                                                      f"cycle of {cycle.n_steps} steps")
+
+
+def resimulate(result, tol: VerificationConfig, start=None) -> dict:
+    """Re-simulate the cycle of a result over its own phase durations (see the module).
+
+    Parameters
+    ----------
+    result : GaitResult
+    tol : VerificationConfig
+    start : array, optional
+        The state at the starting apex instead of the gait's
+        (:func:`slipcop_ocp.cycle.start_state`; e.g. a perturbed apex).
 
     Returns
     -------
     dict
-        ``status`` (``"ok"`` or ``"<phase>: <reason>"``), ``phase_durations`` (located
-        event times of the phases reached), ``final_state`` (at the located apex),
-        ``max_state_error`` and the per-phase ``states`` on ``grids``.
+        ``status`` (``"ok"`` or ``"<segment>: <reason>"``), ``phase_durations`` (located
+        event times of the segments reached), ``final_state`` (at the located end),
+        ``max_state_error`` and the per-segment ``states`` on ``grids``.
     """
-    c = conditions_of(result)
-    k = float(result.stiffness)
-    mu = c.mu_value
-    fd_apex = float(result.cop_speed_apex) if c.cop_moves else 0.0
-    fd_td = float(result.cop_speed_touchdown) if c.cop_moves else 0.0
-    sin_td, cos_td = gait.touchdown_trig(c.touchdown_angle_rad)
+    cycle = result.cycle
+    params = cycle_parameters(result)
     trajectory = list(result.trajectory or [])
-    s = np.array(gait.apex_state(c.apex_speed, c.apex_height, fd_apex), float)
+    s = np.array(cyc.start_state(params.apex_offset, float(result.apex_speed),
+                                 float(result.apex_height), params.cop_speed_apex)
+                 if start is None else start, float)
     out = {"status": "ok", "phase_durations": [], "final_state": None,
            "max_state_error": None, "states": [], "grids": []}
     worst = None
-    for ip, phase in enumerate(STEP_PHASES):
-        if ip == 1:
-            s = np.array(gait.touchdown_reset(s, sin_td, cos_td, fd_td), float)
-        elif ip == 2:
-            s = np.array(gait.liftoff_reset(s), float)
-        duration = float(result.phase_durations[ip])
-        pt = trajectory[ip] if ip < len(trajectory) else None
+    for i, segment in enumerate(cycle.segments):
+        if i > 0:
+            s = np.array(cyc.reset(cycle.segments[i - 1].end, s, params.legs), float)
+        stance = _Stance(segment, params)
+        duration = float(result.phase_durations[i])
+        pt = trajectory[i] if i < len(trajectory) else None
         taus = _node_taus(pt, duration)
         grid = _grid(taus)
         try:
-            S = _integrate(len(phase.stance), grid, s, k, mu, duration, tol)
+            S = stance.integrate(grid, s, duration, tol)
         except RuntimeError as exc:
-            out["status"] = f"{phase.name}: integrator failed ({str(exc).splitlines()[0]})"
+            out["status"] = f"{segment.name}: integrator failed ({str(exc).splitlines()[0]})"
             return out
         out["states"].append(S)
         out["grids"].append(np.array(grid))
         if not np.all(np.isfinite(S)):
-            out["status"] = f"{phase.name}: the re-simulation is not finite"
+            out["status"] = f"{segment.name}: the re-simulation is not finite"
             return out
-        if taus.size:
+        if taus.size and start is None:
             cols = np.searchsorted(grid, taus)
             err = float(np.max(np.abs(S[:, cols].T - np.asarray(pt.states, float))))
             worst = err if worst is None else max(worst, err)
             out["max_state_error"] = worst
-        early = _earlier_event(ip, np.array(grid), S, sin_td, duration)
+        early = first_crossing(earlier_events(segment, S, params.legs), np.array(grid),
+                               duration)
         if early is not None:
-            out["status"] = (f"{phase.name}: {early[0]} at t = {early[1]:.6g} into the "
+            out["status"] = (f"{segment.name}: {early[0]} at t = {early[1]:.6g} into the "
                              f"phase, before its end at {duration:.6g}")
             return out
-        t_end, s, why = _locate_end(ip, phase, S[:, -1], duration, k, mu, sin_td, tol)
+        t_end, s, why = _locate_end(segment, stance, S[:, -1], duration, params.legs, tol)
         if why is not None:
-            out["status"] = f"{phase.name}: {why}"
+            out["status"] = f"{segment.name}: {why}"
             return out
         out["phase_durations"].append(float(t_end))
     out["final_state"] = s
@@ -300,36 +388,37 @@ def resimulate(result, tol: VerificationConfig) -> dict:
 
 
 def verify(result, tolerances: VerificationConfig | None = None) -> dict:
-    """Re-simulate a :class:`~slipcop_ocp.result.GaitResult` and judge it.
+    """Re-simulate a :class:`~slipcop_ocp.result.GaitResult` of any cycle and judge it.
 
     Returns
     -------
     dict
-        The ``verification`` object of ``solution.json`` (see the module docstring),
-        with a human-readable ``message``.
+        The ``verification`` object of ``solution.json`` (see the module docstring): the
+        same fields for every cycle, with a human-readable ``message``.
     """
     tol = tolerances or tolerances_of(result)
     out = {"periodicity_tolerance": tol.periodicity_tolerance,
            "duration_tolerance": tol.duration_tolerance, "rtol": tol.rtol,
-           "integrator": INTEGRATOR}
+           "integrator": INTEGRATOR, "passed": False, "periodicity_residual": None,
+           "periodicity_error": None, "max_state_error": None, "phase_durations": [],
+           "duration_error": None}
+    cycle = result.cycle
     durations = np.asarray(result.phase_durations, float)
-    if durations.shape != (3,) or not np.all(np.isfinite(durations)) or np.any(durations <= 0):
-        out.update(passed=False, periodicity_residual=None, max_state_error=None,
-                   phase_durations=[], duration_error=None, periodicity_error=None,
-                   message="failed: the phase durations are not three positive numbers")
+    if (durations.shape != (cycle.n_segments,) or not np.all(np.isfinite(durations))
+            or np.any(durations <= 0)):
+        out["message"] = (f"failed: the phase durations are not {cycle.n_segments} positive "
+                          f"numbers (the {cycle.n_segments} segments of a {_noun(cycle)})")
         return out
     sim = resimulate(result, tol)
+    out.update(max_state_error=sim["max_state_error"], phase_durations=sim["phase_durations"])
     if sim["status"] != "ok":
-        out.update(passed=False, periodicity_residual=None,
-                   max_state_error=sim["max_state_error"],
-                   phase_durations=sim["phase_durations"], duration_error=None,
-                   periodicity_error=None,
-                   message=f"failed: re-simulation is not a walking step: {sim['status']}")
+        out["message"] = (f"failed: re-simulation is not a walking {_noun(cycle)}: "
+                          f"{sim['status']}")
         return out
-    c = conditions_of(result)
-    fd_apex = float(result.cop_speed_apex) if c.cop_moves else 0.0
-    error = np.array(gait.periodicity_error(sim["final_state"], c.apex_speed, c.apex_height,
-                                            fd_apex), float)
+    params = cycle_parameters(result)
+    error = np.array(cyc.periodicity_error(sim["final_state"], params.apex_offset,
+                                           float(result.apex_speed), float(result.apex_height),
+                                           params.cop_speed_apex), float)
     residual = float(np.max(np.abs(error)))
     duration_error = float(np.max(np.abs(np.subtract(sim["phase_durations"], durations))))
     passed = residual <= tol.periodicity_tolerance and duration_error <= tol.duration_tolerance
@@ -341,14 +430,13 @@ def verify(result, tolerances: VerificationConfig | None = None) -> dict:
         bad = []
         if not residual <= tol.periodicity_tolerance:
             bad.append(f"periodicity residual {residual:.3e} > {tol.periodicity_tolerance:.0e} "
-                       "(the re-simulated step does not return to its apex)")
+                       f"(the re-simulated {_noun(cycle)} does not return to its apex)")
         if not duration_error <= tol.duration_tolerance:
             bad.append(f"phase durations differ by {duration_error:.3e} > "
                        f"{tol.duration_tolerance:.0e}")
         message = "failed: " + "; ".join(bad)
     out.update(passed=bool(passed), periodicity_residual=residual,
-               periodicity_error=error.tolist(), max_state_error=sim["max_state_error"],
-               phase_durations=sim["phase_durations"], duration_error=duration_error,
+               periodicity_error=error.tolist(), duration_error=duration_error,
                message=message)
     return out
 
@@ -379,19 +467,8 @@ def verify_saved(path) -> tuple:
         ``schema_version`` or not matching the schema (``slipcop-ocp verify`` reports it
         and goes on with the next file; exit code 2).
     """
-    from .result import load_result
-
-    result = load_result(path)
-    if result.period == "stride":  # unequal legs: the stride's own loader and check
-        from .stride import load_stride_result
-        from .stride_check import verify_stride
-
-        result = load_stride_result(path)
-        return result, verify_stride(result)
-    if not all(np.isfinite(np.asarray(result.phase_durations, float))):
-        return result, {"passed": False, "message": "failed: the saved phase durations are "
-                        "not finite (a failed solve)"}
-    return result, verify(result)
+    result = load_result(path)  # any period: its cycle's segments
+    return result, verify(result)  # a failed solve's null durations fail its first check
 
 
 def verification_report(result, ver: dict) -> str:
@@ -401,6 +478,12 @@ def verification_report(result, ver: dict) -> str:
              f"apex_height={result.apex_height:g} k={result.stiffness:.10g} "
              f"fd_apex={result.cop_speed_apex:.10g} "
              f"fd_touchdown={result.cop_speed_touchdown:.10g} (saved status: {result.status})"]
+    params = cycle_parameters(result)
+    if result.period != "step" or result.legs or params.apex_offset:
+        lines.append(f"  {result.period}: apex_offset={params.apex_offset:.10g} "
+                     f"k_r={params.stiffness['r']:.10g} k_l={params.stiffness['l']:.10g} "
+                     f"fd_touchdown_r={params.legs.cop_speed_touchdown['r']:.10g} "
+                     f"fd_touchdown_l={params.legs.cop_speed_touchdown['l']:.10g}")
 
     def fig(name, value, fmt=".3e"):
         if value is not None:

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 from conftest import TABLE1
 
+from slipcop_ocp.problem import conditions_of
 from slipcop_ocp.simulate import simulate_step
 from slipcop_ocp.stability import return_map_jacobian, stability, trivial_multipliers
-from slipcop_ocp.verify import conditions_of
 
 H = 1e-5  # central-difference step: truncation ~H^2 ~ 1e-10, integration noise ~1e-12/H
 

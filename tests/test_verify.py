@@ -8,8 +8,9 @@ import pytest
 from conftest import TABLE1, run_cli
 
 from slipcop_ocp.config import VerificationConfig
+from slipcop_ocp.problem import conditions_of
 from slipcop_ocp.simulate import simulate_step
-from slipcop_ocp.verify import conditions_of, resimulate, verify, verify_saved
+from slipcop_ocp.verify import resimulate, verify, verify_saved
 
 
 @pytest.fixture
