@@ -6,10 +6,13 @@ identities: the conserved quantities of each model are left eigenvectors of the
 Jacobian with eigenvalue 1 (see slipcop_ocp/stability.py).
 """
 
+import asymmetric_step
 import numpy as np
 import pytest
 from conftest import TABLE1
 
+from slipcop_ocp.cycle import steps
+from slipcop_ocp.judge import judge
 from slipcop_ocp.problem import conditions_of
 from slipcop_ocp.simulate import simulate_step
 from slipcop_ocp.stability import return_map_jacobian, stability, trivial_multipliers
@@ -100,3 +103,51 @@ def test_stable_flag_follows_the_non_trivial_multipliers(table1_gaits, name):
         assert abs(nearest - value) < 1e-6  # the trivial ones are there, to 1e-6
         rest.remove(nearest)
     assert stable == all(abs(e) < 1 for e in rest)
+
+
+# -- any cycle ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
+def test_trivial_multipliers_of_n_equal_steps_are_the_powers_of_the_step_ones(
+        table1_gaits, name):
+    """With equal legs the map of n steps is the step map n times: its multipliers are
+    the n-th powers of the step's, so its trivial ones are those of the step (1 and 0
+    are their own powers) for every period."""
+    g = table1_gaits[name]
+    step = trivial_multipliers(g.model, g.mu)
+    for period in ("step", "stride", "3_steps", steps(4)):
+        assert trivial_multipliers(g.model, g.mu, period) == step
+    with pytest.raises(ValueError, match="unknown period"):
+        trivial_multipliers(g.model, g.mu, "2_steps")
+
+
+# this map's third derivative is ~2e4 (a step of 1e-5 is off by 2e-6 in d(x - f)/dy):
+# 1e-6 makes the truncation ~2e-8; the integration error, smooth in the start state,
+# stays below its bound 1e-12 / H_OFFSET = 1e-6
+H_OFFSET = 1e-6
+
+
+def test_judge_of_an_asymmetric_step_gives_the_scipy_map_multipliers():
+    """The one judge on a step whose apex is off the stance foot (tests/asymmetric_step.py,
+    found by scipy): its variational map, started at the apex offset, against central
+    differences of scipy's own step map (DOP853 at rtol 1e-12, its events) with step
+    ``H_OFFSET``; and SLIP's energy multiplier 1 is there and excluded from ``stable``."""
+    _, g = asymmetric_step.gait_result_of()
+    k, a, xd0, y0 = g.stiffness, g.apex_offset, g.apex_speed, g.apex_height
+
+    def next_apex(z):
+        end, f_l, _, _ = asymmetric_step.step(k, z[0], z[1], z[2])
+        return np.array([end[0] - f_l, end[1], end[2]])
+
+    z0 = np.array([a, xd0, y0])
+    M_fd = np.column_stack([(next_apex(z0 + H_OFFSET * e) - next_apex(z0 - H_OFFSET * e))
+                            / (2 * H_OFFSET) for e in np.eye(3)])
+    g = judge(g, success=True)
+    assert g.converged, g.failure
+    M = return_map_jacobian(g)
+    np.testing.assert_allclose(M, M_fd, atol=1e-6)
+    recorded = sorted((complex(*m) for m in g.floquet_multipliers), key=abs)
+    np.testing.assert_allclose(recorded, sorted(np.linalg.eigvals(M_fd), key=abs), atol=1e-5)
+    rest = [e for e in recorded if abs(e - 1.0) > 1e-6]
+    assert len(rest) == 2  # the energy multiplier, to 1e-6
+    assert g.stable == all(abs(e) < 1 for e in rest)

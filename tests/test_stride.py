@@ -13,6 +13,7 @@ import json
 import numpy as np
 import pytest
 from conftest import ROOT, TABLE1, run_cli
+from test_verify import RECORDED
 
 from slipcop_ocp import load_config
 from slipcop_ocp.shooting import shoot
@@ -25,6 +26,7 @@ from slipcop_ocp.stride import (
     stride_unknowns,
 )
 from slipcop_ocp.symmetry import LEG_METRICS
+from slipcop_ocp.verify import verify, verify_saved
 
 TWO_COPIES_TOL = 1e-8
 METHODS_TOL = 1e-8
@@ -120,6 +122,30 @@ def test_unequal_slip_stride_is_verified_and_asymmetric(slip_08):
     assert abs(col.legs["apex_offset"]) > 1e-6  # the COM is not above the COP at the apex
 
 
+def test_the_stride_verification_records_every_field(slip_08):
+    """The same fields as a step's (docs/outputs.md), max_state_error included: the
+    collocation's and the shooting's trajectories against CVODES at their own nodes."""
+    _, col, sh = slip_08
+    for res in (col, sh):
+        ver = res.verification
+        assert set(RECORDED) <= set(ver), res.method
+        assert len(ver["periodicity_error"]) == 5 and len(ver["phase_durations"]) == 5
+        assert ver["max_state_error"] <= 1e-8, res.method
+        assert ver["duration_error"] <= 1e-8, res.method
+
+
+@pytest.mark.parametrize("leg", ["right", "left"])
+def test_a_stride_with_one_leg_stiffness_perturbed_fails(slip_08, leg):
+    """k + 1e-2 on one leg (the verification reads each leg's stiffness from ``legs``):
+    the re-simulated stride does not return to its apex."""
+    _, col, _ = slip_08
+    legs = {**col.legs, leg: {**col.legs[leg], "stiffness": col.legs[leg]["stiffness"] + 1e-2}}
+    ver = verify(dataclasses.replace(col, legs=legs))
+    assert not ver["passed"]
+    assert ver["periodicity_residual"] > ver["periodicity_tolerance"]
+    assert "the re-simulated stride does not return to its apex" in ver["message"]
+
+
 def test_unequal_slip_shooting_agrees_with_collocation(slip_08):
     _, col, sh = slip_08
     assert sh.method == "shooting" and sh.converged, sh.failure
@@ -210,8 +236,6 @@ def test_unequal_rows_are_singular_at_equal_legs(name):
 
 
 def test_saved_stride_reverifies(slip_08, tmp_path):
-    from slipcop_ocp.verify import verify_saved
-
     _, col, _ = slip_08
     col.save(tmp_path)
     loaded, ver = verify_saved(tmp_path)

@@ -3,6 +3,7 @@
 import json
 from dataclasses import replace
 
+import asymmetric_step
 import numpy as np
 import pytest
 from conftest import TABLE1, run_cli
@@ -257,3 +258,90 @@ def test_cli_verify_truncated_file_exits_2_without_traceback(saved, tmp_path):
     r = run_cli("verify", path, cwd=tmp_path)
     assert r.returncode == 2, r.stdout + r.stderr
     assert "Traceback" not in r.stderr and "not valid JSON" in r.stderr
+
+
+# -- any cycle: the fields, n steps, a step whose apex is off the stance foot -------------
+
+RECORDED = ("passed", "message", "periodicity_error", "periodicity_residual",
+            "max_state_error", "phase_durations", "duration_error", "integrator", "rtol",
+            "periodicity_tolerance", "duration_tolerance")
+
+
+def test_every_recorded_field_is_present_passed_or_failed(table1_gaits):
+    g = table1_gaits["slipcop_mu1"]
+    assert set(RECORDED) <= set(g.verification)  # the judge's record of a step
+    assert len(g.verification["periodicity_error"]) == 5
+    for wrong in (replace(g, phase_durations=g.phase_durations[:2]),  # not 3 numbers
+                  replace(g, stiffness=100.0)):  # not a walking step
+        ver = verify(wrong)
+        assert set(RECORDED) <= set(ver) and not ver["passed"], ver["message"]
+
+
+@pytest.mark.parametrize("period,n", [("stride", 2), ("3_steps", 3)])
+@pytest.mark.parametrize("name", ["slip", "slipcop_mu1"])
+def test_n_copies_of_a_step_gait_verify_as_a_cycle_of_n_steps(table1_gaits, name, period, n):
+    """A periodic step is periodic over n steps (an identity): its durations repeated
+    (``T1, T2, T3 + T1, T2, ..., T3``) verify as a cycle of n steps, legs relabelled at
+    each step, to the accuracy of the step's own verification."""
+    g = table1_gaits[name]
+    T1, T2, T3 = g.phase_durations
+    durations = [T1, T2] + [T3 + T1, T2] * (n - 1) + [T3]
+    ver = verify(replace(g, period=period, phase_durations=durations, trajectory=[]))
+    assert ver["passed"], ver["message"]
+    assert ver["periodicity_residual"] <= 1e-9 and ver["duration_error"] <= 1e-9
+    assert len(ver["phase_durations"]) == 2 * n + 1
+
+
+@pytest.fixture(scope="module")
+def asymmetric():
+    """``(config, result)`` of the scipy gait of tests/asymmetric_step.py."""
+    return asymmetric_step.gait_result_of()
+
+
+# the scipy step (DOP853 at rtol 1e-12, its own events) against CVODES at a global error
+# of ~rtol = 1e-10 (module docstring of slipcop_ocp.verify): 1e-9 leaves a factor 10
+AGREE = 1e-9
+
+
+def test_an_asymmetric_step_found_by_scipy_is_verified(asymmetric):
+    _, g = asymmetric
+    assert g.apex_offset < -0.03  # the apex is behind the stance foot
+    assert abs(g.periodicity_error[0]) < 1e-10  # SLIP: xd returns by energy, not imposed
+    ver = verify(g)
+    assert ver["passed"], ver["message"]
+    assert ver["periodicity_residual"] <= AGREE and ver["duration_error"] <= AGREE
+    assert ver["max_state_error"] <= AGREE
+    np.testing.assert_allclose(ver["phase_durations"], g.phase_durations, rtol=0, atol=AGREE)
+
+
+def test_the_asymmetric_step_is_started_at_its_apex_offset(asymmetric):
+    """The same step started above the stance foot (offset 0) touches down early."""
+    _, g = asymmetric
+    ver = verify(replace(g, apex_offset=0.0))
+    assert not ver["passed"]
+    assert "not a walking step: single_stance_1: touchdown at t = " in ver["message"]
+
+
+def test_a_perturbed_stiffness_fails_with_the_error_scipy_predicts(asymmetric):
+    """k + 1e-2 with the gait's durations: the verification's apex error (events located
+    by Newton from the given ends) is scipy's apex error of the step at k + 1e-2 (its
+    d(x - f)/dk is ~2e-3)."""
+    cfg, g = asymmetric
+    k = g.stiffness + 1e-2
+    z, f_l, _, _ = asymmetric_step.step(k, g.apex_offset)
+    expected = [z[1] - cfg.apex.speed, z[0] - f_l - g.apex_offset, z[2] - cfg.apex.height,
+                0.0, 0.0]
+    assert max(abs(e) for e in expected) > 1e-5  # well above the tolerance 1e-6
+    ver = verify(replace(g, stiffness=k))
+    assert not ver["passed"] and "does not return to its apex" in ver["message"]
+    np.testing.assert_allclose(ver["periodicity_error"], expected, rtol=0, atol=AGREE)
+
+
+def test_a_saved_asymmetric_step_reverifies(asymmetric, tmp_path):
+    _, g = asymmetric
+    g.verification = verify(g)
+    g.save(tmp_path)
+    loaded, ver = verify_saved(tmp_path)
+    assert loaded.apex_offset == g.apex_offset and loaded.period == "step"
+    assert ver["passed"], ver["message"]
+    assert abs(ver["periodicity_residual"] - g.verification["periodicity_residual"]) < 1e-12
