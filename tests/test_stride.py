@@ -26,7 +26,7 @@ from slipcop_ocp.stride import (
     stride_unknowns,
 )
 from slipcop_ocp.symmetry import LEG_METRICS
-from slipcop_ocp.verify import verify, verify_saved
+from slipcop_ocp.verify import verification_report, verify, verify_saved
 
 TWO_COPIES_TOL = 1e-8
 METHODS_TOL = 1e-8
@@ -146,6 +146,26 @@ def test_a_stride_with_one_leg_stiffness_perturbed_fails(slip_08, leg):
     assert "the re-simulated stride does not return to its apex" in ver["message"]
 
 
+# (segment whose duration is scaled by 1.3, the earlier event the message names): the end
+# event of each later segment of the stride lies inside the lengthened segment
+STRIDE_EARLY = {"single_stance_l": "single_stance_l: touchdown at t = ",
+                "double_stance_lr": "double_stance_lr: liftoff at t = ",
+                "single_stance_r_end": "single_stance_r_end: apex at t = "}
+
+
+@pytest.mark.parametrize("segment", list(STRIDE_EARLY))
+def test_a_stride_with_an_earlier_event_fails_naming_it(slip_08, segment):
+    _, col, _ = slip_08
+    ip = [s.name for s in col.cycle.segments].index(segment)
+    durations = list(col.phase_durations)
+    durations[ip] *= 1.3
+    ver = verify(dataclasses.replace(col, phase_durations=durations))
+    assert not ver["passed"]
+    assert "not a walking stride" in ver["message"] and STRIDE_EARLY[segment] in ver["message"]
+    t = float(ver["message"].split(" at t = ")[1].split()[0])
+    assert t == pytest.approx(col.phase_durations[ip], abs=1e-3)  # the crossing, interpolated
+
+
 def test_unequal_slip_shooting_agrees_with_collocation(slip_08):
     _, col, sh = slip_08
     assert sh.method == "shooting" and sh.converged, sh.failure
@@ -242,6 +262,9 @@ def test_saved_stride_reverifies(slip_08, tmp_path):
     assert loaded.period == "stride" and len(loaded.trajectory) == 5
     assert ver["passed"] and abs(ver["periodicity_residual"]
                                  - col.verification["periodicity_residual"]) < 1e-12
+    report = verification_report(loaded, ver)
+    assert f"stride: apex_offset={col.legs['apex_offset']:.10g}" in report
+    assert f"k_l={col.legs['left']['stiffness']:.10g}" in report
 
 
 def test_stride_branch_in_the_stiffness_scale():
