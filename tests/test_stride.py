@@ -12,11 +12,13 @@ import json
 import numpy as np
 import pytest
 from conftest import ROOT, TABLE1, run_cli
+from test_verify import RECORDED
 
 from slipcop_ocp import cycle, load_config
 from slipcop_ocp.shooting import shoot
 from slipcop_ocp.solver import GaitSolver, solve
 from slipcop_ocp.symmetry import LEG_METRICS
+from slipcop_ocp.verify import verification_report, verify, verify_saved
 
 TWO_COPIES_TOL = 1e-8
 
@@ -123,6 +125,50 @@ def test_unequal_slip_stride_is_verified_and_asymmetric(slip_08):
     assert abs(col.legs["apex_offset"]) > 1e-6  # the COM is not above the COP at the apex
 
 
+def test_the_stride_verification_records_every_field(slip_08):
+    """The same fields as a step's (docs/outputs.md), max_state_error included: the
+    collocation's and the shooting's trajectories against CVODES at their own nodes."""
+    _, col, sh = slip_08
+    for res in (col, sh):
+        ver = res.verification
+        assert set(RECORDED) <= set(ver), res.method
+        assert len(ver["periodicity_error"]) == 5 and len(ver["phase_durations"]) == 5
+        assert ver["max_state_error"] <= 1e-8, res.method
+        assert ver["duration_error"] <= 1e-8, res.method
+
+
+@pytest.mark.parametrize("leg", ["right", "left"])
+def test_a_stride_with_one_leg_stiffness_perturbed_fails(slip_08, leg):
+    """k + 1e-2 on one leg (the verification reads each leg's stiffness from ``legs``):
+    the re-simulated stride does not return to its apex."""
+    _, col, _ = slip_08
+    legs = {**col.legs, leg: {**col.legs[leg], "stiffness": col.legs[leg]["stiffness"] + 1e-2}}
+    ver = verify(dataclasses.replace(col, legs=legs))
+    assert not ver["passed"]
+    assert ver["periodicity_residual"] > ver["periodicity_tolerance"]
+    assert "the re-simulated stride does not return to its apex" in ver["message"]
+
+
+# (segment whose duration is scaled by 1.3, the earlier event the message names): the end
+# event of each later segment of the stride lies inside the lengthened segment
+STRIDE_EARLY = {"single_stance_l": "single_stance_l: touchdown at t = ",
+                "double_stance_lr": "double_stance_lr: liftoff at t = ",
+                "single_stance_r_end": "single_stance_r_end: apex at t = "}
+
+
+@pytest.mark.parametrize("segment", list(STRIDE_EARLY))
+def test_a_stride_with_an_earlier_event_fails_naming_it(slip_08, segment):
+    _, col, _ = slip_08
+    ip = [s.name for s in col.cycle.segments].index(segment)
+    durations = list(col.phase_durations)
+    durations[ip] *= 1.3
+    ver = verify(dataclasses.replace(col, phase_durations=durations))
+    assert not ver["passed"]
+    assert "not a walking stride" in ver["message"] and STRIDE_EARLY[segment] in ver["message"]
+    t = float(ver["message"].split(" at t = ")[1].split()[0])
+    assert t == pytest.approx(col.phase_durations[ip], abs=1e-3)  # the crossing, interpolated
+
+
 def test_unequal_slip_shooting_agrees_with_collocation(slip_08):
     _, col, sh = slip_08
     assert sh.method == "shooting" and sh.converged, sh.failure
@@ -210,14 +256,15 @@ def test_unequal_rows_are_singular_at_equal_legs(name):
 
 
 def test_saved_stride_reverifies(slip_08, tmp_path):
-    from slipcop_ocp.verify import verify_saved
-
     _, col, _ = slip_08
     col.save(tmp_path)
     loaded, ver = verify_saved(tmp_path)
     assert loaded.period == "stride" and len(loaded.trajectory) == 5
     assert ver["passed"] and abs(ver["periodicity_residual"]
                                  - col.verification["periodicity_residual"]) < 1e-12
+    report = verification_report(loaded, ver)
+    assert f"stride: apex_offset={col.legs['apex_offset']:.10g}" in report
+    assert f"k_l={col.legs['left']['stiffness']:.10g}" in report
 
 
 def test_stride_branch_in_the_stiffness_scale():
