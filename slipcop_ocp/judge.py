@@ -107,10 +107,6 @@ def judge(result: GaitResult, success: bool, return_map=None) -> GaitResult:
         for a one-step result of equal legs; other cycles then get no multipliers
         (``floquet_multipliers`` and ``stable`` stay null).
     """
-    if result.legs and verifier is None:  # until the one verification lands (issue 17)
-        from .stride_check import judge_stride
-
-        return judge_stride(result, success, return_map=return_map)
     t0 = time.perf_counter()
     error = np.asarray(result.periodicity_error, float)
     finite = (np.all(np.isfinite(result.phase_durations)) and np.isfinite(result.stiffness)

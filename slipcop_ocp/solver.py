@@ -39,8 +39,7 @@ from .cycle_map import CycleMap
 from .judge import gait_result, judge
 from .problem import cop_apex_bounds, cop_touchdown_bounds, structure_of
 from .result import GaitResult, PhaseTrajectory
-from .stability import floquet, trivial_multipliers
-from .stride_check import equal_cop_speeds, stride_trivial_multipliers
+from .stability import equal_cop_speeds, floquet, trivial_multipliers
 from .transcription import APEX_OFFSET_BOUNDS, PARAMETERS, CycleTranscription, Structure
 
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -300,12 +299,12 @@ class GaitSolver:
     def trivial_multipliers(self, config: Config, w) -> tuple:
         """The multipliers the structure fixes at ``w`` (:mod:`slipcop_ocp.stability`)."""
         if not self.cycle.per_leg:
-            return trivial_multipliers(config.model, config.mu)
+            return trivial_multipliers(config.model, config.mu, self.cycle)
         vals = self.transcription.layout.unpack(w)
         legs = {"left": {"cop_speed_touchdown": vals["cop_speed_touchdown_left"]},
                 "right": {"cop_speed_touchdown": vals["cop_speed_touchdown_right"]}}
-        return stride_trivial_multipliers(config.model, config.mu, not config.stride,
-                                          equal_cop_speeds(legs))
+        return trivial_multipliers(config.model, config.mu, self.cycle, not config.stride,
+                                   equal_cop_speeds(legs))
 
     def return_map(self, config: Config, w) -> np.ndarray:
         """The collocated return map ``M`` on the section ``(x - f, xd, y[, fd])`` through a
