@@ -31,9 +31,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from slipcop_ocp.config import from_dict, load_config  # noqa: E402
-from slipcop_ocp.continuation import ContinuationLine, with_guesses  # noqa: E402
 from slipcop_ocp.solver import GaitSolver  # noqa: E402
 from slipcop_ocp.sweep import plan_lines, sweep  # noqa: E402
+from slipcop_ocp.sweep.walk import GridWalk, with_guesses  # noqa: E402
 
 
 def warm_vs_cold(config):
@@ -48,7 +48,7 @@ def warm_vs_cold(config):
             solvers[line.model_label] = GaitSolver(base)
         solver = solvers[line.model_label]
         outcomes = []
-        ContinuationLine(line, solver).run(outcomes.append)
+        GridWalk(line, solver).run(outcomes.append)
         seed = next(o for o in outcomes if o.how == "seed")
         for o in outcomes:
             if not (o.converged and o.how == "warm"):

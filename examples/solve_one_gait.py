@@ -7,7 +7,7 @@ import argparse
 from pathlib import Path
 
 from slipcop_ocp import load_config, solve
-from slipcop_ocp.plots import plot_gait
+from slipcop_ocp.gait_figure import plot_gait
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -53,7 +53,7 @@ from .config import (
     to_dict,
     touchdown_angle_at,
 )
-from .corrector import SparseSystem
+from .newton import SparseSystem
 from .result import GaitResult
 from .solver import GaitSolver, nlp_parameters, transcription_structure
 from .stability import trivial_multipliers

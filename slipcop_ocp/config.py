@@ -327,8 +327,10 @@ class SweepConfig:
         0.5, "Height fraction where each height line is seeded (the nearest grid point).",
         "a number in (0, 1)", lambda v: 0 < v < 1)
     step_halvings: int = _key(
-        2, "Halvings of a failed continuation step before the point is recorded as the end "
-        "(or fold) of the branch and the line re-seeds beyond it.",
+        2, "Lines of an objective `cop.selection` (walked grid point by grid point, "
+        "docs/sweep.md): halvings of a failed step before the point is recorded as the end "
+        "(or fold) of the branch and the line re-seeds beyond it. The branch lines (every "
+        "other rule) are traced by arclength continuation and do not read it.",
         "an integer in [0, 10]", lambda v: 0 <= v <= 10, types=(int,))
     location_tolerance: float = _key(
         1e-8, "Tolerance in the line's parameter (apex speed or height) to which the "

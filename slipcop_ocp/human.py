@@ -27,8 +27,8 @@ matplotlib.use(matplotlib.get_backend())  # respect MPLBACKEND; never force a GU
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .figures import MODEL_COLORS, MODEL_LABELS, WIDTH_IN  # noqa: E402
 from .metrics import leg_stance, peak, scales_of, step_phases, step_work  # noqa: E402
+from .paper_figures import MODEL_COLORS, MODEL_LABELS, WIDTH_IN  # noqa: E402
 
 DATA_FILE = "human_gait.json"
 

@@ -17,8 +17,8 @@ import numpy as np
 
 from . import branches, walking_domain
 from .config import load_config
-from .figures import FIG5_PANELS
 from .metrics import ERROR_METRICS, stride
+from .paper_figures import FIG5_PANELS
 from .table1 import TABLE1_PAPER_K, table1_solver
 
 #: Table 1's printed touchdown angle (deg) and apex speed

@@ -36,8 +36,8 @@ import yaml
 
 from . import family_claims, human, invariance, paper_checks, verdicts
 from .claims import Claim, paper_claims, table1_claims  # noqa: F401 (re-exported)
-from .figures import fig4_gaits, fig5_apex_height, fig6_errors, stride_legs_figure
 from .metrics import ERROR_METRICS
+from .paper_figures import fig4_gaits, fig5_apex_height, fig6_errors, stride_legs_figure
 from .sweep_rows import (  # noqa: F401 (re-exported)
     FIG5_APEX_SPEED,
     STATUS_WORDS,

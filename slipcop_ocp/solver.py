@@ -27,10 +27,10 @@ import casadi as ca
 import numpy as np
 
 from .config import Config, as_config
-from .corrector import DenseOutputs, SparseSystem
 from .initial_guess import guess_parameters, phase_sampler
 from .judge import gait_result, judge
 from .model import STEP_PHASES
+from .newton import DenseOutputs, SparseSystem
 from .problem import (
     apex_cop_speed_guess,
     conditions_of,

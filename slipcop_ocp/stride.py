@@ -45,8 +45,8 @@ import numpy as np
 
 from . import gait
 from .config import Config, to_dict
-from .corrector import SparseSystem
 from .model import STRIDE_PHASES
+from .newton import SparseSystem
 from .problem import cop_apex_bounds, structure_of
 from .result import GaitResult, PhaseTrajectory
 from .transcription import DURATION_BOUNDS, Layout, _Collocation, _Rows, _stance_path

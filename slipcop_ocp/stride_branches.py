@@ -52,6 +52,7 @@ from .branches import (
     switch_branch,
 )
 from .config import TABLE2, Config, ConfigError, writable_dir
+from .leg_asymmetry import LEG_METRICS
 from .result import write_provenance
 from .stride import (
     APEX_OFFSET_BOUNDS,
@@ -60,7 +61,6 @@ from .stride import (
     with_legs,
 )
 from .stride_check import equal_cop_speeds, stride_trivial_multipliers
-from .symmetry import LEG_METRICS
 from .transcription import DURATION_BOUNDS
 from .walking_domain import touchdown_angle_rad
 

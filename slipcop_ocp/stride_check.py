@@ -247,8 +247,8 @@ def judge_stride(result, success: bool, return_map=None):
 
 
 def _stride_extras(result, return_map=None):
+    from .leg_asymmetry import leg_metrics
     from .stride_shooting import stride_return_map
-    from .symmetry import leg_metrics
 
     M = stride_return_map(result) if return_map is None else return_map()
     if M is not None:

@@ -14,8 +14,8 @@ import numpy as np
 import yaml
 
 from .config import ConfigError, StiffnessConfig
-from .figures import MODEL_LABELS, model_label
 from .metrics import ERROR_METRICS
+from .paper_figures import MODEL_LABELS, model_label
 from .sweep.table import row_problem
 from .verdicts import on_bound
 from .walking_domain import SPEED_CLASSES_MPS, speed_class

@@ -66,7 +66,7 @@ def test_newton_warm_step_equals_ipopt(case):
 def test_newton_failure_falls_back_to_ipopt(monkeypatch):
     """When Newton does not converge, IPOPT starts from the same point and finds the gait
     that a cold start finds; the status says IPOPT answered."""
-    from slipcop_ocp.corrector import NewtonResult
+    from slipcop_ocp.newton import NewtonResult
 
     config = load_config(TABLE1["slipcop_mu1"])
     solver = GaitSolver(config)

@@ -5,7 +5,7 @@ import pytest
 from conftest import ROOT
 
 from slipcop_ocp import human
-from slipcop_ocp.figures import MODEL_LABELS
+from slipcop_ocp.paper_figures import MODEL_LABELS
 
 # Whittington & Thelen (2009), J Biomech Eng 131:011013, Table 1, rows "exp" (read at
 # https://pmc.ncbi.nlm.nih.gov/articles/PMC2918273/table/T1): speed, step length, cadence

@@ -133,7 +133,7 @@ def test_the_fingerprint_follows_the_imports_of_the_producer():
     files = gen.code_files(ROOT, "benchmarks/cop_fractions.py")
     # through the package's __init__, the sweep's lazy imports and relative imports
     for rel in ("slipcop_ocp/__init__.py", "slipcop_ocp/sweep/lines.py",
-                "slipcop_ocp/sweep/families.py", "slipcop_ocp/continuation.py",
+                "slipcop_ocp/sweep/families.py", "slipcop_ocp/sweep/walk.py",
                 "slipcop_ocp/arclength/engine.py", "slipcop_ocp/solver.py"):
         assert rel in files
     assert "slipcop_ocp/cli.py" not in files and "slipcop_ocp/report.py" not in files

@@ -12,8 +12,8 @@ from conftest import CONFIGS, ROOT, run_cli
 
 from slipcop_ocp.compare import compare, plot_comparison
 from slipcop_ocp.config import ConfigError
-from slipcop_ocp.figures import fig4_gaits, fig5_apex_height, fig6_errors
 from slipcop_ocp.metrics import ERROR_METRICS, METRIC_NAMES
+from slipcop_ocp.paper_figures import fig4_gaits, fig5_apex_height, fig6_errors
 from slipcop_ocp.report import (
     TOLERANCES,
     half_unit,

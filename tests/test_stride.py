@@ -15,6 +15,7 @@ import pytest
 from conftest import ROOT, TABLE1, run_cli
 
 from slipcop_ocp import load_config
+from slipcop_ocp.leg_asymmetry import LEG_METRICS
 from slipcop_ocp.shooting import shoot
 from slipcop_ocp.solver import solve
 from slipcop_ocp.stride import (
@@ -24,7 +25,6 @@ from slipcop_ocp.stride import (
     stride_structure,
     stride_unknowns,
 )
-from slipcop_ocp.symmetry import LEG_METRICS
 
 TWO_COPIES_TOL = 1e-8
 METHODS_TOL = 1e-8

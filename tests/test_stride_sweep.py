@@ -17,10 +17,10 @@ import yaml
 from conftest import ROOT, TABLE1, csv_rows, run_cli
 
 from slipcop_ocp import load_config
+from slipcop_ocp.leg_asymmetry import LEG_METRICS, ZERO
 from slipcop_ocp.schema import solution_schema, sweep_row_schema, typed_row, validate
 from slipcop_ocp.sweep import plan_lines
 from slipcop_ocp.sweep.table import COLUMNS, STRIDE_VALUES
-from slipcop_ocp.symmetry import LEG_METRICS, ZERO
 
 # sweep.csv writes 12 significant digits: an identity between its columns holds to a few
 # units in the 12th digit of the values involved (SI divides by R + L ~ 2 R)

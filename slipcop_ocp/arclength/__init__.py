@@ -2,7 +2,7 @@
 
 It knows nothing of gaits: a problem supplies ``residual(u, lam)`` and
 ``jacobian(u, lam) -> (Ju, G_lam)`` and, optionally, ``admissible``, ``monitor`` and
-``fallback`` hooks (:mod:`.problem`). The pieces, one module each:
+``fallback`` hooks (:mod:`.protocol`). The pieces, one module each:
 
 - :mod:`.corrector`: Newton, pseudo-arclength and at fixed lam;
 - :mod:`.predictor`: tangent (bordered system) and secant;
@@ -29,7 +29,7 @@ Example: the fold of ``lam e^u = u`` at ``lam = 1/e``::
 from .branch import Branch, Point
 from .corrector import CorrectorResult, newton_arclength, newton_fixed
 from .engine import continuation, continuation_both
-from .problem import Problem
+from .protocol import Problem
 from .stepsize import StepControl
 from .switch import SwitchFailed, switch, switch_direction
 

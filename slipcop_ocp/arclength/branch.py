@@ -87,10 +87,6 @@ class Branch:
     def lam(self) -> np.ndarray:
         return np.array([p.lam for p in self.points])
 
-    @property
-    def special_points(self) -> list[Point]:
-        return [p for p in self.points if p.special is not None]
-
     def specials(self, kind: str) -> list[Point]:
         """The special points of one type, e.g. ``branch.specials("fold")``."""
         return [p for p in self.points if p.special == kind]

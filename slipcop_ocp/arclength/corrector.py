@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .linalg import SingularMatrix, factorize, solve
-from .problem import Linearization, Problem, linearizer
+from .protocol import Linearization, Problem, linearizer
 
 REFACTOR_RATIO = 0.2  # a chord step must shrink the residual 5x, else refactorise
 # A kept factorisation is used only from starts within this relative distance (per

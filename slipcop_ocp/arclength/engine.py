@@ -29,7 +29,7 @@ from .branch import Branch, Point
 from .corrector import Corrector
 from .linalg import SingularMatrix
 from .predictor import initial_tangent, secant
-from .problem import Problem
+from .protocol import Problem
 from .state import State, evaluate
 from .stepsize import StepControl
 
@@ -280,7 +280,7 @@ def continuation(problem: Problem, u0: np.ndarray, lam0: float, *,
     ----------
     problem : Problem
         Square system with ``residual`` and ``jacobian`` (optional hooks ``admissible``,
-        ``monitor``, ``fallback``; see :mod:`.problem`).
+        ``monitor``, ``fallback``; see :mod:`.protocol`).
     u0, lam0 : start guess; corrected at fixed ``lam0`` first.
     lam_range : (lo, hi)
         The branch stops where lam leaves it (landing exactly on the end, ``special="end"``).

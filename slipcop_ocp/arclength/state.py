@@ -20,7 +20,7 @@ import scipy.sparse as sp
 
 from .corrector import Corrector
 from .predictor import tangent_from
-from .problem import Linearization, Problem, trivial_multipliers
+from .protocol import Linearization, Problem, trivial_multipliers
 
 
 @dataclass

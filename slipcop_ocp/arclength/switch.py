@@ -30,7 +30,7 @@ from .branch import Branch
 from .corrector import newton_arclength
 from .engine import continuation
 from .linalg import SingularMatrix, bordered, factorize, solve
-from .problem import Problem, jacobian_csc
+from .protocol import Problem, jacobian_csc
 
 DENSE_MAX = 4000
 INVERSE_ITERATIONS = 4  # each gains the ratio of B's two smallest singular values

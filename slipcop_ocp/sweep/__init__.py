@@ -28,6 +28,7 @@ import yaml
 from tqdm import tqdm
 
 from ..config import Config, ConfigError, from_dict, to_dict
+from ..problem import structure_of
 from ..result import library_versions, package_version, provenance
 from ..stride_branches import asymmetry_study, check_study_out
 from .executors import WORKER_LOST, run_dask, run_inline, run_pool
@@ -91,8 +92,6 @@ def _check_strides(config: Config) -> None:
     unequal legs, ``legs.left.*`` in the config or in the entry's ``set``) cannot do: the
     SLIP_COP families and the shooting lines are traced for step gaits only, and a stride
     needs a fixed apex COP speed (docs/sweep.md, "Unequal legs")."""
-    from ..problem import structure_of
-
     sw = config.sweep
     for i in range(len(sw.models)):
         cfg = entry_config(config, i)

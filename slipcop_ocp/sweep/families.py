@@ -66,7 +66,8 @@ class FamilyProblem(GaitBranchProblem):
     monitor = None
 
 
-def _fixed(config, fd: float):
+def with_fixed_apex_cop_speed(config, fd: float):
+    """A copy of ``config`` whose apex COP speed is fixed at ``fd`` (a square problem)."""
     raw = to_dict(config)
     raw["cop"]["selection"] = "fixed_apex_speed"
     raw["cop"]["apex_speed"] = float(fd)
@@ -187,7 +188,7 @@ def trace_family(config, start, solver) -> dict:
         start = None
         for f in PROBE_FRACTIONS:
             fd = lo + f * (hi - lo)
-            result = solver.solve(_fixed(config, fd))
+            result = solver.solve(with_fixed_apex_cop_speed(config, fd))
             if result.converged:
                 start, origin = result, f"cold start at fd_r {fd:.6g}"
                 break
@@ -199,7 +200,7 @@ def trace_family(config, start, solver) -> dict:
                    + ", ".join(tried) + " did not converge")
         return row
     fd0 = float(start.cop_speed_apex)
-    family_config = _fixed(config, min(max(fd0, lo), hi))
+    family_config = with_fixed_apex_cop_speed(config, min(max(fd0, lo), hi))
     problem = FamilyProblem(family_config, "cop.apex_speed", solver)
     u0 = problem.u_of(start.warm_start["x"])
     targets = [lo + f * (hi - lo) for f in SAMPLE_FRACTIONS]

@@ -40,13 +40,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .. import arclength, continuation
-from ..branches import GaitBranchProblem, ShootingBranchProblem
+from .. import arclength
+from ..branches import SHOOTING_STEP_TOL, GaitBranchProblem, ShootingBranchProblem
 from ..config import Config, from_dict, to_dict
 from ..problem import structure_of
+from ..shooting import ShootingSolver
+from ..solver import GaitSolver, transcription_structure
+from ..stride import StrideSolver, stride_structure
+from ..stride_branches import StrideBranchProblem
 from ..walking_domain import speed_class
+from .families import family_events, with_fixed_apex_cop_speed
 from .plan import EntryPlan, LineSpec, row_id
 from .table import COLUMNS, GAIT_VALUES, STRIDE_VALUES, gait_columns, gait_payload
+from .walk import GridWalk
 
 MAX_POINTS = 400  # per direction of a branch: far more than a line needs (~30)
 # First and largest arclength step of a line's branch. `continue` starts at 0.01 with
@@ -64,13 +70,9 @@ _SOLVERS = {}  # one solver per structure and process: the NLP is built once, re
 
 def solver_for(method: str, config: Config):
     """The process's solver for ``config``'s structure (built on first use)."""
-    from ..solver import transcription_structure
-
     raw = to_dict(config)
     options = json.dumps({k: raw.get(k) for k in ("solver", "shooting")}, sort_keys=True)
     if config.stride:  # unequal legs: the collocated stride (sweep() refuses shooting)
-        from ..stride import StrideSolver, stride_structure
-
         key = ("stride", stride_structure(config), options)
         if key not in _SOLVERS:
             _SOLVERS[key] = StrideSolver(config)
@@ -78,19 +80,10 @@ def solver_for(method: str, config: Config):
     key = (method, transcription_structure(config), options)
     if key not in _SOLVERS:
         if method == "shooting":
-            from ..shooting import ShootingSolver
-
             _SOLVERS[key] = ShootingSolver(config)
         else:
-            from ..solver import GaitSolver
-
             _SOLVERS[key] = GaitSolver(config)
     return _SOLVERS[key]
-
-
-def build_count() -> int:
-    """NLP builds (solvers) in this process so far."""
-    return len(_SOLVERS)
 
 
 @dataclass
@@ -167,7 +160,7 @@ class LineRun:
         if config.stride:
             # the monitor judges every corrected point: the judged stride (re-simulation,
             # metrics, multipliers of the collocated stride map) costs a few ms
-            from ..stride_branches import StrideBranchProblem as Problem
+            Problem = StrideBranchProblem
         elif self.line.method == "shooting":
             Problem = ShootingBranchProblem
         else:
@@ -200,8 +193,6 @@ class LineRun:
                       lam_tol=cfg.sweep.location_tolerance,
                       progress=None if cfg.stride else judge_rows)
         if line.method == "shooting":
-            from ..branches import SHOOTING_STEP_TOL
-
             kwargs.update(tol=cfg.shooting.tol, step_tol=SHOOTING_STEP_TOL)
         runs = [(name, d) for name, d in (("down", -1), ("up", +1))
                 if (d < 0 and lam0 > self.lo) or (d > 0 and lam0 < self.hi)]
@@ -434,16 +425,16 @@ class WalkedLine(LineRun):
 
     An objective rule leaves the apex COP speed free, so its gaits are optima of the NLP,
     not roots of a square system, and the arclength engine cannot follow them; the line is
-    run by the grid walker (:class:`~slipcop_ocp.continuation.ContinuationLine`: IPOPT
-    warm-started from the neighbour's primal and dual values, the step halved
-    ``sweep.step_halvings`` times, a cold re-seed past a failure). It has one branch
+    run by the grid walk (:class:`~.walk.GridWalk`: IPOPT warm-started from the
+    neighbour's primal and dual values, the step halved ``sweep.step_halvings`` times, a
+    cold re-seed past a failure). It has one branch
     side, ``a``, no special points, and a point it does not reach is ``failed`` (the
     walker cannot tell a fold from a failed solve).
     """
 
     def run(self, start=None, how: str = "seed") -> None:
         self.outcomes = []
-        continuation.ContinuationLine(self.line, self.solver).run(self.outcomes.append)
+        GridWalk(self.line, self.solver).run(self.outcomes.append)
         self.outcomes.sort(key=lambda o: o.index)
         # the families start from the line's gaits (family_events reads the branches)
         traced = Traced("a", [Landed(o.index, "a", None, o.result, o.how)
@@ -533,9 +524,8 @@ def run_entry(entry: EntryPlan, emit, scale: float, plain: bool = False) -> int:
             for event in run.events():
                 send(event)
         if entry.families:  # the families fix the apex COP speed: a square solver
-            from .families import _fixed, family_events
-
-            square = solver_for(entry.method, _fixed(base, base.cop_bounds[0]))
+            square = solver_for(entry.method,
+                                with_fixed_apex_cop_speed(base, base.cop_bounds[0]))
             for event in family_events(entry, runs, square, scale):
                 send(event)
         return count
@@ -567,8 +557,6 @@ def run_entry(entry: EntryPlan, emit, scale: float, plain: bool = False) -> int:
             send(event)
     runs = [runs[j] for j in range(len(lines))]
     if entry.families:
-        from .families import family_events
-
         for event in family_events(entry, runs, solver, scale):
             send(event)
     return count

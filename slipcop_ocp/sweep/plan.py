@@ -89,8 +89,8 @@ class LineSpec:
         The grid point the line starts from.
     method : ``"collocation"`` or ``"shooting"``
     step_halvings : int
-        Only for the grid walker (:class:`slipcop_ocp.continuation.ContinuationLine`
-        accepts these lines, e.g. in ``benchmarks/continuation_iterations.py``).
+        ``sweep.step_halvings``: read by the grid walk of the lines of an objective COP
+        rule (:class:`~.walk.GridWalk`), not by the branch lines.
     """
 
     line_id: str
@@ -109,8 +109,14 @@ class LineSpec:
 
     def config_at(self, index: int) -> Config:
         """The validated config of grid point ``index``."""
-        base = from_dict(self.base, source=f"line {self.line_id}")
-        value = self.values[index]
+        return self.config_at_value(self.values[index])
+
+    def config_at_value(self, value: float, base: Config | None = None) -> Config:
+        """The validated config at the line's parameter ``value`` (a grid value, or one
+        between grid values: a step of the grid walk); ``base``: the line's base config,
+        if already built. Raises ValueError where the apex height leaves
+        (sin(theta0), 1)."""
+        base = from_dict(self.base, source=f"line {self.line_id}") if base is None else base
         speed = value if self.direction == "speed" else self.fixed
         fraction = self.fixed if self.direction == "speed" else value
         low = math.sin(touchdown_angle_at(base, speed))

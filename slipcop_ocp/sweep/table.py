@@ -18,8 +18,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ..leg_asymmetry import LEG_METRICS
 from ..result import GaitResult, PhaseTrajectory
-from ..symmetry import LEG_METRICS
+from ..stride import StridePhaseTrajectory, StrideResult
 
 TABLE_NAME = "sweep.csv"
 SPECIALS_NAME = "specials.csv"
@@ -29,7 +30,7 @@ GAITS_DIR = "gaits"
 #: The values of a stride (unequal legs), empty on step rows: the left stiffness, the apex
 #: offset, the right touchdown COP speed (``cop_speed_touchdown`` is the left one, as in
 #: ``solution.json``), the five phase durations, stride length and time, and per metric of
-#: :data:`~slipcop_ocp.symmetry.LEG_METRICS` both legs' values, the symmetry index and the
+#: :data:`~slipcop_ocp.leg_asymmetry.LEG_METRICS` both legs' values, the symmetry index and the
 #: ratio left / right (docs/outputs.md). Columns of :data:`COLUMNS`, after ``period``.
 STRIDE_VALUES = (
     "stiffness_left", "apex_offset", "cop_speed_touchdown_right",
@@ -289,8 +290,7 @@ def save_gait(out: Path, row: dict, gait: dict):
     """Write a :func:`gait_payload` (a step or a stride) under ``out / row["gait_dir"]``."""
     Phase, Result = PhaseTrajectory, GaitResult
     if gait["solution"].get("period") == "stride":  # five phases, per-leg stiffness
-        from ..stride import StridePhaseTrajectory as Phase
-        from ..stride import StrideResult as Result
+        Phase, Result = StridePhaseTrajectory, StrideResult
     phases = [Phase(name, np.asarray(t, float), np.asarray(s, float).reshape(len(t), -1))
               for name, t, s in gait["phases"]]
     result = Result.from_json(gait["solution"], trajectory=phases)

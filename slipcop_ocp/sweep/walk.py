@@ -1,10 +1,10 @@
-"""One continuation line: gaits along the apex speed or the apex height, warm-started.
+"""The grid walk of one line: gaits grid point by grid point, warm-started.
 
-A *line* is a grid of points along one continuation parameter, everything else
-fixed: along the **speed** (apex speed at a fixed fraction of the apex-height
-interval ``(sin(theta0), 1)``, theta0 and the COP bounds from Table 2 at each speed)
-or along the **height** (apex height as a fraction of that interval at a fixed apex
-speed and touchdown angle, the paper's Fig. 5 study). The line
+The lines of an objective COP rule (``cop.selection``: ``min_stiffness``,
+``target_mean_speed``, ``target_cop_distance``) are walked, not traced as branches: their
+gaits are optima of the NLP, not roots of a square system, so the arclength engine cannot
+follow them (:class:`~slipcop_ocp.sweep.lines.WalkedLine` runs a :class:`GridWalk` and
+turns its outcomes into rows). A walk over a :class:`~.plan.LineSpec`
 
 1. solves its *seed* point from the default initial guess (the config's branch
    selection: ``stiffness.guess``, ``cop.touchdown_speed_guess``);
@@ -13,7 +13,7 @@ speed and touchdown angle, the paper's Fig. 5 study). The line
    the same NLP, built once per line, with the primal vector predicted by a secant
    step through the last two converged gaits;
 3. controls the step: if a solve fails, the step towards the next grid point is
-   halved, down to ``grid spacing / 2**step_halvings``; converged sub-steps are
+   halved, down to ``grid spacing / 2**sweep.step_halvings``; converged sub-steps are
    continuation points (not output rows), after which the step grows back;
 4. when even the smallest step fails, records the grid point as *the end (or fold)
    of the branch*, re-seeds there from the default guess, and goes on, so a gap in
@@ -35,10 +35,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .config import Config, from_dict, touchdown_angle_at
-from .sweep.plan import LineSpec  # the sweep's line: one definition for both walkers
-
-DIRECTIONS = ("speed", "height")
+from ..config import Config, from_dict
+from .plan import LineSpec
 
 
 @dataclass
@@ -66,20 +64,6 @@ class PointOutcome:
     @property
     def converged(self) -> bool:
         return self.result is not None and self.result.status == "converged"
-
-
-def height_from_fraction(config: Config, apex_speed: float, fraction: float) -> float:
-    """Apex height at ``fraction`` of the interval (sin(theta0), 1) at ``apex_speed``."""
-    low = math.sin(touchdown_angle_at(config, apex_speed))
-    return low + fraction * (1.0 - low)
-
-
-def config_at(line: LineSpec, base: Config, value: float) -> Config:
-    """The validated config of the line at continuation parameter ``value``."""
-    if line.direction == "speed":
-        return base.with_apex(speed=value, height=height_from_fraction(base, value, line.fixed))
-    return base.with_apex(speed=line.fixed,
-                          height=height_from_fraction(base, line.fixed, value))
 
 
 def with_guesses(config: Config, stiffness: float, cop_speed_touchdown: float | None) -> Config:
@@ -127,7 +111,7 @@ def _failure_text(result) -> str:
     return result.failure or result.status
 
 
-class ContinuationLine:
+class GridWalk:
     """Runs one :class:`LineSpec` with one solver (built by the caller, once).
 
     Parameters
@@ -172,7 +156,7 @@ class ContinuationLine:
         while True:
             trial = target if abs(target - (current + step)) < 1e-12 else current + step
             try:
-                config = config_at(self.line, self.base, trial)
+                config = self.line.config_at_value(trial, self.base)
             except ValueError as exc:  # e.g. the height leaves (sin(theta0), 1)
                 outcome.note = f"no valid config at {trial:.6g}: {exc}"
                 config = None
@@ -214,7 +198,7 @@ class ContinuationLine:
         value = float(self.line.values[index])
         outcome = PointOutcome(index, value, None, None, how_cold)
         try:
-            outcome.config = config_at(self.line, self.base, value)
+            outcome.config = self.line.config_at_value(value, self.base)
         except ValueError as exc:
             outcome.note = f"no valid config: {exc}"
             track.history = []
@@ -273,5 +257,4 @@ class ContinuationLine:
         track.resumed = track.anchor is not None
 
 
-__all__ = ["LineSpec", "PointOutcome", "ContinuationLine", "config_at", "height_from_fraction",
-           "with_guesses", "DIRECTIONS"]
+__all__ = ["PointOutcome", "GridWalk", "with_guesses"]

@@ -1,4 +1,6 @@
-"""The paper's result figures (Figs. 4-6) for this package's gaits.
+"""The paper's result figures (Figs. 4-6) for this package's gaits, and the stride sweep's.
+
+The figure of a single gait is :mod:`slipcop_ocp.gait_figure`.
 
 Each function takes data (gaits, or columns of ``sweep.csv`` as arrays) and returns
 a matplotlib Figure; none calls ``plt.show()``. Model colours are the same in every

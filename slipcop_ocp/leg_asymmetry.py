@@ -1,4 +1,7 @@
-"""Per-leg gait metrics of a stride and their clinical symmetry indices.
+"""Per-leg gait metrics of a stride and their clinical (a)symmetry indices.
+
+The clinical index of gait analysis measures how unequal the legs are (0 for equal legs);
+it is not the symmetric-point condition of the half-step gait system.
 
 A stride (:mod:`slipcop_ocp.stride`) runs from the apex of right single stance (``t = 0``)
 through phases 1..5 with durations ``T1..T5`` (``T = sum``) and advances the COM by the
@@ -16,8 +19,9 @@ the right one (start of phase 4), per leg (dimensional with the config's ``physi
   vertical, backward and forward force of this leg over its stance, in body weights;
 - ``cop_travel_m``: the COP's travel from touchdown to lift-off.
 
-For each metric ``X``: ``symmetry_index = 2 |X_R - X_L| / (X_R + X_L)`` (0 for equal
-legs) and ``ratio = X_L / X_R``.
+For each metric ``X``: the asymmetry index ``2 |X_R - X_L| / (X_R + X_L)`` (0 for equal
+legs; the clinical "symmetry index", kept as the field name ``symmetry_index`` of
+``legs`` in solution.json and ``si_*`` in sweep.csv) and ``ratio = X_L / X_R``.
 """
 
 from __future__ import annotations
@@ -34,9 +38,10 @@ ZERO = 1e-9  # |X| below this (m, s or body weights) is zero: no index, no ratio
 
 
 def _leg_curve(parts, leg, k):
-    """``(t, Fx, Fy)`` of one leg over the given ``(PhaseTrajectory, x_shift, t_shift)``."""
+    """``(t, Fx, Fy)`` of one leg over the given ``(PhaseTrajectory, t_shift)`` (forces
+    depend on relative positions only, so a part of the next stride needs no x shift)."""
     ts, fx, fy = [], [], []
-    for pt, x_shift, t_shift in parts:
+    for pt, t_shift in parts:
         ph = pt.phase
         s = np.asarray(pt.states, float).T
         F = np.asarray(leg_forces(ph, s, k)[leg], float)
@@ -45,13 +50,12 @@ def _leg_curve(parts, leg, k):
         ts.append(np.asarray(pt.t, float) + t_shift)
         fx.append(F * (s[0] - s[i]) / L)
         fy.append(F * s[2] / L)
-        del x_shift
     t = np.concatenate(ts)
     keep = np.concatenate([[True], np.diff(t) > 0])  # phase ends repeat the next start
     return t[keep], np.concatenate(fx)[keep], np.concatenate(fy)[keep]
 
 
-def symmetry_index(right: float, left: float) -> float:
+def asymmetry_index(right: float, left: float) -> float:
     """``2 |X_R - X_L| / (X_R + X_L)``."""
     if max(abs(right), abs(left)) < ZERO:
         return 0.0  # both zero (e.g. the COP travel of SLIP): symmetric
@@ -75,9 +79,9 @@ def leg_metrics(result) -> dict:
                     "double_support": T[1], "cop_travel": lo_l - P_l},
            "right": {"step_length": P_r - P_l, "stance": T[3] + T[4] + T[0] + T[1],
                      "double_support": T[3], "cop_travel": lo_r - P_r}}
-    curves = {"left": _leg_curve([(tr[i], 0.0, 0.0) for i in (1, 2, 3)], "l", k),
-              "right": _leg_curve([(tr[3], 0.0, 0.0), (tr[4], 0.0, 0.0),
-                                   (tr[0], S, period), (tr[1], S, period)], "r", k)}
+    curves = {"left": _leg_curve([(tr[i], 0.0) for i in (1, 2, 3)], "l", k),
+              "right": _leg_curve([(tr[3], 0.0), (tr[4], 0.0), (tr[0], period),
+                                   (tr[1], period)], "r", k)}
     out = {}
     for side in ("right", "left"):
         r = raw[side]
@@ -92,7 +96,7 @@ def leg_metrics(result) -> dict:
             "peak_propulsive_grf_bw": max(0.0, peak(t, fx)),
             "cop_travel_m": r["cop_travel"] * sc.leg_length_m,
         }
-    out["symmetry_index"] = {m: symmetry_index(out["right"][m], out["left"][m])
+    out["symmetry_index"] = {m: asymmetry_index(out["right"][m], out["left"][m])
                              for m in LEG_METRICS}
     out["ratio"] = {m: (out["left"][m] / out["right"][m] if abs(out["right"][m]) >= ZERO
                         else float("nan"))
@@ -104,4 +108,4 @@ def leg_metrics(result) -> dict:
     return merged
 
 
-__all__ = ["LEG_METRICS", "leg_metrics", "symmetry_index"]
+__all__ = ["LEG_METRICS", "leg_metrics", "asymmetry_index"]

@@ -1,5 +1,7 @@
-"""Figures of gaits. Each function takes results and returns a matplotlib Figure;
-none calls ``plt.show()``.
+"""The figure of one gait: its COM path, leg forces and COP speeds (:func:`plot_gait`).
+
+It takes a result and returns a matplotlib Figure; it never calls ``plt.show()``. The
+paper's result figures over many gaits (Figs. 4-6) are :mod:`slipcop_ocp.paper_figures`.
 
 Axes are labelled in the paper's non-dimensional units unless stated.
 """
