@@ -24,6 +24,7 @@ from .config import (
     shipped_configs_dir,
     writable_dir,
 )
+from .gait_text import gait_summary
 from .result import RESULT_FILES, write_provenance
 from .walking_domain import SPEED_CLASSES_MPS
 
@@ -62,27 +63,6 @@ def output_dir(args, config) -> Path:
     if config.output.dir:
         return Path(config.output.dir)
     return Path("runs") / Path(args.config).stem
-
-
-def gait_summary(result) -> str:
-    mu = "" if result.mu is None else f" mu={result.mu}"
-    line = (f"{result.method} {result.model}{mu} apex_speed={result.apex_speed:g} "
-            f"apex_height={result.apex_height:g}: {result.status} ({result.solver_status}, "
-            f"{result.iterations} it, {result.solve_time_s:.3f} s) k={result.stiffness:.6f}")
-    if result.model == "slip_cop":
-        line += (f" fd_apex={result.cop_speed_apex:.6f} "
-                 f"fd_touchdown={result.cop_speed_touchdown:.6f}")
-    if result.legs:  # a stride (unequal legs)
-        si = result.legs.get("symmetry_index", {}).get("step_length_m")
-        line += (f" k_left={result.legs['left']['stiffness']:.6f} "
-                 f"apex_offset={result.legs['apex_offset']:.3e}"
-                 + (f" SI_step_length={si:.4f}" if si is not None else ""))
-    ver = result.verification or {}
-    if ver.get("periodicity_residual") is not None:
-        line += f" residual={ver['periodicity_residual']:.1e}"
-    if result.failure:
-        line += f" [{result.failure}]"
-    return line
 
 
 def speed_hint(config) -> str | None:

@@ -44,6 +44,7 @@ import numpy as np
 from .config import ConfigError
 from .gait import MODELS
 from .metrics import METRICS
+from .result import read_solution
 from .verify import saved_results
 
 MINIMAL_COLUMNS = ("model", "mu", "apex_speed", "apex_height", "touchdown_angle_deg",
@@ -105,8 +106,6 @@ def _mu(value, model, source, row):
 
 
 def _from_solution(path: Path) -> dict:
-    from .result import read_solution
-
     d = read_solution(path)  # ResultFileError (exit 2) for a damaged file
     rec = {k: d.get(k) for k in ("model", "mu", "apex_speed", "apex_height", "stiffness",
                                  "cop_speed_apex", "cop_speed_touchdown") + SIDE_BY_SIDE}

@@ -36,8 +36,11 @@ import yaml
 
 from . import family_claims, human, invariance, paper_checks, verdicts
 from .claims import Claim, paper_claims, table1_claims  # noqa: F401 (re-exported)
+from .config import PhysicalConfig
+from .gait_text import gait_summary
 from .metrics import ERROR_METRICS
 from .paper_figures import fig4_gaits, fig5_apex_height, fig6_errors, stride_legs_figure
+from .stride_branches import asymmetry_section
 from .sweep_rows import (  # noqa: F401 (re-exported)
     FIG5_APEX_SPEED,
     STATUS_WORDS,
@@ -127,8 +130,6 @@ def _wall_time(sweep_dir: Path):
 
 
 def _gait_record(label, g, tol):
-    from .cli import gait_summary
-
     ver = g.verification or {}
     # multipliers are stored as [re, im] pairs (solution.json schema)
     mags = sorted((abs(complex(*m)) if isinstance(m, (list, tuple)) else abs(complex(m))
@@ -183,8 +184,6 @@ def _jsonable(x):
 
 def _body_height_m(sweep_dir) -> float:
     """Body height h of the sweep's config (for D_COP = 0.152 h); the default if absent."""
-    from .config import PhysicalConfig
-
     try:
         raw = yaml.safe_load((Path(sweep_dir) / "sweep_config.yaml").read_text())
         return float(raw["physical"]["body_height_m"])
@@ -376,8 +375,6 @@ def _section_strides(ctx) -> list:
 
 
 def _section_asymmetry(ctx) -> list:
-    from .stride_branches import asymmetry_section
-
     return asymmetry_section(ctx.sweep_dir / "asymmetry", ctx.out)  # when the sweep ran it
 
 

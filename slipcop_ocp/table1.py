@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .config import load_config
+from .config import load_config, shipped_configs_dir
 from .solver import GaitSolver, solve
 from .verdicts import half_unit
 
@@ -36,8 +36,6 @@ _BRANCH_JUMP = 1.0
 
 
 def table1_configs_dir() -> Path:
-    from .config import shipped_configs_dir
-
     return shipped_configs_dir()
 
 
