@@ -37,8 +37,9 @@ that wrote it (its ``"fingerprint"`` field, written by its producer through
 
 - the files: the producer script, every module of ``slipcop_ocp`` it imports, followed
   transitively through every import statement (also those inside functions, and the
-  ``__init__.py`` of each package on the way), and the producer's declared input files
-  (e.g. the sweep config);
+  ``__init__.py`` of each package on the way, and the modules a lazy ``__init__``
+  resolves its public names from, its ``_PUBLIC`` table), and the producer's declared
+  input files (e.g. the sweep config);
 - each file's digest is taken over its meaning, not its bytes or its mtime (git keeps no
   mtimes): a Python file's syntax tree without docstrings (so comments, docstrings and
   formatting do not count), a YAML file's parsed data, any other file's bytes;
@@ -151,6 +152,19 @@ def _without_docstrings(tree: ast.AST) -> ast.AST:
 _ANALYSED = {}  # (bytes digest, package) -> (meaning digest, imported names)
 
 
+def _lazy_modules(tree: ast.Module, own: tuple) -> set:
+    """The modules a lazy package ``__init__`` resolves its public names from (the values
+    of its top-level ``_PUBLIC = {name: module}``, PEP 562 ``__getattr__``): they are
+    imported by ``from package import name`` without an import statement naming them."""
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and any(
+                isinstance(t, ast.Name) and t.id == "_PUBLIC" for t in node.targets) and \
+                isinstance(node.value, ast.Dict):
+            return {".".join(own + (v.value,)) for v in node.value.values
+                    if isinstance(v, ast.Constant) and isinstance(v.value, str)}
+    return set()
+
+
 def _analyse(root: Path, path: Path) -> tuple:
     """``(digest, imported)`` of a file, parsed once per content. ``digest``: SHA-256 of
     what the file means (a Python file's syntax tree without docstrings, a YAML file's
@@ -175,6 +189,7 @@ def _analyse(root: Path, path: Path) -> tuple:
                     base = ".".join(anchor + ([base] if base else []))
                 names.add(base)
                 names.update(f"{base}.{a.name}" for a in node.names)
+        names.update(_lazy_modules(tree, own))
         data = ast.dump(_without_docstrings(tree), include_attributes=False).encode()
     elif path.suffix in (".yaml", ".yml"):
         data = json.dumps(yaml.safe_load(raw), sort_keys=True).encode()

@@ -139,6 +139,20 @@ def test_the_fingerprint_follows_the_imports_of_the_producer():
     assert "slipcop_ocp/cli.py" not in files and "slipcop_ocp/report.py" not in files
 
 
+def test_the_fingerprint_follows_a_public_name_of_the_lazy_package(tmp_path):
+    """``from slipcop_ocp import name`` names no module: the fingerprint follows the lazy
+    package's ``_PUBLIC`` table to the module the name comes from."""
+    gen = _generate()
+    (tmp_path / "slipcop_ocp").mkdir()
+    (tmp_path / "benchmarks").mkdir()
+    (tmp_path / "slipcop_ocp" / "__init__.py").write_text('_PUBLIC = {"thing": "leaf"}\n')
+    (tmp_path / "slipcop_ocp" / "leaf.py").write_text("thing = 1\n")
+    (tmp_path / "slipcop_ocp" / "other.py").write_text("other = 1\n")
+    (tmp_path / "benchmarks" / "p.py").write_text("from slipcop_ocp import thing\n")
+    assert gen.code_files(tmp_path, "benchmarks/p.py") == [
+        "benchmarks/p.py", "slipcop_ocp/__init__.py", "slipcop_ocp/leaf.py"]
+
+
 # -- item 9a: one rule for event-timing ties -------------------------------------------
 
 def test_first_crossing_an_end_event_at_the_end_is_the_end_on_any_grid():
