@@ -34,6 +34,19 @@ def _color(label):
     return MODEL_COLORS.get(label, "0.3")
 
 
+def _shared_legend(fig, axes, ncol: int) -> dict:
+    """One legend below all panels, each label once (the first panel's handle for it);
+    returns ``{label: handle}`` (empty: no legend drawn)."""
+    handles = {}
+    for ax in axes.ravel():
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(lab, h)
+    if handles:
+        fig.legend(list(handles.values()), list(handles), loc="outside lower center",
+                   ncol=ncol, fontsize="x-small")
+    return handles
+
+
 def _conditions_title(gaits, what: str) -> str:
     """A title naming the conditions of the gaits passed in: one set if they share it,
     else one per gait."""
@@ -135,13 +148,7 @@ def fig5_apex_height(lines: dict, apex_speed: float, note: str | None = None,
             ax.axhline(0.4, color="0.4", ls="--", lw=0.8, label="human walking, about 0.4")
         ax.set(xlabel="apex height y0 / L0 [-]", ylabel=ylabel, title=title)
         ax.grid(alpha=0.3)
-    handles = {}
-    for ax in axes.ravel():
-        for h, lab in zip(*ax.get_legend_handles_labels()):
-            handles.setdefault(lab, h)
-    if handles:
-        fig.legend(list(handles.values()), list(handles), loc="outside lower center",
-                   ncol=2, fontsize="x-small")
+    handles = _shared_legend(fig, axes, ncol=2)
     title = _fig5_title(lines or continued, apex_speed)
     if continued:
         lo = min(d["interval"][0] for d in continued.values() if "interval" in d)
@@ -239,13 +246,7 @@ def fig6_errors(means: dict):
                ylabel="mean signed error [%]", xlim=(lo - 0.05, hi + 0.05),
                xlabel="apex speed [m/s]")
         ax.grid(alpha=0.3)
-    handles = {}
-    for ax in axes.ravel():
-        for h, lab in zip(*ax.get_legend_handles_labels()):
-            handles.setdefault(lab, h)
-    if handles:
-        fig.legend(list(handles.values()), list(handles), loc="outside lower center", ncol=1,
-                   fontsize="x-small")
+    _shared_legend(fig, axes, ncol=1)
     fig.suptitle("Mean signed error (model - human) / human (eqs 7-10) per apex speed and "
                  "gait family;\nband: least to largest error of the family's gaits at the "
                  "speed (all apex heights)")

@@ -8,8 +8,11 @@ bodies; function-level: run when the function is called). The rules:
 (b) no function-level import of a package module, except in the CLI (it imports a
     command's stack only when that command runs) and, until the merge of issue 17, in the
     files other engineers are rewriting (:data:`UNDER_REWRITE`);
-(c) every module has a layer (:data:`LAYERS`), and every edge goes to the same layer or a
-    lower one, so the imports at the top of a file say which parts it stands on.
+(c) every module has a layer (:data:`LAYER_ORDER`), and every edge goes to the same layer
+    or a lower one, so the imports at the top of a file say which parts it stands on;
+
+and no module is longer than :data:`MAX_LINES` (``config.py`` and, until the merge, the
+files under rewrite excepted).
 
 A package's ``__init__`` is imported before any of its submodules, but that is the order
 of initialisation, not a dependency of the submodule: only import statements are edges.
@@ -257,6 +260,19 @@ def test_every_import_goes_to_the_same_or_a_lower_layer(graph):
     modules, edges = graph
     bad = layer_violations(modules, edges, layers_of(), exempt=UNDER_REWRITE)
     assert not bad, "\n".join(bad)
+
+
+#: the longest a module may be, in lines (issue 17: a longer one mixes concerns); the
+#: config's key declarations are one concern, however many keys there are
+MAX_LINES = 600
+LONG_ALLOWED = {"slipcop_ocp.config"}
+
+
+def test_no_module_is_over_600_lines():
+    too_long = {name: n for name, path in package_modules(ROOT).items()
+                if (n := len(path.read_text().splitlines())) > MAX_LINES
+                and name not in LONG_ALLOWED | UNDER_REWRITE}
+    assert not too_long, f"split by concern: {too_long}"
 
 
 def test_the_graph_sees_every_kind_of_import(graph):
