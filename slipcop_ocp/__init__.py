@@ -1,7 +1,7 @@
 """slipcop_ocp: periodic walking gaits of SLIP and SLIP_COP by direct collocation.
 
 The data flow, one module each: config -> model/gait -> transcription -> solve ->
-verify -> (metrics, plots). All quantities are non-dimensional as in the paper
+verify -> (metrics, figures). All quantities are non-dimensional as in the paper
 (lengths / L0, time / sqrt(L0/g), forces / m g) unless a name carries a unit.
 
 The public names below are resolved on first use (PEP 562 ``__getattr__``), so that

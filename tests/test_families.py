@@ -10,7 +10,7 @@ discretisation error (about 1e-10 at the default transcription, docs/formulation
 import pytest
 
 from slipcop_ocp.config import from_dict
-from slipcop_ocp.sweep.families import FamilyProblem, _fixed, corrected_values
+from slipcop_ocp.sweep.families import FamilyProblem, corrected_values, with_fixed_apex_cop_speed
 from slipcop_ocp.sweep.table import FAMILY_QUANTITIES
 
 
@@ -20,7 +20,7 @@ def test_corrected_values_are_the_judged_gaits(table1_gaits, table1_solvers, shi
     solver = table1_solvers["slipcop_mu1"]
     cfg = from_dict(lab.config)
     fd = lab.cop_speed_apex - shift
-    problem = FamilyProblem(_fixed(cfg, fd), "cop.apex_speed", solver)
+    problem = FamilyProblem(with_fixed_apex_cop_speed(cfg, fd), "cop.apex_speed", solver)
     gait = solver.solve(problem.config_at(fd), warm_start=lab.warm_start) if shift else lab
     assert gait.converged
     u = problem.u_of(gait.warm_start["x"])

@@ -8,9 +8,11 @@ import math
 
 import numpy as np
 import pytest
+from conftest import CONFIGS
 
-from slipcop_ocp.config import from_dict, to_dict
+from slipcop_ocp.config import from_dict, load_config, to_dict
 from slipcop_ocp.result import GaitResult
+from slipcop_ocp.sweep import plan_lines
 from slipcop_ocp.sweep.plan import LineSpec
 from slipcop_ocp.sweep.walk import GridWalk
 
@@ -89,6 +91,31 @@ def test_gap_halves_the_step_records_the_branch_end_and_reseeds_beyond():
     beyond = outcomes[4]
     assert beyond.converged and beyond.how == "reseed"
     assert outcomes[1].converged and outcomes[0].converged
+
+
+@pytest.mark.parametrize("halvings, attempts, last", [
+    (0, 2, "0.5"),  # the full step fails; its half is below the grid spacing: re-seed
+    (1, 4, "0.6"),  # 0.2 fails, 0.1 reaches 0.6, the remaining 0.1 fails, 0.05 < 0.1
+    (2, 5, "0.6"),  # ... and 0.05 fails too, 0.025 < 0.05
+], ids=["no-halving", "one-halving", "two-halvings"])
+def test_step_halvings_bound_the_smallest_step(halvings, attempts, last):
+    """``sweep.step_halvings`` is read: the smallest step tried before the re-seed is
+    the grid spacing / 2**halvings (the tries counted by hand from the rule)."""
+    values = [0.1, 0.3, 0.5, 0.7, 0.9]
+    line = height_line(values, seed=2, halvings=halvings)
+    ys = heights_of(line, values)
+    gap = (ys[2] + 0.5 * (ys[3] - ys[2]), ys[3] + 0.5 * (ys[4] - ys[3]))
+    outcomes = {}
+    GridWalk(line, LinearGaitSolver(gap)).run(lambda o: outcomes.setdefault(o.index, o))
+    end = outcomes[3]
+    assert end.attempts == attempts and f"{last} (last gait)" in end.note
+    assert f"down to step {0.2 / 2 ** halvings:.3g}" in end.note
+
+
+def test_the_config_key_reaches_every_line():
+    config = load_config(CONFIGS / "quick_sweep.yaml", ["sweep.step_halvings=3"])
+    lines = plan_lines(config)
+    assert lines and {line.step_halvings for line in lines} == {3}
 
 
 def test_resume_skips_finished_points_and_guesses_from_the_neighbour():
