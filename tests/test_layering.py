@@ -49,7 +49,7 @@ UNDER_REWRITE = {f"{PACKAGE}.{name}" for name in (
     "cycle", "gait", "model", "transcription", "solver", "stride", "problem",
     "initial_guess", "result", "verify", "stride_check", "judge", "stability",
     "shooting", "stride_shooting", "simulate", "branches", "stride_branches",
-    "period_doubling", "sweep_rows")}
+    "period_doubling", "sweep_rows", "cold_start", "cycle_map", "layout")}
 
 #: layer name -> the modules in it (a subpackage's name stands for all its modules),
 #: lowest first; an import may go to its own layer or a lower one
@@ -58,13 +58,15 @@ LAYER_ORDER = (
     # paper's relations; the package itself (``__version__`` only, its names are lazy)
     ("model", ("slipcop_ocp", "config", "walking_domain", "experiment", "model", "gait",
                "cycle", "problem", "collocation", "schema")),
-    # from equations to numbers: transcription, integration, Newton, the default guess
-    ("numerics", ("transcription", "simulate", "initial_guess", "newton")),
+    # from equations to numbers: transcription (and its layout, the cycle's map),
+    # integration, Newton, the default guess and the cold starts
+    ("numerics", ("transcription", "layout", "cycle_map", "simulate", "initial_guess",
+                  "cold_start", "newton")),
     # is it a gait: independent re-simulation, Floquet, judge, metrics, the result
-    ("check", ("verify", "stability", "judge", "metrics", "leg_asymmetry", "result",
-               "stride_check")),
-    # finding gaits: collocation and shooting, step and stride
-    ("solve", ("solver", "shooting", "stride", "stride_shooting")),
+    ("check", ("verify", "stability", "judge", "metrics", "leg_asymmetry", "result")),
+    # finding gaits: collocation and shooting, step and stride (stride_check: the stride's
+    # old names, forwarding to the check and to the stride's shooting)
+    ("solve", ("solver", "shooting", "stride", "stride_shooting", "stride_check")),
     # branches of gaits: the generic continuation engine and the gait problems on it
     ("branches", ("arclength", "branches", "stride_branches", "period_doubling")),
     # figures and text of results
@@ -184,7 +186,7 @@ def import_graph(root: Path, package: str = PACKAGE) -> tuple[dict, list]:
                         target = target.rpartition(".")[0]
                     if target != name:
                         edges.append(Edge(name, target, node.lineno, top))
-    return modules, edges
+    return modules, list(dict.fromkeys(edges))  # one edge per statement and target
 
 
 # -- the rules --------------------------------------------------------------------------
