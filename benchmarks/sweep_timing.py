@@ -28,7 +28,7 @@ def _converged(r) -> bool:
 
 
 def _warm(r) -> bool:
-    # "warm" (the grid walker), "branch" (landed on by the branch continuation)
+    # "warm" (the grid walk, sweep/walk.py), "branch" (landed on by the branch continuation)
     return _converged(r) and r["continuation"] in ("warm", "branch")
 
 

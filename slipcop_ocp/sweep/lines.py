@@ -17,7 +17,7 @@ reused by all the entry's branches, and by every later entry of the same structu
    grid point; sides are labelled ``a`` (the start's side), ``a-up1`` (beyond the first
    fold going up), ``a-down1``, ...
 3. **Gaps**: a grid point no branch reaches gets one cold start if it is next to a
-   reached point (like the grid walker's re-seed past a gap); if that converges, a new
+   reached point (like the grid walk's re-seed past a gap, :mod:`.walk`); if that converges, a new
    branch (``b``, ``c``, ...) is traced from it. No cold start is made where the
    branches around the point already end at a fold or a bound before it (the evidence
    that no gait of this line is there: such a cold start only costs a failed IPOPT
