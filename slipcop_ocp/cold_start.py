@@ -30,7 +30,7 @@ import numpy as np
 
 from . import cycle as cyc
 from .config import Config, from_dict, to_dict
-from .corrector import SparseSystem
+from .newton import SparseSystem
 from .initial_guess import guess_parameters, phase_sampler
 from .problem import apex_cop_speed_guess, conditions_of, cop_touchdown_bounds
 

@@ -23,7 +23,7 @@ from functools import cache
 
 import numpy as np
 
-from .corrector import DenseOutputs, SparseSystem
+from .newton import DenseOutputs, SparseSystem
 from .transcription import CycleTranscription
 
 NEWTON_TOLERANCE = 1e-12

@@ -32,7 +32,7 @@ from .config import Config, to_dict
 from .metrics import gait_metrics
 from .result import GaitResult
 from .stability import floquet, result_trivial_multipliers, return_map_jacobian
-from .symmetry import leg_metrics
+from .leg_asymmetry import leg_metrics
 from .verify import verify
 
 # Largest |component| of a method's own five-component apex error for its gait to be

@@ -34,9 +34,9 @@ import numpy as np
 from . import cold_start
 from . import cycle as cyc
 from .config import Config, as_config
-from .corrector import DenseOutputs, SparseSystem
 from .cycle_map import CycleMap
 from .judge import gait_result, judge
+from .newton import DenseOutputs, SparseSystem
 from .problem import cop_apex_bounds, cop_touchdown_bounds, structure_of
 from .result import GaitResult, PhaseTrajectory
 from .stability import equal_cop_speeds, floquet, trivial_multipliers

@@ -15,9 +15,9 @@ from conftest import ROOT, TABLE1, run_cli
 from test_verify import RECORDED
 
 from slipcop_ocp import cycle, load_config
+from slipcop_ocp.leg_asymmetry import LEG_METRICS
 from slipcop_ocp.shooting import shoot
 from slipcop_ocp.solver import GaitSolver, solve
-from slipcop_ocp.symmetry import LEG_METRICS
 from slipcop_ocp.verify import verification_report, verify, verify_saved
 
 TWO_COPIES_TOL = 1e-8

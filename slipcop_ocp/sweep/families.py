@@ -46,7 +46,7 @@ from ..judge import gait_result
 from ..metrics import gait_metrics
 from ..model import STEP_PHASES
 from ..result import PhaseTrajectory
-from ..transcription import half_step_intervals
+from ..transcription import segment_intervals
 from ..walking_domain import speed_class
 from .plan import family_id
 from .table import FAMILY_COLUMNS, FAMILY_QUANTITIES
@@ -66,7 +66,8 @@ class FamilyProblem(GaitBranchProblem):
     monitor = None
 
 
-def _fixed(config, fd: float):
+def with_fixed_apex_cop_speed(config, fd: float):
+    """A copy of ``config`` whose apex COP speed is fixed at ``fd`` (a square problem)."""
     raw = to_dict(config)
     raw["cop"]["selection"] = "fixed_apex_speed"
     raw["cop"]["apex_speed"] = float(fd)
@@ -138,7 +139,7 @@ def corrected_values(problem, u, lam) -> dict | None:
     p, _ = problem.parameters(lam)
     vals = tr.layout.unpack(w)
     sample, durations = tr.full_step_sampler(w, p)
-    n1, nh = half_step_intervals(tr.structure.intervals)
+    n1, nh = segment_intervals(tr.cycle, tr.structure.intervals)
     counts = (n1, 2 * nh, n1)  # the mirrored half step's intervals in the full step
     d = tr.structure.degree
     trajectory, t0 = [], 0.0
@@ -187,7 +188,7 @@ def trace_family(config, start, solver) -> dict:
         start = None
         for f in PROBE_FRACTIONS:
             fd = lo + f * (hi - lo)
-            result = solver.solve(_fixed(config, fd))
+            result = solver.solve(with_fixed_apex_cop_speed(config, fd))
             if result.converged:
                 start, origin = result, f"cold start at fd_r {fd:.6g}"
                 break
@@ -199,7 +200,7 @@ def trace_family(config, start, solver) -> dict:
                    + ", ".join(tried) + " did not converge")
         return row
     fd0 = float(start.cop_speed_apex)
-    family_config = _fixed(config, min(max(fd0, lo), hi))
+    family_config = with_fixed_apex_cop_speed(config, min(max(fd0, lo), hi))
     problem = FamilyProblem(family_config, "cop.apex_speed", solver)
     u0 = problem.u_of(start.warm_start["x"])
     targets = [lo + f * (hi - lo) for f in SAMPLE_FRACTIONS]
