@@ -30,8 +30,8 @@ import numpy as np
 
 from . import cycle as cyc
 from .config import Config, from_dict, to_dict
-from .newton import SparseSystem
 from .initial_guess import guess_parameters, phase_sampler
+from .newton import SparseSystem
 from .problem import apex_cop_speed_guess, conditions_of, cop_touchdown_bounds
 
 HOMOTOPY_MIN_STEP = 1.0 / 64

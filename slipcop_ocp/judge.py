@@ -29,10 +29,10 @@ import time
 import numpy as np
 
 from .config import Config, to_dict
+from .leg_asymmetry import leg_metrics
 from .metrics import gait_metrics
 from .result import GaitResult
 from .stability import floquet, result_trivial_multipliers, return_map_jacobian
-from .leg_asymmetry import leg_metrics
 from .verify import verify
 
 # Largest |component| of a method's own five-component apex error for its gait to be

@@ -7,6 +7,7 @@
 - the symmetry indices vanish for equal legs and not for unequal ones.
 """
 
+import dataclasses
 import json
 
 import numpy as np
