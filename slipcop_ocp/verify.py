@@ -322,16 +322,8 @@ def _noun(cycle) -> str:
                                                       f"cycle of {cycle.n_steps} steps")
 
 
-def resimulate(result, tol: VerificationConfig, start=None) -> dict:
+def resimulate(result, tol: VerificationConfig) -> dict:
     """Re-simulate the cycle of a result over its own phase durations (see the module).
-
-    Parameters
-    ----------
-    result : GaitResult
-    tol : VerificationConfig
-    start : array, optional
-        The state at the starting apex instead of the gait's
-        (:func:`slipcop_ocp.cycle.start_state`; e.g. a perturbed apex).
 
     Returns
     -------
@@ -344,8 +336,7 @@ def resimulate(result, tol: VerificationConfig, start=None) -> dict:
     params = cycle_parameters(result)
     trajectory = list(result.trajectory or [])
     s = np.array(cyc.start_state(params.apex_offset, float(result.apex_speed),
-                                 float(result.apex_height), params.cop_speed_apex)
-                 if start is None else start, float)
+                                 float(result.apex_height), params.cop_speed_apex), float)
     out = {"status": "ok", "phase_durations": [], "final_state": None,
            "max_state_error": None, "states": [], "grids": []}
     worst = None
@@ -367,7 +358,7 @@ def resimulate(result, tol: VerificationConfig, start=None) -> dict:
         if not np.all(np.isfinite(S)):
             out["status"] = f"{segment.name}: the re-simulation is not finite"
             return out
-        if taus.size and start is None:
+        if taus.size:
             cols = np.searchsorted(grid, taus)
             err = float(np.max(np.abs(S[:, cols].T - np.asarray(pt.states, float))))
             worst = err if worst is None else max(worst, err)
