@@ -46,7 +46,6 @@ from ..config import Config, from_dict, to_dict
 from ..problem import structure_of
 from ..shooting import ShootingSolver
 from ..solver import GaitSolver, transcription_structure
-from ..stride import StrideSolver, stride_structure
 from ..stride_branches import StrideBranchProblem
 from ..walking_domain import speed_class
 from .families import family_events, with_fixed_apex_cop_speed
@@ -73,10 +72,7 @@ def solver_for(method: str, config: Config):
     raw = to_dict(config)
     options = json.dumps({k: raw.get(k) for k in ("solver", "shooting")}, sort_keys=True)
     if config.stride:  # unequal legs: the collocated stride (sweep() refuses shooting)
-        key = ("stride", stride_structure(config), options)
-        if key not in _SOLVERS:
-            _SOLVERS[key] = StrideSolver(config)
-        return _SOLVERS[key]
+        method = "collocation"
     key = (method, transcription_structure(config), options)
     if key not in _SOLVERS:
         if method == "shooting":

@@ -20,7 +20,6 @@ import numpy as np
 
 from ..leg_asymmetry import LEG_METRICS
 from ..result import GaitResult, PhaseTrajectory
-from ..stride import StridePhaseTrajectory, StrideResult
 
 TABLE_NAME = "sweep.csv"
 SPECIALS_NAME = "specials.csv"
@@ -288,11 +287,8 @@ def stride_columns(legs: dict, durations) -> dict:
 
 def save_gait(out: Path, row: dict, gait: dict):
     """Write a :func:`gait_payload` (a step or a stride) under ``out / row["gait_dir"]``."""
-    Phase, Result = PhaseTrajectory, GaitResult
-    if gait["solution"].get("period") == "stride":  # five phases, per-leg stiffness
-        Phase, Result = StridePhaseTrajectory, StrideResult
-    phases = [Phase(name, np.asarray(t, float), np.asarray(s, float).reshape(len(t), -1))
+    phases = [PhaseTrajectory(name, np.asarray(t, float), np.asarray(s, float).reshape(len(t), -1))
               for name, t, s in gait["phases"]]
-    result = Result.from_json(gait["solution"], trajectory=phases)
+    result = GaitResult.from_json(gait["solution"], trajectory=phases)
     # overwrite: files without their row are a killed run's leftovers, solved again
     result.save(out / row["gait_dir"], overwrite=True)
