@@ -4,7 +4,7 @@ Where a Floquet multiplier of a (symmetric) step gait passes -1 along a step bra
 ``stability`` point of kind ``-1``), a branch of asymmetric gaits of equal legs leaves it:
 gaits periodic over a stride but not over a step (a "limp" of a symmetric walker, apex
 offset ``a != 0``, alternating step lengths). Over a stride the doubled step's multipliers
-are squared, so there the stride system (:class:`~slipcop_ocp.stride_branches.
+are squared, so there the stride system (:class:`~slipcop_ocp.branches.
 StrideBranchProblem`, equal legs with the unequal-legs rows, regular there for SLIP and
 SLIP_COP mu = 0) has a simple branch point: a pitchfork whose two halves (``a > 0``,
 ``a < 0``) are images of each other under the exchange of the legs.
@@ -31,15 +31,18 @@ import time
 
 import numpy as np
 
-from .branches import LAM_TOL, BranchResult, GaitBranchProblem, follow, switch_branch
+from .branches import (
+    LAM_TOL,
+    STRIDE_CONTINUATION_PARAMETERS,
+    BranchResult,
+    GaitBranchProblem,
+    StrideBranchProblem,
+    branch_row,
+    follow,
+    switch_branch,
+)
 from .config import to_dict
 from .stride import StrideSolver, stride_structure
-from .stride_branches import (
-    STRIDE_BRANCH_PARAMETERS,
-    StrideBranchProblem,
-    StrideBranchResult,
-    _row,
-)
 
 DOUBLED_SPAN = 1.5  # the doubled branch is followed this many neighbour gaps past the PD
 DOUBLED_POINTS = 20
@@ -72,9 +75,9 @@ def _check(result: BranchResult, index: int) -> None:
                          f"-1): {row['special'] or 'regular'} {row['kind']}")
     if not isinstance(result.problem, GaitBranchProblem):
         raise NotOffered("a period-2 switch needs a step branch traced by collocation")
-    if result.parameter not in STRIDE_BRANCH_PARAMETERS:
+    if result.parameter not in STRIDE_CONTINUATION_PARAMETERS:
         raise NotOffered(f"the stride branch is not offered in {result.parameter}: "
-                         f"{' | '.join(STRIDE_BRANCH_PARAMETERS[1:])}")
+                         f"{' | '.join(STRIDE_CONTINUATION_PARAMETERS[1:])}")
     cfg = result.config
     if cfg.model == "slip_cop" and cfg.mu == 1:
         raise NotOffered("SLIP_COP mu = 1: the equal-legs stride rows are singular at every "
@@ -82,15 +85,15 @@ def _check(result: BranchResult, index: int) -> None:
 
 
 def period_two_branch(result: BranchResult, index: int, *,
-                      max_points: int = 100) -> StrideBranchResult:
+                      max_points: int = 100) -> BranchResult:
     """The period-2 stride branch leaving the step branch ``result`` at row ``index`` (a
     period doubling), followed both ways over the step branch's range.
 
     Returns
     -------
-    StrideBranchResult
-        Rows :data:`~slipcop_ocp.stride_branches.STRIDE_BRANCH_COLUMNS`, equal legs, the
-        first row of ``status`` ``switch`` the branch point; ``notes`` give the doubled
+    BranchResult
+        Rows with the per-leg columns (:func:`~slipcop_ocp.branches.branch_row`), equal
+        legs, the first row of ``status`` ``switch`` the branch point; ``notes`` give the doubled
         branch's branch point and its distance in the parameter from the step's -1 point.
         ``ok`` False with the reason in ``notes`` if no stride branch point was found.
 
@@ -112,7 +115,7 @@ def period_two_branch(result: BranchResult, index: int, *,
     cfg_j = step_problem.config_at(lam_j)
     solver = _stride_solver(cfg_j)
     doubled = solver.solve(cfg_j, x0=solver.step_guess(cfg_j, step=result.gaits[j]))
-    out = StrideBranchResult(parameter=result.parameter, start=doubled, config=cfg_j)
+    out = BranchResult(parameter=result.parameter, start=doubled, config=cfg_j)
     if not doubled.converged:
         out.notes.append(f"the doubled step at {result.parameter}={lam_j:.10g} did not "
                          f"correct: {doubled.failure}")
@@ -125,10 +128,10 @@ def period_two_branch(result: BranchResult, index: int, *,
     lo, hi = sorted((lam_j, far))
     options = {k: v for k, v in result.options.items()
                if k not in ("lam_range", "ds", "targets", "max_points", "progress")}
-    segment = StrideBranchResult(parameter=result.parameter, start=doubled, config=cfg_j)
+    segment = BranchResult(parameter=result.parameter, start=doubled, config=cfg_j)
     follow(problem, u0, lam_j, "up" if lam_pd > lam_j else "down",
            {**options, "lam_range": (lo, hi), "ds": 0.5 * gap, "max_points": DOUBLED_POINTS,
-            "lam_tol": LAM_TOL}, segment, result.parameter, _row)
+            "lam_tol": LAM_TOL}, segment, result.parameter, branch_row)
     points = [i for i, r in enumerate(segment.rows) if r["special"] == "branch_point"]
     if not points:
         out.notes += segment.notes + [f"no branch point on the doubled stride branch over "

@@ -376,7 +376,7 @@ def _section_strides(ctx) -> list:
 
 
 def _section_asymmetry(ctx) -> list:
-    from .stride_branches import asymmetry_section
+    from .asymmetry_study import asymmetry_section
 
     return asymmetry_section(ctx.sweep_dir / "asymmetry", ctx.out)  # when the sweep ran it
 

@@ -10,6 +10,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
+from slipcop_ocp.asymmetry_study import asymmetry_figure
 from slipcop_ocp.branches import (
     APEX_OFFSET_FLOOR,
     PARAMETER_LABELS,
@@ -23,7 +24,6 @@ from slipcop_ocp.compare import (
     plot_comparison,
     relative_metric_differences,
 )
-from slipcop_ocp.stride_branches import asymmetry_figure
 
 
 def _row(lam, k, *, special="", kind="", status="converged", target="", stable=False,

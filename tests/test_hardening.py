@@ -21,9 +21,9 @@ from conftest import CONFIGS, ROOT, TABLE1, csv_rows
 
 import slipcop_ocp.solver
 from slipcop_ocp import load_config, shoot, solve
+from slipcop_ocp.asymmetry_study import main as stride_study_main
 from slipcop_ocp.cli import main
 from slipcop_ocp.config import ConfigError
-from slipcop_ocp.stride_branches import main as stride_study_main
 
 README = (ROOT / "README.md").read_text()
 
@@ -101,7 +101,7 @@ def test_load_config_takes_one_override_as_a_string():
 
 def test_stride_study_to_an_unwritable_out_is_refused_before_the_work(tmp_path, capsys,
                                                                       monkeypatch):
-    import slipcop_ocp.stride_branches as study
+    import slipcop_ocp.asymmetry_study as study
 
     def no_trace(*args, **kwargs):
         raise AssertionError("a branch was traced before --out was checked")
@@ -154,7 +154,7 @@ def test_failed_gait_writes_no_header_only_trajectory_and_an_absurd_speed_has_a_
 
 
 def test_asymmetry_study_refuses_an_existing_study(tmp_path):
-    from slipcop_ocp.stride_branches import asymmetry_study
+    from slipcop_ocp.asymmetry_study import asymmetry_study
 
     (tmp_path / "asymmetry.json").write_text("{}")
     with pytest.raises(ConfigError, match="--overwrite"):

@@ -295,7 +295,7 @@ def test_sweep_asymmetry_range_is_validated(value, ok):
 
 
 def test_asymmetry_study_and_its_report_section(tmp_path):
-    from slipcop_ocp.stride_branches import asymmetry_section, asymmetry_study
+    from slipcop_ocp.asymmetry_study import asymmetry_section, asymmetry_study
 
     cfg = load_config(ROOT / "configs" / "asymmetry.yaml",
                       ["sweep.models=[{model: slip, branch: t, stiffness_guess: 28.67}]"])

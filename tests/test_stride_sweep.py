@@ -156,8 +156,8 @@ def test_stride_speed_derivative_is_the_chain_rule(left):
     """G_lam of the stride in apex.speed (Table 2: theta0(v) for the right leg, the left
     leg's angle by its own rule, the COP bounds and the apex COP speed at a fraction of
     them, the height at a line fraction) against a central difference of the residual."""
+    from slipcop_ocp.branches import StrideBranchProblem
     from slipcop_ocp.stride import StrideSolver
-    from slipcop_ocp.stride_branches import StrideBranchProblem
 
     sets = ["legs.left.stiffness_scale=0.8", "touchdown_angle_deg=table2",
             "cop.selection=apex_speed_fraction", "cop.apex_speed_fraction=0.1"]

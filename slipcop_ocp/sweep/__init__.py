@@ -27,9 +27,9 @@ from pathlib import Path
 import yaml
 from tqdm import tqdm
 
+from ..asymmetry_study import asymmetry_study, check_study_out
 from ..config import Config, ConfigError, from_dict, to_dict
 from ..result import library_versions, package_version, provenance
-from ..stride_branches import asymmetry_study, check_study_out
 from .executors import WORKER_LOST, run_dask, run_inline, run_pool
 from .lines import error_events, run_entry
 from .plan import (

@@ -41,7 +41,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import arclength, continuation
-from ..branches import GaitBranchProblem, ShootingBranchProblem
+from ..branches import (
+    SHOOTING_STEP_TOL,
+    GaitBranchProblem,
+    ShootingBranchProblem,
+    StrideBranchProblem,
+)
 from ..config import Config, from_dict, to_dict
 from ..problem import structure_of
 from ..walking_domain import speed_class
@@ -167,7 +172,7 @@ class LineRun:
         if config.stride:
             # the monitor judges every corrected point: the judged stride (re-simulation,
             # metrics, multipliers of the collocated stride map) costs a few ms
-            from ..stride_branches import StrideBranchProblem as Problem
+            Problem = StrideBranchProblem
         elif self.line.method == "shooting":
             Problem = ShootingBranchProblem
         else:
@@ -200,8 +205,6 @@ class LineRun:
                       lam_tol=cfg.sweep.location_tolerance,
                       progress=None if cfg.stride else judge_rows)
         if line.method == "shooting":
-            from ..branches import SHOOTING_STEP_TOL
-
             kwargs.update(tol=cfg.shooting.tol, step_tol=SHOOTING_STEP_TOL)
         runs = [(name, d) for name, d in (("down", -1), ("up", +1))
                 if (d < 0 and lam0 > self.lo) or (d > 0 and lam0 < self.hi)]

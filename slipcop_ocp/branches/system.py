@@ -1,0 +1,165 @@
+"""What a branch problem needs of a collocation solver, in one small interface.
+
+:class:`BranchSystem` wraps a solver of the gait system (:class:`~slipcop_ocp.solver.
+GaitSolver`, the symmetric half step) or of the stride system (:class:`~slipcop_ocp.
+stride.StrideSolver`, two steps of unequal legs) and offers the branch problem
+(:class:`~slipcop_ocp.branches.problem.BranchProblem`) the same pieces for both:
+
+- the square system ``(u, c, p, dc, dp) -> (G, dG/du, G_lam)`` with the free variables
+  ``u = w[free_index]`` and the fixed scalars ``c = w[fixed_index]`` (named
+  ``fixed_names``; the stride fixes none), ``G_lam = dG/dc dc + dG/dp dp``;
+- the names of the parameter vector (``parameter_names``) and the vector of a config
+  (:meth:`BranchSystem.parameters`, the solver's own);
+- the rows of the inequalities a branch watches (a stance leg longer than its rest
+  length, an early touchdown);
+- the judge of a root, the Floquet multipliers of its collocated map without the judge,
+  and a correction at fixed conditions (the fallback).
+
+This is the one module that tells the two solvers apart: a solver of any cycle that
+offers these pieces serves every branch problem.
+"""
+
+from __future__ import annotations
+
+import weakref
+
+import casadi as ca
+import numpy as np
+
+from ..config import Config
+from ..corrector import SparseSystem
+from ..solver import NEWTON_SUCCESS, SUCCESS_STATUSES
+from ..stability import floquet
+from ..stride import STRIDE_PARAMETERS, stride_parameters
+from ..transcription import PARAMETERS
+
+_BRANCH_SYSTEMS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def branch_system(solver) -> SparseSystem:
+    """The square system of a solver with ``G_lam`` by the chain rule, into buffers
+    (:class:`~slipcop_ocp.corrector.SparseSystem`): one evaluation gives the
+    continuation corrector all it needs at an iterate. Built once per solver (every line
+    and branch of a structure shares it).
+
+    A step (:class:`~slipcop_ocp.solver.GaitSolver`): ``(u, c, p, dc, dp) -> (G, dG/du,
+    dG/dc dc + dG/dp dp)``; a stride (:class:`~slipcop_ocp.stride.StrideSolver`):
+    ``(w, p, dp) -> (G, dG/dw, dG/dp dp)``.
+    """
+    if solver not in _BRANCH_SYSTEMS:
+        tr = solver.transcription
+        if getattr(solver, "stride", False):
+            w, p = (ca.SX.sym(name, tr.square.size1_in(i)) for i, name in enumerate("wp"))
+            dp = ca.SX.sym("dp", tr.square.size1_in(1))
+            G, J = tr.square(w, p)
+            G_lam = ca.mtimes(tr.parameter_jacobian(w, p), dp)
+            inputs = [w, p, dp]
+        else:
+            sq = tr.square  # raises if the structure is not square
+            u, c, p = (ca.SX.sym(name, sq.size1_in(i)) for i, name in enumerate("ucp"))
+            dc, dp = ca.SX.sym("dc", sq.size1_in(1)), ca.SX.sym("dp", sq.size1_in(2))
+            G, J, Jc, Jp = sq(u, c, p)
+            G_lam = ca.mtimes(Jc, dc) + ca.mtimes(Jp, dp)
+            inputs = [u, c, p, dc, dp]
+        _BRANCH_SYSTEMS[solver] = SparseSystem(ca.Function(
+            "branch_system", inputs, [G, J, ca.densify(G_lam)]))
+    return _BRANCH_SYSTEMS[solver]
+
+
+def _rows(names, part: str) -> np.ndarray:
+    return np.flatnonzero(np.char.find(names, part) >= 0)
+
+
+class BranchSystem:
+    """A collocation solver as a branch problem sees it (the module docstring).
+
+    Parameters
+    ----------
+    solver : GaitSolver or StrideSolver
+
+    Attributes
+    ----------
+    solver, transcription
+    free_index, fixed_index : ndarray of int
+        Positions of ``u`` and ``c`` in the decision vector ``w``.
+    fixed_names : tuple of str
+        The layout names of ``c``, in order.
+    parameter_names : tuple of str
+        The names of the parameter vector ``p``, in order.
+    over_length_rows, early_touchdown_rows : ndarray of int
+        Inequality rows: a stance leg's length at most 1 inside its phase (not at its
+        lift-off, where the event row makes it 1), the swing foot above the ground before
+        its touchdown.
+    """
+
+    def __init__(self, solver):
+        self.solver = solver
+        tr = self.transcription = solver.transcription
+        self._stride = bool(getattr(solver, "stride", False))
+        self._system = branch_system(solver)  # raises if the structure is not square
+        names = np.array(tr.constraint_names).astype(str)
+        over = _rows(names, ".compressed")
+        if self._stride:
+            self.free_index = np.arange(tr.layout.size)
+            self.fixed_index, self.fixed_names = np.zeros(0, int), ()
+            self.parameter_names = STRIDE_PARAMETERS
+            # the trailing leg's last collocation point in double stance is its lift-off
+            # (L = 1 by the event row when the end is collocated): no margin there
+            s = tr.structure
+            lift = {f"double_stance_rl[{s.intervals[1] - 1}].compressed{s.degree}.r",
+                    f"double_stance_lr[{s.intervals[3] - 1}].compressed{s.degree}.l"}
+            over = np.array([i for i in over if names[i] not in lift], int)
+        else:
+            self.free_index, self.fixed_index = tr.free_index, tr.fixed_index
+            self.fixed_names = tuple(tr.fixed_names)
+            self.parameter_names = PARAMETERS
+        self.over_length_rows = over
+        self.early_touchdown_rows = _rows(names, ".above_td")
+
+    @property
+    def pattern(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(indptr, indices)`` of ``dG/du``'s csc pattern."""
+        return self._system.pattern
+
+    def parameters(self, config: Config) -> np.ndarray:
+        """The parameter vector of ``config`` (:attr:`parameter_names`)."""
+        if self._stride:
+            return stride_parameters(config)
+        return self.solver.parameters(config)
+
+    def linearize(self, u, c, p, dc, dp) -> tuple:
+        """``(G, nonzeros of dG/du, G_lam)`` at the free variables ``u`` (unscaled)."""
+        if self._stride:
+            return self._system.evaluate_all(u, p, dp)
+        return self._system.evaluate_all(u, c, p, dc, dp)
+
+    def judge(self, config: Config, w, p):
+        """The judged gait of a root ``w`` at ``config`` (no correction)."""
+        if self._stride:
+            return self.solver.judged(config, w, p, NEWTON_SUCCESS, 0, 0.0, True)
+        return self.solver.judge_at(config, w)
+
+    def multipliers(self, config: Config, w, p) -> list | None:
+        """Floquet multipliers (``[re, im]``) of the collocated map through a root ``w``
+        whether or not it passes the judge; None if there is none."""
+        if not self._stride:
+            return self.solver.multipliers_at(config, w)
+        try:
+            M = self.solver.return_map(w, p)
+        except RuntimeError:  # a singular collocation block: no map to linearise
+            return None
+        return floquet(M, config.model, config.mu, trivial=())[0]
+
+    def correct(self, config: Config, w0) -> np.ndarray | None:
+        """The root at ``config`` from ``w0`` (Newton, then IPOPT); None if it fails."""
+        if self._stride:
+            res = self.solver.solve(config, x0=w0)
+            ok = res.warm_start is not None and res.status == "converged"
+        else:
+            res = self.solver.solve(config, warm_start={"x": w0})
+            ok = res.warm_start is not None and res.solver_status.startswith(
+                (NEWTON_SUCCESS,) + SUCCESS_STATUSES)
+        return np.asarray(res.warm_start["x"], float) if ok else None
+
+
+__all__ = ["BranchSystem", "branch_system"]
