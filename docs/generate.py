@@ -20,7 +20,7 @@ never typed in:
   (how far the SLIP_COP branches reach per COP rule);
 - ``benchmarks/build_levers.json``: written by ``python benchmarks/build_levers.py``
   (import and build times of a single solve against serialised functions);
-- ``docs/asymmetry.json``: written by ``python -m slipcop_ocp.stride_branches
+- ``docs/asymmetry.json``: written by ``python -m slipcop_ocp.asymmetry_study
   configs/asymmetry.yaml --out DIR`` (``DIR/asymmetry.json``, copied here with its figure);
 - ``benchmarks/grid_limit.json``: written by ``python benchmarks/grid_limit.py`` (the
   solve at fine grids behind the grid cap; the cap itself is read from

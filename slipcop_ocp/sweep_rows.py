@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from .branches.columns import upgrade_row
 from .config import ConfigError, StiffnessConfig
 from .figures import MODEL_LABELS, model_label
 from .metrics import ERROR_METRICS
@@ -38,7 +39,9 @@ def _value(text):
 
 
 def read_sweep(sweep_dir) -> list:
-    """Rows of ``sweep.csv`` as dicts, numbers as floats, empty cells as None.
+    """Rows of ``sweep.csv`` as dicts, numbers as floats, empty cells as None; the
+    durations of a table of schema version 1 under their version-2 names
+    (:func:`~slipcop_ocp.branches.columns.upgrade_row`).
 
     Each row gets ``label`` (the model, e.g. ``"SLIP_COP, mu = 1"``), ``curve`` (the
     model and its branch with the branch's COP rule, see :func:`curve_labels`),
@@ -74,7 +77,8 @@ def read_sweep(sweep_dir) -> list:
         raise ConfigError(path, "<rows>", "no rows (the sweep stopped before its first "
                           "point?)", "a sweep.csv with rows: run the sweep, or continue it "
                           "with slipcop-ocp sweep --resume")
-    rows = [{k: _value(v) for k, v in row.items()} for row in raw]
+    # a table of schema version 1 has other duration names: read as version 2
+    rows = [{k: _value(v) for k, v in upgrade_row(row).items()} for row in raw]
     k_bounds = stiffness_bounds(sweep_dir)
     for row in rows:
         row["label"] = model_label(row["model"], row.get("mu"))

@@ -49,7 +49,7 @@ SLOW = {
     "asymmetry.md": {
         "slipcop-ocp sweep configs/stride_sweep.yaml --out runs/stride_sweep":
             "a stride sweep of three models (about 1 minute)",
-        "python -m slipcop_ocp.stride_branches configs/asymmetry.yaml --out runs/asymmetry":
+        "python -m slipcop_ocp.asymmetry_study configs/asymmetry.yaml --out runs/asymmetry":
             "the asymmetry study, four stride branches (34 s)",
         "slipcop-ocp continue configs/table1_slip.yaml --parameter apex.speed --range 0.30 "
         "0.40 --switch --out runs/slip_speed_switch": "a branch and its period-2 branch (19 s)",

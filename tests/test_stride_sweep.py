@@ -59,7 +59,7 @@ def test_stride_sweep_rows_are_verified_strides_with_per_leg_columns(stride_swee
         assert validate(typed_row(r, schema), schema) == [], r["row_id"]
         assert r["status"] == "converged" and r["period"] == "stride", r["row_id"]
         assert float(r["periodicity_residual"]) < config.verification.periodicity_tolerance
-        assert r["t_single_1"] == r["t_double"] == r["t_single_2"] == ""
+        assert int(r["n_segments"]) == 5  # the stride's five phases: t_1 .. t_5
         for c in STRIDE_VALUES:
             if c == "ratio_cop_travel_m":  # SLIP's COP does not travel: no ratio
                 assert r[c] == "" and abs(float(r["cop_travel_m_right"])) < ZERO
@@ -71,6 +71,11 @@ def test_stride_sweep_rows_are_verified_strides_with_per_leg_columns(stride_swee
         assert validate(gait, solution_schema()) == [] and gait["period"] == "stride"
         table = np.loadtxt(out / r["gait_dir"] / "trajectory.csv", delimiter=",", skiprows=1)
         assert sorted(set(table[:, 1].astype(int))) == [1, 2, 3, 4, 5]
+        # the durations are the phases of the trajectory written beside the row: phase
+        # k + 1 starts (its first node, tau = 0) when t_1 + ... + t_k have passed
+        starts = [table[table[:, 1] == k, 0].min() for k in range(2, 6)]
+        assert np.cumsum([float(r[f"t_{k}"]) for k in range(1, 5)]) == pytest.approx(
+            starts, rel=CSV_REL)
 
 
 def test_symmetry_columns_are_the_formula_of_the_leg_columns(stride_sweep_run):

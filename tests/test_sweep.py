@@ -115,7 +115,8 @@ def check_table(out: Path, config) -> list:
             # re-simulated periodicity (independent integration, verify.py) within the
             # verification tolerance
             assert float(r["periodicity_residual"]) <= 1e-6
-            durations = [float(r[c]) for c in ("t_single_1", "t_double", "t_single_2")]
+            assert int(r["n_segments"]) == 3 and r["t_4"] == r["t_5"] == ""  # a step
+            durations = [float(r[c]) for c in ("t_1", "t_2", "t_3")]
             assert durations == pytest.approx(gait.phase_durations, rel=1e-9)
             if r["walking_speed_mps"]:  # metrics present (issue 3)
                 assert float(r["walking_speed_mps"]) > 0
@@ -396,7 +397,7 @@ def test_compare_reads_a_sweep_table_against_its_gait_files(small_sweep_run, tmp
     assert len(pairs) == len(converged) > 0
     for p in pairs:
         assert abs(float(p["d_stiffness"])) < 1e-8
-        assert abs(float(p["d_t_double"])) < 1e-8
+        assert abs(float(p["d_t_2"])) < 1e-8
 
 
 # -- lines as branches: folds, evidence, families ---------------------------------------------
