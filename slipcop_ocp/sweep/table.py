@@ -18,8 +18,18 @@ from pathlib import Path
 
 import numpy as np
 
+from ..branches.columns import (
+    LEG_COLUMNS,
+    LEGACY_DURATIONS,
+    N_SEGMENTS,
+    SWEEP_SEGMENTS,
+    duration_columns,
+    durations_row,
+    leg_values,
+    table_version,
+    upgrade_row,
+)
 from ..result import GaitResult, PhaseTrajectory
-from ..symmetry import LEG_METRICS
 
 TABLE_NAME = "sweep.csv"
 SPECIALS_NAME = "specials.csv"
@@ -28,15 +38,12 @@ GAITS_DIR = "gaits"
 
 #: The values of a stride (unequal legs), empty on step rows: the left stiffness, the apex
 #: offset, the right touchdown COP speed (``cop_speed_touchdown`` is the left one, as in
-#: ``solution.json``), the five phase durations, stride length and time, and per metric of
+#: ``solution.json``), stride length and time, and per metric of
 #: :data:`~slipcop_ocp.symmetry.LEG_METRICS` both legs' values, the symmetry index and the
 #: ratio left / right (docs/outputs.md). Columns of :data:`COLUMNS`, after ``period``.
-STRIDE_VALUES = (
-    "stiffness_left", "apex_offset", "cop_speed_touchdown_right",
-    *(f"t_stride_{i}" for i in range(1, 6)), "stride_length_m", "stride_time_s",
-    *(f"{m}_{side}" for m in LEG_METRICS for side in ("right", "left")),
-    *(f"{prefix}_{m}" for m in LEG_METRICS for prefix in ("si", "ratio")),
-)
+STRIDE_VALUES = LEG_COLUMNS
+#: the phase durations of any cycle (a step's 3, a stride's 5; branches.columns)
+DURATIONS = (N_SEGMENTS, *duration_columns(SWEEP_SEGMENTS))
 #: Columns every ``sweep.csv`` starts with; scalar fields of ``solution.json`` and metrics
 #: not listed here are appended (sorted) the first time they occur.
 COLUMNS = (
@@ -45,13 +52,13 @@ COLUMNS = (
     "touchdown_angle_rad", "status", "failure", "note", "method", "solver_status",
     "iterations", "solve_time_s", "attempts", "total_iterations", "total_solve_time_s",
     "judge_time_s", "total_time_s", "stiffness", "cop_speed_apex", "cop_speed_touchdown",
-    "cop_speed_lower_bound", "cop_speed_upper_bound", "t_single_1", "t_double", "t_single_2",
-    "periodicity_residual", "stable", "walking_speed_mps", "gait_dir", "branch_side",
-    "max_floquet_modulus", "period", *STRIDE_VALUES,
+    "cop_speed_lower_bound", "cop_speed_upper_bound", *DURATIONS, "periodicity_residual",
+    "stable", "walking_speed_mps", "gait_dir", "branch_side", "max_floquet_modulus", "period",
+    *STRIDE_VALUES,
 )
 #: Values of a gait; left empty in the row of a point without a converged gait.
-GAIT_VALUES = ("stiffness", "cop_speed_apex", "cop_speed_touchdown", "t_single_1", "t_double",
-               "t_single_2", "periodicity_residual", "stable", "walking_speed_mps",
+GAIT_VALUES = ("stiffness", "cop_speed_apex", "cop_speed_touchdown", *DURATIONS,
+               "periodicity_residual", "stable", "walking_speed_mps",
                "max_floquet_modulus")
 
 NOT_COLUMNS = ("schema_version", "package_version", "config", "verification", "metrics",
@@ -133,6 +140,11 @@ class CsvStore:
             self.dropped += 1
         reader = csv.DictReader(io.StringIO(text))
         self.header = list(reader.fieldnames or self.columns)
+        # a table of schema version 1 (other duration names): its rows renamed
+        legacy = table_version(self.header) == 1
+        if legacy:
+            self.header = list(self.columns) + [c for c in self.header if c not in
+                                                self.columns and c not in LEGACY_DURATIONS]
         self.header += [c for c in self.columns if c not in self.header]
         rows = []
         for r in reader:
@@ -140,7 +152,8 @@ class CsvStore:
                 self.dropped += 1
                 continue
             self.ids.add(r[self.key])
-            rows.append({c: r.get(c, "") for c in self.header})
+            r = upgrade_row(r) if legacy else r
+            rows.append({c: "" if r.get(c) is None else r[c] for c in self.header})
         self.rows = rows
         self._rewrite()
         return rows
@@ -254,10 +267,9 @@ def gait_columns(result: GaitResult) -> dict:
     for k, v in data.items():
         if k not in NOT_COLUMNS and not isinstance(v, (dict, list)):
             row[k] = scalar(v)
+    row.update(durations_row(data["phase_durations"]))
     if data.get("period") == "stride":
-        row.update(stride_columns(data["legs"], data["phase_durations"]))
-    else:
-        row["t_single_1"], row["t_double"], row["t_single_2"] = data["phase_durations"]
+        row.update(stride_columns(data["legs"]))
     row["periodicity_residual"] = (data.get("verification") or {}).get("periodicity_residual")
     for k, v in (data.get("metrics") or {}).items():
         if not isinstance(v, (dict, list)):
@@ -265,23 +277,15 @@ def gait_columns(result: GaitResult) -> dict:
     return row
 
 
-def stride_columns(legs: dict, durations) -> dict:
-    """The :data:`STRIDE_VALUES` of a stride from its ``legs`` block and its five phase
-    durations; ``walking_speed_mps`` is the stride length over the stride time (a stride
-    has no step metrics; the same mean forward speed as the step's Eq. 8). A stride the
-    judge did not verify has no per-leg metrics: those cells stay empty."""
-    right, left = legs["right"], legs["left"]
-    row = {"stiffness_left": left["stiffness"], "apex_offset": legs["apex_offset"],
-           "cop_speed_touchdown_right": right["cop_speed_touchdown"],
-           "stride_length_m": legs.get("stride_length_m"),
-           "stride_time_s": legs.get("stride_time_s")}
+def stride_columns(legs: dict) -> dict:
+    """The :data:`STRIDE_VALUES` of a stride from its ``legs`` block
+    (:func:`~slipcop_ocp.branches.columns.leg_values`); ``walking_speed_mps`` is the stride
+    length over the stride time (a stride has no step metrics; the same mean forward
+    speed as the step's Eq. 8). A stride the judge did not verify has no per-leg metrics:
+    those cells stay empty."""
+    row = leg_values(legs)
     if row["stride_length_m"] is not None and row["stride_time_s"]:
         row["walking_speed_mps"] = row["stride_length_m"] / row["stride_time_s"]
-    row.update({f"t_stride_{i + 1}": float(v) for i, v in enumerate(durations)})
-    si, ratio = legs.get("symmetry_index", {}), legs.get("ratio", {})
-    for m in LEG_METRICS:
-        row.update({f"{m}_right": right.get(m), f"{m}_left": left.get(m),
-                    f"si_{m}": si.get(m), f"ratio_{m}": ratio.get(m)})
     return {k: scalar(v) for k, v in row.items()}
 
 
