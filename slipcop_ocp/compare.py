@@ -5,8 +5,8 @@ A source is any of
 - a ``solution.json`` (or a run folder holding one);
 - a folder of them, searched recursively (e.g. a sweep's ``gaits/``);
 - a sweep table ``sweep.csv`` (one row per gait with the scalar fields of
-  ``solution.json``, phase durations as ``t_single_1, t_double, t_single_2``, metrics
-  by name);
+  ``solution.json``, phase durations as ``t_1, t_2, t_3``, metrics by name; a table of
+  schema version 1 names them ``t_single_1, t_double, t_single_2``);
 - a minimal CSV from other shooting code, with the columns
   :data:`MINIMAL_COLUMNS` (``model, mu, apex_speed, apex_height, touchdown_angle_deg,
   stiffness, cop_speed_apex, cop_speed_touchdown``; ``mu`` empty for SLIP; lines
@@ -41,6 +41,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .branches.columns import LEGACY_DURATIONS, duration_columns
 from .config import ConfigError
 from .gait import MODELS
 from .metrics import METRICS
@@ -48,14 +49,16 @@ from .verify import saved_results
 
 MINIMAL_COLUMNS = ("model", "mu", "apex_speed", "apex_height", "touchdown_angle_deg",
                    "stiffness", "cop_speed_apex", "cop_speed_touchdown")
-DURATIONS = ("t_single_1", "t_double", "t_single_2")
+DURATIONS = duration_columns(3)  # a step's single, double and single stance
+STEP_LEGACY = {k: v for k, v in LEGACY_DURATIONS.items() if k.startswith("t_single_")
+               or k == "t_double"}
 GAIT_QUANTITIES = ("stiffness", "cop_speed_apex", "cop_speed_touchdown") + DURATIONS
 METRIC_NAMES = tuple(m.name for m in METRICS)
 SIDE_BY_SIDE = ("method", "status", "solve_time_s", "iterations")
 DECIMALS = 6
 MAX_DECIMALS = 15  # a double has about 16 significant digits
 SHORT = {"stiffness": "k", "cop_speed_apex": "fd_apex", "cop_speed_touchdown": "fd_td",
-         "t_single_1": "T1", "t_double": "T2", "t_single_2": "T3"}
+         "t_1": "T1", "t_2": "T2", "t_3": "T3"}
 
 
 @dataclass
@@ -128,7 +131,9 @@ def _from_csv(path: Path) -> list:
     except UnicodeDecodeError:
         raise ConfigError(path, "<file>", "not a text file", "a CSV table") from None
     reader = csv.DictReader(lines)
-    header = reader.fieldnames or []
+    # a step's durations by their schema-version-1 names (the stride's are not compared)
+    reader.fieldnames = [STEP_LEGACY.get(c, c) for c in reader.fieldnames or []]
+    header = reader.fieldnames
     # the sweep writes whole lines: one without its line end was cut (a killed sweep)
     if "row_id" in header and len(lines) > 1 and not lines[-1].endswith("\n"):
         raise ConfigError(path, f"row {len(lines) - 1}", "the last line is cut (no line "
@@ -337,11 +342,11 @@ RELATIVE_FLOOR = 1e-3
 RELATIVE_FLOOR_ABS = 1e-9
 #: one marker per compared quantity across the figure (the colour is the model)
 QUANTITY_MARKERS = {"stiffness": "o", "cop_speed_apex": "s", "cop_speed_touchdown": "^",
-                    "t_single_1": "v", "t_double": "D", "t_single_2": "P", "metrics": "*"}
+                    "t_1": "v", "t_2": "D", "t_3": "P", "metrics": "*"}
 QUANTITY_TEXT = {"stiffness": "k", "cop_speed_apex": "COP speed at apex",
                  "cop_speed_touchdown": "COP speed at touchdown",
-                 "t_single_1": "T1 single stance", "t_double": "T2 double stance",
-                 "t_single_2": "T3 single stance", "metrics": "largest over the metrics"}
+                 "t_1": "T1 single stance", "t_2": "T2 double stance",
+                 "t_3": "T3 single stance", "metrics": "largest over the metrics"}
 
 
 def relative_metric_differences(comp: Comparison) -> np.ndarray:

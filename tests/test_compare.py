@@ -53,13 +53,13 @@ def test_cli_compare_example_csv_against_collocation(gaits_dir, tmp_path):
     assert (out / "compare.png").stat().st_size > 1000
 
 
-def _write_sweep_csv(path, recs, k_shift=0.0):
+def _write_sweep_csv(path, recs, k_shift=0.0, durations=("t_1", "t_2", "t_3")):
     cols = ["model", "mu", "apex_speed", "apex_height", "touchdown_angle_deg", "stiffness",
-            "cop_speed_apex", "cop_speed_touchdown", "t_single_1", "t_double", "t_single_2",
+            "cop_speed_apex", "cop_speed_touchdown", "t_1", "t_2", "t_3",
             "solve_time_s", "iterations", "step_length_m"]
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow(cols)
+        w.writerow([dict(zip(("t_1", "t_2", "t_3"), durations)).get(c, c) for c in cols])
         for r in recs:
             row = dict(r, stiffness=r["stiffness"] + k_shift)
             w.writerow(["" if row.get(c) is None else row[c] for c in cols])
@@ -72,10 +72,21 @@ def test_sweep_table_durations_and_metrics_are_compared(gaits_dir, tmp_path):
     _write_sweep_csv(sweep, recs, k_shift=1e-3)
     comp = compare(gaits_dir, sweep)
     assert len(comp.rows) == 3
-    assert {"t_single_1", "t_double", "t_single_2", "step_length_m"} <= set(comp.quantities)
+    assert {"t_1", "t_2", "t_3", "step_length_m"} <= set(comp.quantities)
     assert comp.max_abs_difference("stiffness") == pytest.approx(1e-3, rel=1e-6)
-    assert comp.max_abs_difference("t_double") == 0.0
+    assert comp.max_abs_difference("t_2") == 0.0
     assert "largest metric difference: " in format_table(comp)
+
+
+def test_a_table_of_schema_version_1_has_its_durations_compared(gaits_dir, tmp_path):
+    """sweep.csv of schema version 1 named a step's durations t_single_1, t_double,
+    t_single_2: they are compared as t_1, t_2, t_3 (the same values, differences 0)."""
+    sweep = tmp_path / "sweep.csv"
+    _write_sweep_csv(sweep, load_records(gaits_dir),
+                     durations=("t_single_1", "t_double", "t_single_2"))
+    comp = compare(gaits_dir, sweep)
+    assert len(comp.rows) == 3 and {"t_1", "t_2", "t_3"} <= set(comp.quantities)
+    assert max(comp.max_abs_difference(q) for q in ("t_1", "t_2", "t_3")) == 0.0
 
 
 def test_coexisting_gaits_pair_by_nearest_stiffness(tmp_path, table1_gaits):
