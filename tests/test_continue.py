@@ -169,6 +169,14 @@ def test_parameter_derivative_follows_table2_by_the_chain_rule():
     _, G_lam = problem.jacobian(problem.u_of(gait.warm_start["x"]), lam)
     fd = (G(lam + h) - G(lam - h)) / (2 * h)
     assert np.max(np.abs(G_lam - fd)) < 1e-6 * np.max(np.abs(fd))
+    # p(lam) and the fixed apex COP speed c(lam), filled by name, are the solver's
+    # parameter vector and fixed bounds of the config at lam (the config module's Table 2)
+    at = config.with_apex(speed=lam + 0.003)
+    assert problem.parameters(lam + 0.003)[0] == pytest.approx(solver.parameters(at),
+                                                                rel=1e-13)
+    lbx, ubx = solver.bounds(at)
+    assert problem.fixed(lam + 0.003)[0] == pytest.approx(lbx[tr.fixed_index], rel=1e-13)
+    assert np.array_equal(lbx[tr.fixed_index], ubx[tr.fixed_index])  # fixed by the bounds
     # the chain rule matters here: the apex-speed column of dG/dp alone is far off
     u = gait.warm_start["x"][tr.free_index]
     c = gait.warm_start["x"][tr.fixed_index]

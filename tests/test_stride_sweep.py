@@ -162,7 +162,7 @@ def test_stride_speed_derivative_is_the_chain_rule(left):
     leg's angle by its own rule, the COP bounds and the apex COP speed at a fraction of
     them, the height at a line fraction) against a central difference of the residual."""
     from slipcop_ocp.branches import StrideBranchProblem
-    from slipcop_ocp.stride import StrideSolver
+    from slipcop_ocp.stride import STRIDE_PARAMETERS, StrideSolver, stride_parameters
 
     sets = ["legs.left.stiffness_scale=0.8", "touchdown_angle_deg=table2",
             "cop.selection=apex_speed_fraction", "cop.apex_speed_fraction=0.1"]
@@ -178,8 +178,15 @@ def test_stride_speed_derivative_is_the_chain_rule(left):
     # central difference: error O(h^2 G''') ~ 1e-12 plus rounding ~1e-16 / h ~ 1e-10
     assert np.max(np.abs(G_lam - fd)) < 1e-7 * max(1.0, np.max(np.abs(G_lam)))
     assert np.max(np.abs(G_lam)) > 1.0  # the speed moves the rows
+    # p(lam), filled by name, is the stride's parameter vector of the config at lam (built
+    # by the config module's own relations: theta0(v), the left angle, the COP bounds)
+    at = lam + 0.003
+    assert problem.parameters(at)[0] == pytest.approx(
+        stride_parameters(problem.config_at(at)), rel=1e-13, abs=1e-15)
+    names = {n: i for i, n in enumerate(STRIDE_PARAMETERS)}
     if left is None:  # the left angle follows the right one
-        assert problem.parameters(lam)[0][3] == problem.parameters(lam)[0][2]
+        p = problem.parameters(lam)[0]
+        assert p[names["touchdown_angle_l"]] == p[names["touchdown_angle_r"]]
 
 
 @pytest.mark.slow

@@ -76,8 +76,9 @@ def table_version(fieldnames) -> int:
 
 
 def upgrade_row(row: dict) -> dict:
-    """A version-1 row with its durations renamed (:data:`LEGACY_DURATIONS`) and
-    ``n_segments`` counted from the non-empty ones; a version-2 row as it is."""
+    """A version-1 row (cells as text, as :class:`csv.DictReader` reads them) with its
+    durations renamed (:data:`LEGACY_DURATIONS`) and ``n_segments`` counted from the
+    non-empty ones (empty if none); a version-2 row as it is."""
     if N_SEGMENTS in row or not set(row) & set(LEGACY_DURATIONS):
         return row
     out = {}
@@ -86,7 +87,7 @@ def upgrade_row(row: dict) -> dict:
         if new not in out or out[new] in (None, ""):
             out[new] = value
     filled = [c for c in duration_columns(SWEEP_SEGMENTS) if out.get(c) not in (None, "")]
-    out[N_SEGMENTS] = len(filled) if filled else None
+    out[N_SEGMENTS] = str(len(filled)) if filled else ""
     return out
 
 

@@ -153,7 +153,7 @@ class CsvStore:
                 continue
             self.ids.add(r[self.key])
             r = upgrade_row(r) if legacy else r
-            rows.append({c: "" if r.get(c) is None else r[c] for c in self.header})
+            rows.append({c: r.get(c, "") for c in self.header})
         self.rows = rows
         self._rewrite()
         return rows
