@@ -10,12 +10,18 @@ shooting baseline started from a switched stride converges to it.
 
 from __future__ import annotations
 
+import json
+from importlib import resources
+
 from conftest import TABLE1, assert_stride_shooting_returns, csv_rows
 
 from slipcop_ocp import load_config
 from slipcop_ocp.cli import main
+from slipcop_ocp.schema import typed_row, validate
 from slipcop_ocp.stride import with_legs
 
+BRANCH_ROW = json.loads(resources.files("slipcop_ocp").joinpath(
+    "schemas", "branch_row.schema.json").read_text())
 K_TABLE1_MU1 = 11.6116  # Table 1 (issue 2's independent value), 4 decimals
 METHODS_TOL = 1e-8
 
@@ -41,6 +47,9 @@ def test_continue_switches_onto_the_other_stride_branch_at_equal_legs(tmp_path):
     for rows in (followed, switched):
         for r in rows:
             assert r["gait_status"] == "converged", r
+            # the documented row schema, the stride's columns included
+            assert validate(typed_row(r, BRANCH_ROW), BRANCH_ROW) == [], r["index"]
+            assert int(r["n_segments"]) == 5 and r["t_5"] != "" and r["si_step_length_m"]
     # two branches: the followed one keeps the COM above the right foot at the apex, the
     # switched one does not (away from the branch point)
     away = [r for r in switched if abs(float(r["parameter_value"]) - 1.0) > 0.01]

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import csv
 import json
+from importlib import resources
 
 import numpy as np
 import pytest
@@ -20,7 +21,11 @@ from conftest import TABLE1, run_cli
 from slipcop_ocp import load_config
 from slipcop_ocp.branches import BRANCH_COLUMNS, trace
 from slipcop_ocp.config import ConfigError, from_dict
+from slipcop_ocp.schema import typed_row, validate
 from slipcop_ocp.stability import stability
+
+BRANCH_ROW = json.loads(resources.files("slipcop_ocp").joinpath(
+    "schemas", "branch_row.schema.json").read_text())
 
 HIGH_K_AT_0335 = 53.1182  # issue 2: the second SLIP gait of Table 1's conditions
 
@@ -107,6 +112,9 @@ def test_cli_continue_writes_the_branch(tmp_path):
         rows = list(csv.DictReader(fh))
     assert set(BRANCH_COLUMNS) <= set(rows[0])
     assert len(rows) == 12
+    for r in rows:  # the documented row schema (schemas/branch_row.schema.json)
+        assert validate(typed_row(r, BRANCH_ROW), BRANCH_ROW) == [], r["index"]
+        assert int(r["n_segments"]) == 3  # a step: single, double, single stance
     assert [float(r["parameter_value"]) for r in rows][:3] == sorted(
         float(r["parameter_value"]) for r in rows[:3])
     assert (out / "branch.png").stat().st_size > 0
