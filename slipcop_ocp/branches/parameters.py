@@ -90,6 +90,7 @@ class ParameterMap:
             raise ValueError("height_fraction needs the parameter apex.speed")
         self.config, self.parameter = config, parameter
         self.height_fraction = height_fraction
+        self._values = None  # (lam, values(lam)): a corrector step asks twice per lam
 
     def value(self, config: Config | None = None) -> float:
         """The parameter's value in a config (default: the base config)."""
@@ -188,7 +189,14 @@ class ParameterMap:
         parameter and decision vectors (``transcription.PARAMETERS``,
         ``stride.STRIDE_PARAMETERS``, the layouts' fixed scalars). The stiffness scale
         moves only itself; a key moves the apex conditions, both touchdown angles and
-        the apex COP speed (``cop_speed_touchdown``, fixed for SLIP, is 0)."""
+        the apex COP speed (``cop_speed_touchdown``, fixed for SLIP, is 0). The last
+        lam's values are kept (read them, do not change them)."""
+        lam = float(lam)
+        if self._values is None or self._values[0] != lam:
+            self._values = (lam, self._values_at(lam))
+        return self._values[1]
+
+    def _values_at(self, lam: float) -> dict:
         if self.parameter == SCALE_PARAMETER:
             return {"stiffness_scale": (float(lam), 1.0)}
         (speed, height, theta), (d_speed, d_height, d_theta) = self.conditions(lam)
