@@ -35,12 +35,12 @@ import numpy as np
 import yaml
 
 from . import family_claims, human, invariance, paper_checks, verdicts
+from .asymmetry_study import asymmetry_section
 from .claims import Claim, paper_claims, table1_claims  # noqa: F401 (re-exported)
 from .config import PhysicalConfig
 from .gait_text import gait_summary
 from .metrics import ERROR_METRICS
 from .paper_figures import fig4_gaits, fig5_apex_height, fig6_errors, stride_legs_figure
-from .stride_branches import asymmetry_section
 from .sweep_rows import (  # noqa: F401 (re-exported)
     FIG5_APEX_SPEED,
     STATUS_WORDS,

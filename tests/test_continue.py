@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import csv
 import json
+from importlib import resources
 
 import numpy as np
 import pytest
@@ -20,7 +21,11 @@ from conftest import TABLE1, run_cli
 from slipcop_ocp import load_config
 from slipcop_ocp.branches import BRANCH_COLUMNS, trace
 from slipcop_ocp.config import ConfigError, from_dict
+from slipcop_ocp.schema import typed_row, validate
 from slipcop_ocp.stability import stability
+
+BRANCH_ROW = json.loads(resources.files("slipcop_ocp").joinpath(
+    "schemas", "branch_row.schema.json").read_text())
 
 HIGH_K_AT_0335 = 53.1182  # issue 2: the second SLIP gait of Table 1's conditions
 
@@ -107,6 +112,9 @@ def test_cli_continue_writes_the_branch(tmp_path):
         rows = list(csv.DictReader(fh))
     assert set(BRANCH_COLUMNS) <= set(rows[0])
     assert len(rows) == 12
+    for r in rows:  # the documented row schema (schemas/branch_row.schema.json)
+        assert validate(typed_row(r, BRANCH_ROW), BRANCH_ROW) == [], r["index"]
+        assert int(r["n_segments"]) == 3  # a step: single, double, single stance
     assert [float(r["parameter_value"]) for r in rows][:3] == sorted(
         float(r["parameter_value"]) for r in rows[:3])
     assert (out / "branch.png").stat().st_size > 0
@@ -169,6 +177,14 @@ def test_parameter_derivative_follows_table2_by_the_chain_rule():
     _, G_lam = problem.jacobian(problem.u_of(gait.warm_start["x"]), lam)
     fd = (G(lam + h) - G(lam - h)) / (2 * h)
     assert np.max(np.abs(G_lam - fd)) < 1e-6 * np.max(np.abs(fd))
+    # p(lam) and the fixed apex COP speed c(lam), filled by name, are the solver's
+    # parameter vector and fixed bounds of the config at lam (the config module's Table 2)
+    at = config.with_apex(speed=lam + 0.003)
+    assert problem.parameters(lam + 0.003)[0] == pytest.approx(solver.parameters(at),
+                                                                rel=1e-13)
+    lbx, ubx = solver.bounds(at)
+    assert problem.fixed(lam + 0.003)[0] == pytest.approx(lbx[tr.fixed_index], rel=1e-13)
+    assert np.array_equal(lbx[tr.fixed_index], ubx[tr.fixed_index])  # fixed by the bounds
     # the chain rule matters here: the apex-speed column of dG/dp alone is far off
     u = gait.warm_start["x"][tr.free_index]
     c = gait.warm_start["x"][tr.fixed_index]

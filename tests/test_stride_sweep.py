@@ -59,7 +59,7 @@ def test_stride_sweep_rows_are_verified_strides_with_per_leg_columns(stride_swee
         assert validate(typed_row(r, schema), schema) == [], r["row_id"]
         assert r["status"] == "converged" and r["period"] == "stride", r["row_id"]
         assert float(r["periodicity_residual"]) < config.verification.periodicity_tolerance
-        assert r["t_single_1"] == r["t_double"] == r["t_single_2"] == ""
+        assert int(r["n_segments"]) == 5  # the stride's five phases: t_1 .. t_5
         for c in STRIDE_VALUES:
             if c == "ratio_cop_travel_m":  # SLIP's COP does not travel: no ratio
                 assert r[c] == "" and abs(float(r["cop_travel_m_right"])) < ZERO
@@ -71,6 +71,11 @@ def test_stride_sweep_rows_are_verified_strides_with_per_leg_columns(stride_swee
         assert validate(gait, solution_schema()) == [] and gait["period"] == "stride"
         table = np.loadtxt(out / r["gait_dir"] / "trajectory.csv", delimiter=",", skiprows=1)
         assert sorted(set(table[:, 1].astype(int))) == [1, 2, 3, 4, 5]
+        # the durations are the phases of the trajectory written beside the row: phase
+        # k + 1 starts (its first node, tau = 0) when t_1 + ... + t_k have passed
+        starts = [table[table[:, 1] == k, 0].min() for k in range(2, 6)]
+        assert np.cumsum([float(r[f"t_{k}"]) for k in range(1, 5)]) == pytest.approx(
+            starts, rel=CSV_REL)
 
 
 def test_symmetry_columns_are_the_formula_of_the_leg_columns(stride_sweep_run):
@@ -156,8 +161,8 @@ def test_stride_speed_derivative_is_the_chain_rule(left):
     """G_lam of the stride in apex.speed (Table 2: theta0(v) for the right leg, the left
     leg's angle by its own rule, the COP bounds and the apex COP speed at a fraction of
     them, the height at a line fraction) against a central difference of the residual."""
-    from slipcop_ocp.stride import StrideSolver
-    from slipcop_ocp.stride_branches import StrideBranchProblem
+    from slipcop_ocp.branches import StrideBranchProblem
+    from slipcop_ocp.stride import STRIDE_PARAMETERS, StrideSolver, stride_parameters
 
     sets = ["legs.left.stiffness_scale=0.8", "touchdown_angle_deg=table2",
             "cop.selection=apex_speed_fraction", "cop.apex_speed_fraction=0.1"]
@@ -173,8 +178,15 @@ def test_stride_speed_derivative_is_the_chain_rule(left):
     # central difference: error O(h^2 G''') ~ 1e-12 plus rounding ~1e-16 / h ~ 1e-10
     assert np.max(np.abs(G_lam - fd)) < 1e-7 * max(1.0, np.max(np.abs(G_lam)))
     assert np.max(np.abs(G_lam)) > 1.0  # the speed moves the rows
+    # p(lam), filled by name, is the stride's parameter vector of the config at lam (built
+    # by the config module's own relations: theta0(v), the left angle, the COP bounds)
+    at = lam + 0.003
+    assert problem.parameters(at)[0] == pytest.approx(
+        stride_parameters(problem.config_at(at)), rel=1e-13, abs=1e-15)
+    names = {n: i for i, n in enumerate(STRIDE_PARAMETERS)}
     if left is None:  # the left angle follows the right one
-        assert problem.parameters(lam)[0][3] == problem.parameters(lam)[0][2]
+        p = problem.parameters(lam)[0]
+        assert p[names["touchdown_angle_l"]] == p[names["touchdown_angle_r"]]
 
 
 @pytest.mark.slow

@@ -41,12 +41,16 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import arclength
-from ..branches import SHOOTING_STEP_TOL, GaitBranchProblem, ShootingBranchProblem
+from ..branches import (
+    SHOOTING_STEP_TOL,
+    GaitBranchProblem,
+    ShootingBranchProblem,
+    StrideBranchProblem,
+)
 from ..config import Config, from_dict, to_dict
 from ..problem import structure_of
 from ..shooting import ShootingSolver
 from ..solver import GaitSolver, transcription_structure
-from ..stride_branches import StrideBranchProblem
 from ..walking_domain import speed_class
 from .families import family_events, with_fixed_apex_cop_speed
 from .plan import EntryPlan, LineSpec, row_id
