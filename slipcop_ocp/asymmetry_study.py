@@ -32,7 +32,7 @@ from .branches import (
     switch_branch,
     trace_stride,
 )
-from .config import Config, ConfigError, load_config, writable_dir
+from .config import Config, ConfigError, entry_config, load_config, writable_dir
 from .result import write_provenance
 
 STUDY_RANGE = (0.6, 1.0)  # the left stiffness scales traced (from equal legs down)
@@ -135,10 +135,6 @@ def asymmetry_study(config: Config, out, *, scale_range=STUDY_RANGE, max_points:
         ``out`` holds a study and ``overwrite`` is false, or cannot be written; checked
         before anything is traced.
     """
-    # the sweep runs this study (slipcop_ocp.sweep imports this module): its plan's
-    # entry_config cannot be imported at the top without an import cycle
-    from .sweep.plan import entry_config
-
     out = check_study_out(out, overwrite)
     results = {}
     for i in range(len(config.sweep.models)):

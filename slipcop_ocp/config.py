@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import json
 import math
 import os
 import re
@@ -454,6 +455,21 @@ class Config:
         if height is not None:
             raw["apex"]["height"] = float(height)
         return from_dict(raw, source=self.source)
+
+
+def entry_config(config: Config, index: int) -> Config:
+    """The config of model entry ``index`` of ``sweep.models`` (validated; the sweep and its
+    asymmetry study)."""
+    entry = config.sweep.models[index]
+    raw = to_dict(config)
+    raw["model"], raw["mu"] = entry["model"], entry.get("mu")
+    if entry.get("stiffness_guess") is not None:
+        raw["stiffness"]["guess"] = float(entry["stiffness_guess"])
+    if entry.get("touchdown_speed_guess") is not None:
+        raw["cop"]["touchdown_speed_guess"] = float(entry["touchdown_speed_guess"])
+    source = f"{config.source} (sweep.models[{index}])"
+    sets = [f"{k}={json.dumps(v)}" for k, v in (entry.get("set") or {}).items()]
+    return from_dict(apply_overrides(raw, sets, source), source=source)
 
 
 def with_legs(config: Config, **left) -> Config:

@@ -81,9 +81,11 @@ from pathlib import Path
 
 import numpy as np
 
+from . import __version__
 from .config import ConfigError
 from .cycle import cycle_of_period, phase_named
 from .model import leg_forces
+from .schema import solution_schema, validate
 
 SCHEMA_VERSION = 1
 RESULT_FILES = ("solution.json", "trajectory.csv")
@@ -97,8 +99,6 @@ class ResultFileError(ConfigError):
 
 
 def package_version() -> str:
-    from . import __version__
-
     return __version__
 
 
@@ -356,8 +356,6 @@ def read_solution(path) -> dict:
         The file cannot be read, is not JSON (e.g. truncated or empty), is not an object,
         has an unknown ``schema_version`` or does not match the schema.
     """
-    from .schema import solution_schema, validate
-
     path = Path(path)
     allowed = "a solution.json written by slipcop-ocp (slipcop-ocp help outputs)"
     try:

@@ -17,13 +17,12 @@ each line's start gait is reached warm (``docs/sweep.md``).
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from ..config import TABLE2, Config, apply_overrides, from_dict, to_dict, touchdown_angle_at
+from ..config import TABLE2, Config, entry_config, from_dict, to_dict, touchdown_angle_at
 from ..walking_domain import touchdown_angle_rad
 
 DIRECTIONS = ("speed", "height")
@@ -42,20 +41,6 @@ def fractions(spec) -> list:
 
 def nearest(values, target) -> int:
     return int(np.argmin(np.abs(np.asarray(values) - target)))
-
-
-def entry_config(config: Config, index: int) -> Config:
-    """The config of model entry ``index`` of ``sweep.models`` (validated)."""
-    entry = config.sweep.models[index]
-    raw = to_dict(config)
-    raw["model"], raw["mu"] = entry["model"], entry.get("mu")
-    if entry.get("stiffness_guess") is not None:
-        raw["stiffness"]["guess"] = float(entry["stiffness_guess"])
-    if entry.get("touchdown_speed_guess") is not None:
-        raw["cop"]["touchdown_speed_guess"] = float(entry["touchdown_speed_guess"])
-    source = f"{config.source} (sweep.models[{index}])"
-    sets = [f"{k}={json.dumps(v)}" for k, v in (entry.get("set") or {}).items()]
-    return from_dict(apply_overrides(raw, sets, source), source=source)
 
 
 def walking_speeds_mps(config: Config) -> list:
