@@ -17,8 +17,8 @@ from conftest import TABLE1, assert_stride_shooting_returns, csv_rows
 
 from slipcop_ocp import load_config
 from slipcop_ocp.cli import main
+from slipcop_ocp.config import with_legs
 from slipcop_ocp.schema import typed_row, validate
-from slipcop_ocp.stride import with_legs
 
 BRANCH_ROW = json.loads(resources.files("slipcop_ocp").joinpath(
     "schemas", "branch_row.schema.json").read_text())

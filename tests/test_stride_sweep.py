@@ -135,7 +135,7 @@ def test_continue_in_apex_speed_on_unequal_legs_follows_the_stride_branch(tmp_pa
     """``continue --parameter apex.speed`` with ``legs.left.stiffness_scale`` set: the
     stride branch; its end gait agrees with a cold collocation solve of that point (the
     homotopy from the doubled step gait, not the continuation)."""
-    from slipcop_ocp.stride import solve_stride
+    from slipcop_ocp.solver import solve as solve_stride
 
     out = tmp_path / "branch"
     proc = run_cli("continue", TABLE1["slip"], "--set", "legs.left.stiffness_scale=0.8",
@@ -161,15 +161,17 @@ def test_stride_speed_derivative_is_the_chain_rule(left):
     """G_lam of the stride in apex.speed (Table 2: theta0(v) for the right leg, the left
     leg's angle by its own rule, the COP bounds and the apex COP speed at a fraction of
     them, the height at a line fraction) against a central difference of the residual."""
+    from slipcop_ocp import cycle
     from slipcop_ocp.branches import StrideBranchProblem
-    from slipcop_ocp.stride import STRIDE_PARAMETERS, StrideSolver, stride_parameters
+    from slipcop_ocp.solver import GaitSolver
+    from slipcop_ocp.transcription import PARAMETERS
 
     sets = ["legs.left.stiffness_scale=0.8", "touchdown_angle_deg=table2",
             "cop.selection=apex_speed_fraction", "cop.apex_speed_fraction=0.1"]
     if left is not None:
         sets.append(f"legs.left.touchdown_angle_deg={left}")
     cfg = load_config(TABLE1["slipcop_mu0"], sets)
-    solver = StrideSolver(cfg)
+    solver = GaitSolver(cfg, cycle.steps(2))
     w = solver.solve(cfg).warm_start["x"]
     problem = StrideBranchProblem(cfg, "apex.speed", solver, height_fraction=0.5)
     u, lam, h = problem.u_of(w), cfg.apex.speed, 1e-6
@@ -182,11 +184,14 @@ def test_stride_speed_derivative_is_the_chain_rule(left):
     # by the config module's own relations: theta0(v), the left angle, the COP bounds)
     at = lam + 0.003
     assert problem.parameters(at)[0] == pytest.approx(
-        stride_parameters(problem.config_at(at)), rel=1e-13, abs=1e-15)
-    names = {n: i for i, n in enumerate(STRIDE_PARAMETERS)}
+        solver.parameters(problem.config_at(at)), rel=1e-13, abs=1e-15)
+    c_at, _ = problem.fixed(at)  # the apex COP speed, a fixed scalar, at its fraction
+    assert c_at == pytest.approx(solver.bounds(problem.config_at(at))[0][
+        solver.transcription.fixed_index], rel=1e-13, abs=1e-15)
+    names = {n: i for i, n in enumerate(PARAMETERS)}
     if left is None:  # the left angle follows the right one
         p = problem.parameters(lam)[0]
-        assert p[names["touchdown_angle_l"]] == p[names["touchdown_angle_r"]]
+        assert p[names["touchdown_angle_left_rad"]] == p[names["touchdown_angle_rad"]]
 
 
 @pytest.mark.slow

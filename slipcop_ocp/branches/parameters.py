@@ -41,7 +41,6 @@ DS_MAX = {"apex.speed": 0.1, "apex.height": 0.1, "touchdown_angle_deg": 1.0,
 LAM_TOL = 1e-9  # location tolerance of special points, in the parameter's units
 #: the names of the right leg's touchdown angle in the step's and the stride's parameter
 #: vectors (transcription.PARAMETERS, stride.STRIDE_PARAMETERS)
-RIGHT_ANGLE_NAMES = ("touchdown_angle_rad", "touchdown_angle_r")
 
 
 def dpoly(coeffs, x) -> float:
@@ -187,7 +186,7 @@ class ParameterMap:
     def values(self, lam: float) -> dict:
         """``{name: (value, d value / d lam)}`` of what lam moves, by the names of the
         parameter and decision vectors (``transcription.PARAMETERS``,
-        ``stride.STRIDE_PARAMETERS``, the layouts' fixed scalars). The stiffness scale
+        the layouts' fixed scalars). The stiffness scale
         moves only itself; a key moves the apex conditions, both touchdown angles and
         the apex COP speed (``cop_speed_touchdown``, fixed for SLIP, is 0). The last
         lam's values are kept (read them, do not change them)."""
@@ -197,15 +196,17 @@ class ParameterMap:
         return self._values[1]
 
     def _values_at(self, lam: float) -> dict:
+        out = {"cop_speed_apex": self.cop_speed_apex(lam)}
+        if self.config.model == "slip":  # the COP speeds of SLIP: fixed at 0
+            out.update({name: (0.0, 0.0) for name in (
+                "cop_speed_touchdown", "cop_speed_touchdown_left", "cop_speed_touchdown_right")})
         if self.parameter == SCALE_PARAMETER:
-            return {"stiffness_scale": (float(lam), 1.0)}
+            out["stiffness_scale"] = (float(lam), 1.0)
+            return out
         (speed, height, theta), (d_speed, d_height, d_theta) = self.conditions(lam)
-        out = {"apex_speed": (speed, d_speed), "apex_height": (height, d_height),
-               "touchdown_angle_l": self.left_angle(lam, theta, d_theta),
-               "cop_speed_apex": self.cop_speed_apex(lam)}
-        out.update({name: (theta, d_theta) for name in RIGHT_ANGLE_NAMES})
-        if self.config.model == "slip":
-            out["cop_speed_touchdown"] = (0.0, 0.0)
+        out.update({"apex_speed": (speed, d_speed), "apex_height": (height, d_height),
+                    "touchdown_angle_rad": (theta, d_theta),
+                    "touchdown_angle_left_rad": self.left_angle(lam, theta, d_theta)})
         return out
 
 
