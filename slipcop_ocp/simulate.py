@@ -1,57 +1,103 @@
-"""Event-driven simulation of one apex-to-apex step, optionally with its sensitivities.
+"""Event-driven simulation of any gait cycle, optionally with its variational equations.
 
-Each phase is integrated with an adaptive Runge-Kutta method (scipy ``solve_ivp``,
-DOP853 by default) and ends at an event located by the integrator: touchdown
-(``y = sin(theta0)``), lift-off (``L_r = 1``) and apex (``yd = 0``). Events that mean
-the motion is not a walking step (the stance leg leaves the ground in single stance,
-the COM turns upward before touchdown, the front leg lifts off first) end the
-simulation with a status naming them.
+A cycle (:mod:`slipcop_ocp.cycle`: segments, terminal events, resets) is integrated
+segment by segment with an adaptive Runge-Kutta method (scipy ``solve_ivp``, DOP853 by
+default); each segment ends at its terminal event located by the integrator (touchdown
+``y = sin(theta_B)``, lift-off ``L_A = 1`` of the trailing leg, apex ``yd = 0``, or the
+symmetric point ``yd = 0`` of double stance), and the next one starts from the event's
+reset (:func:`slipcop_ocp.cycle.reset`). Events that mean the motion is not a walking
+gait (the stance leg leaves the ground in single stance, the COM turns upward before a
+touchdown from the apex, the leading leg lifts off first) end the simulation with a
+status naming them. Each leg has its own stiffness, COP mode, touchdown angle and
+touchdown COP speed (:class:`CycleParameters`).
 
-With ``sensitivities=True`` the same step loop integrates, together with the states,
-the sensitivity matrix ``S = d state / d q`` of the phase state with respect to
+With ``sensitivities=True`` the same loop integrates, with the states, the sensitivity
+matrix ``S = d state / d q`` with respect to (:data:`SENSITIVITY_COLUMNS`)
 
-    q = (x0, xd0, y0, yd0, f_r0, fd_r0, k, fd_touchdown)      (:data:`SENSITIVITY_COLUMNS`)
+    q = (x0, xd0, y0, yd0, f0, fd0, k_r, k_l, b_r, b_l)
 
-i.e. the initial phase-1 state, the stiffness and the touchdown COP speed. Inside a
-phase ``dS/dt = (df/ds) S + (df/dq)`` (:func:`variational_rhs`). At an event
-``g(s) = 0`` ending a phase the event time moves with ``q``:
-``dt*/dq = -(g_s S) / (g_s f)``, and the state at the event has sensitivity
-``S + f dt*/dq`` (the saltation correction for a smooth reset); the touchdown and lift-off
-resets are then applied to ``S`` by the chain rule. The result is exact to the
-integration tolerance, unlike a finite difference, and costs one augmented
+the start state of the first segment, each leg's stiffness and each leg's touchdown COP
+speed. Inside a segment ``dS/dt = (df/ds) S + (df/dq)`` (:func:`variational_rhs`). At the
+event ``g(s) = 0`` that ends it the event time moves with ``q``:
+``dT/dq = -(g_s S) / (g_s f)`` (:func:`event_gradient` gives ``g_s``), and the end state
+has the sensitivity ``S + f dT/dq``; the reset is then applied to it by the chain rule
+(:func:`reset_jacobian`). Each segment runs on its own clock from 0, so this is the whole
+saltation: the next segment's vector field enters through its own integration. The result
+is exact to the integration tolerance, unlike a finite difference, and costs one augmented
 integration instead of one integration per column.
 
-This module builds the default initial guess, and is the step map of the shooting
-solver (with sensitivities: the Jacobian of the apex error) and of the Floquet analysis
-(the Jacobian of the apex return map). The verification (:mod:`slipcop_ocp.verify`)
+Used by the default initial guess (:func:`simulate_step`), the shooting baseline (the
+residuals of any cycle and their exact Jacobian, :mod:`slipcop_ocp.shooting`) and the
+Floquet analysis (:func:`cycle_return_map`). The verification (:mod:`slipcop_ocp.verify`)
 deliberately uses another integrator and its own event location.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
-from functools import cache
 
-import casadi as ca
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from . import gait
-from .model import STEP_PHASES, Phase, leg_forces, leg_length, stance_dynamics
+from . import cycle as cycles
+from .config import ShootingConfig
+from .gait import GaitConditions
+from .model import Phase, leg_length, per_leg, stance_dynamics
 
-DEFAULT_RTOL = 1e-10
-DEFAULT_ATOL = 1e-12
+DEFAULT_RTOL = ShootingConfig.rtol
+DEFAULT_ATOL = ShootingConfig.atol
 MAX_PHASE_TIME = 20.0  # non-dimensional; a walking phase lasts well under 5
 
-SENSITIVITY_COLUMNS = ("x0", "xd0", "y0", "yd0", "f_r0", "fd_r0", "k", "fd_touchdown")
+START_COLUMNS = ("x0", "xd0", "y0", "yd0", "f0", "fd0")
+SENSITIVITY_COLUMNS = START_COLUMNS + ("k_r", "k_l", "b_r", "b_l")
 N_Q = len(SENSITIVITY_COLUMNS)
-K_COLUMN = SENSITIVITY_COLUMNS.index("k")
-FD_TOUCHDOWN_COLUMN = SENSITIVITY_COLUMNS.index("fd_touchdown")
+COLUMN = {name: i for i, name in enumerate(SENSITIVITY_COLUMNS)}
+K_COLUMNS = {"r": COLUMN["k_r"], "l": COLUMN["k_l"]}
+B_COLUMNS = {"r": COLUMN["b_r"], "l": COLUMN["b_l"]}
+# the section z = (x - f, xd, y[, fd]) at the start: columns of q (the start COP is at 0)
+SECTION_COLUMNS = {"slip": (0, 1, 2), "slip_cop": (0, 1, 2, 5)}
+LEGS = ("r", "l")
+
+
+@dataclass(frozen=True)
+class CycleParameters:
+    """Per-leg values of a simulation (dicts keyed by ``"r"``, ``"l"``).
+
+    Attributes
+    ----------
+    k, mu, touchdown_angle_rad, cop_speed_touchdown : dict
+        Each leg's relative stiffness, COP mode (any real number: a homotopy blends it),
+        touchdown angle and touchdown COP speed (0 for SLIP).
+    cop_moves : bool
+        False for SLIP (fixed pivots).
+    """
+
+    k: dict
+    mu: dict
+    touchdown_angle_rad: dict
+    cop_speed_touchdown: dict
+    cop_moves: bool
+
+    @property
+    def legs(self) -> cycles.Legs:
+        th = self.touchdown_angle_rad
+        return cycles.Legs({g: math.sin(th[g]) for g in LEGS}, {g: math.cos(th[g]) for g in LEGS},
+                           dict(self.cop_speed_touchdown))
+
+    @classmethod
+    def equal_legs(cls, conditions: GaitConditions, stiffness, cop_speed_touchdown):
+        """Both legs alike: the conditions' mu and angle, one stiffness and COP speed."""
+        c = conditions
+        b = float(cop_speed_touchdown) if c.cop_moves else 0.0
+        return cls({g: float(stiffness) for g in LEGS}, {g: c.mu_value for g in LEGS},
+                   {g: c.touchdown_angle_rad for g in LEGS}, {g: b for g in LEGS},
+                   c.cop_moves)
 
 
 @dataclass
 class PhaseSimulation:
-    """The simulated trajectory of one phase (time relative to the step start)."""
+    """The simulated trajectory of one segment (time relative to the cycle start)."""
 
     phase: Phase
     t: np.ndarray
@@ -63,18 +109,40 @@ class PhaseSimulation:
     def duration(self) -> float:
         return float(self.t[-1] - self.t[0])
 
-    def sample(self, t_step):
-        """States at step times ``t_step`` (inside this phase), from the dense output."""
-        return self.sol(np.asarray(t_step) - self.t_start).T
+    def sample(self, t_cycle):
+        """States at cycle times ``t_cycle`` (inside this segment), from the dense output."""
+        return self.sol(np.asarray(t_cycle) - self.t_start).T
 
 
 @dataclass
-class StepSimulation:
-    """Result of :func:`simulate_step`."""
+class CycleSimulation:
+    """Result of :func:`simulate_cycle`.
 
-    status: str  # "ok" or the name of the event that ended the step early
+    Attributes
+    ----------
+    status : str
+        ``"ok"``, or ``"<segment>: <event>"`` naming what ended the cycle early.
+    phases : list of PhaseSimulation
+        The segments simulated.
+    end_states : list of ndarray
+        The state at the end event of each simulated segment, before the reset.
+    periodicity_error : ndarray or None
+        ``[xd - xd0, (x - f) - (x0 - f0), y - y0, yd, fd - fd0]`` at the end of a cycle that
+        ends at an apex (:func:`slipcop_ocp.cycle.periodicity_error`), relative to the start
+        state; None otherwise or unless ``status == "ok"``.
+    end_jacobians : list of ndarray or None
+        With sensitivities: ``d end_state / d q`` per segment, shape ``(n_states, N_Q)``,
+        event-time corrected, before the reset.
+    duration_jacobians : ndarray or None
+        With sensitivities: ``d T_p / d q``, shape ``(n_segments, N_Q)``.
+    """
+
+    status: str
     phases: list
-    periodicity_error: np.ndarray | None  # five components, None unless status == "ok"
+    end_states: list
+    periodicity_error: np.ndarray | None = None
+    end_jacobians: list | None = None
+    duration_jacobians: np.ndarray | None = None
 
     @property
     def ok(self) -> bool:
@@ -86,52 +154,31 @@ class StepSimulation:
 
     @property
     def final_state(self) -> np.ndarray:
-        return self.phases[-1].states[-1]
-
-
-@dataclass
-class StepSensitivity:
-    """A simulated step and the sensitivities of its event states and durations.
-
-    Attributes
-    ----------
-    simulation : StepSimulation
-        The step itself (states only), as :func:`simulate_step` returns it without
-        sensitivities.
-    end_states : list of ndarray
-        State at the end of each simulated phase (touchdown, lift-off, apex), before
-        the next phase's reset.
-    end_jacobians : list of ndarray
-        ``d end_state / d q`` per phase, shape ``(n_states, 8)``, event-time corrected.
-    duration_jacobians : ndarray
-        ``d T_p / d q``, shape ``(n_phases, 8)``.
-    """
-
-    simulation: StepSimulation
-    end_states: list
-    end_jacobians: list
-    duration_jacobians: np.ndarray
-
-    @property
-    def ok(self) -> bool:
-        return self.simulation.ok
-
-    @property
-    def final_state(self) -> np.ndarray:
         return self.end_states[-1]
 
     @property
     def final_jacobian(self) -> np.ndarray:
         return self.end_jacobians[-1]
 
+    @property
+    def simulation(self) -> CycleSimulation:
+        """The simulation itself (the view :func:`simulate_step_sensitivity`'s callers
+        read its ``status`` through)."""
+        return self
+
+
+# the step's simulation under its historical names (initial guesses, stability)
+StepSimulation = StepSensitivity = CycleSimulation
+
 
 def variational_rhs(phase, state, S, k, mu, cop_moves):
-    """``(ds/dt, dS/dt)`` of a phase: the dynamics and its variational equations.
+    """``(ds/dt, dS/dt)`` of a segment: the dynamics and its variational equations.
 
-    Written out by hand (numpy, vectorised over the columns of ``S``) because a CasADi
-    function call from Python costs ~70 us, several times the whole evaluation here;
-    ``tests/test_shooting.py`` checks it against CasADi's Jacobian of
-    :func:`~slipcop_ocp.model.stance_dynamics`.
+    ``k`` and ``mu`` are one value or ``{"r": .., "l": ..}``; the stiffness column of
+    each leg is its own (:data:`K_COLUMNS`). Written out by hand (numpy, vectorised over
+    the columns of ``S``) because a CasADi function call from Python costs ~70 us,
+    several times the whole evaluation here; ``tests/test_shooting.py`` checks it against
+    CasADi's Jacobian of :func:`~slipcop_ocp.model.stance_dynamics`.
 
     For a stance leg with ``u = x - f`` and ``L = sqrt(u^2 + y^2)`` the force
     components are ``Fx = k (1/L - 1) u`` and ``Fy = k (1/L - 1) y``, so
@@ -146,119 +193,127 @@ def variational_rhs(phase, state, S, k, mu, cop_moves):
     ax, ay = 0.0, -1.0
     dax = np.zeros(S.shape[1])
     day = np.zeros(S.shape[1])
-    for i in range(len(phase.stance)):
-        jf = 4 + 2 * i
+    for i, leg in enumerate(phase.stance):
+        kl, jf = per_leg(k, leg), 4 + 2 * i
         u = x - state[jf]
         L2 = u * u + y * y
         L = L2**0.5
         c = 1.0 / L - 1.0
         L3 = L2 * L
-        fx, fy = k * c * u, k * c * y
-        fx_u, fxy, fy_y = k * (c - u * u / L3), -k * u * y / L3, k * (c - y * y / L3)
+        fx, fy = kl * c * u, kl * c * y
+        fx_u, fxy, fy_y = kl * (c - u * u / L3), -kl * u * y / L3, kl * (c - y * y / L3)
         du = S[0] - S[jf]
         dfx = fx_u * du + fxy * S[2]
         dfy = fxy * du + fy_y * S[2]
-        dfx[K_COLUMN] += fx / k
-        dfy[K_COLUMN] += fy / k
+        dfx[K_COLUMNS[leg]] += fx / kl
+        dfy[K_COLUMNS[leg]] += fy / kl
         ax += fx
         ay += fy
         dax += dfx
         day += dfy
         ds[jf] = state[jf + 1]
         dS[jf] = S[jf + 1]
-        if cop_moves:
-            ds[jf + 1] = mu * fx
-            dS[jf + 1] = mu * dfx
-        else:
-            ds[jf + 1] = 0.0
-            dS[jf + 1] = 0.0
+        m = per_leg(mu, leg) if cop_moves else 0.0
+        ds[jf + 1] = m * fx
+        dS[jf + 1] = m * dfx
     ds[1], ds[3] = ax, ay
     dS[1], dS[3] = dax, day
     return ds, dS
 
 
-@cache
-def _event_gradient(phase_index: int, half_step: bool = False) -> ca.Function:
-    """Gradient of the event that ends a phase (touchdown, lift-off or, in a half step,
-    the symmetric point ``yd = 0`` of double stance, apex)."""
-    phase = STEP_PHASES[phase_index]
-    s = ca.SX.sym("s", phase.n_states)
-    sl = [s[i] for i in range(phase.n_states)]
-    g = {"single_stance_1": lambda: gait.touchdown_event(sl, 0.0),
-         "double_stance": lambda: sl[3] if half_step else gait.liftoff_event(sl),
-         "single_stance_2": lambda: gait.apex_event(sl)}[phase.name]()
-    return ca.Function("event_gradient", [s], [ca.gradient(g, s)])
+def event_value(event: cycles.Event, state, legs: cycles.Legs):
+    """Zero of a segment's terminal event; the symmetric point's is ``yd`` (its other
+    conditions are the half step's closure rows)."""
+    if event.kind == "symmetric_point":
+        return state[3]
+    return cycles.event_value(event, state, legs)
 
 
-def _touchdown_reset_jacobian(S_end: np.ndarray) -> np.ndarray:
-    """Sensitivity after ``touchdown_reset``: ``f_l = x + cos(theta0)``, ``fd_l = fd_td``."""
-    out = np.zeros((8, N_Q))
-    out[:6] = S_end
-    out[6] = S_end[0]
-    out[7, FD_TOUCHDOWN_COLUMN] = 1.0
-    return out
+def event_gradient(event: cycles.Event, state) -> np.ndarray:
+    """``dg/ds`` of :func:`event_value` (touchdown: ``e_y``; lift-off of the trailing leg:
+    ``(u/L, 0, y/L, 0, -u/L, 0, ...)``; apex and symmetric point: ``e_yd``)."""
+    g = np.zeros(len(state))
+    if event.kind == "touchdown":
+        g[2] = 1.0
+    elif event.kind == "liftoff":
+        u, y = state[0] - state[4], state[2]
+        L = leg_length(state[0], y, state[4])
+        g[0], g[2], g[4] = u / L, y / L, -u / L
+    else:
+        g[3] = 1.0
+    return g
 
 
-def _liftoff_reset_jacobian(S_end: np.ndarray) -> np.ndarray:
-    return S_end[[0, 1, 2, 3, 6, 7]]
+def reset_jacobian(event: cycles.Event, S: np.ndarray) -> np.ndarray:
+    """Sensitivity after the reset of ``event`` (:func:`slipcop_ocp.cycle.reset`):
+    touchdown of B appends ``f_B = x + cos(theta_B)`` and ``fd_B = b_B``, lift-off drops
+    the trailing leg's COP states."""
+    if event.kind == "touchdown":
+        b_row = np.zeros((1, S.shape[1]))
+        b_row[0, B_COLUMNS[event.leg]] = 1.0
+        return np.vstack([S, S[:1], b_row])
+    if event.kind == "liftoff":
+        return S[[0, 1, 2, 3, 6, 7]]
+    raise ValueError(f"no segment follows the event {event.kind!r}")
 
 
-def _event(fun, terminal=True, direction=0.0):
-    fun.terminal = terminal
-    fun.direction = direction
+def _terminal(fun, direction):
+    fun.terminal, fun.direction = True, direction
     return fun
 
 
-def _phase_events(phase: Phase, sin_td: float, half_step: bool = False):
-    """Terminal events of a phase as ``(name, function)``; the first one ends the phase.
+def segment_events(segment: cycles.Segment, legs: cycles.Legs) -> list:
+    """The terminal events of a segment as ``(name, solve_ivp event)``; the first is its
+    regular end, the others mean the motion is not a walking gait.
 
-    In a half step, double stance ends at its symmetric point: ``yd = 0`` with the COM
-    rising again (the lowest point), before either leg lifts off.
+    Single stance to a touchdown: the touchdown, the stance leg at rest length (flight)
+    and, from the starting apex (not a segment ``through_apex``, whose COM first rises),
+    the COM turning upward. Double stance: the trailing leg's lift-off (or, in the half
+    step, the symmetric point ``yd = 0`` rising, before either lift-off), the leading leg
+    lifting off first. Single stance to the apex: the apex, flight.
     """
-    def stance_liftoff(i):
-        return lambda t, s: leg_length(s[0], s[2], s[4 + 2 * i]) - 1
+    end = segment.end
 
-    if half_step and phase.name == "double_stance":
-        return [
-            ("symmetric_point", _event(lambda t, s: s[3], direction=1)),
-            ("liftoff_before_symmetric_point", _event(stance_liftoff(0), direction=1)),
-            ("front_leg_liftoff_first", _event(stance_liftoff(1), direction=1)),
-        ]
+    def regular(t, s):
+        return event_value(end, s, legs)
 
-    if phase.name == "single_stance_1":
-        return [
-            ("touchdown", _event(lambda t, s: gait.touchdown_event(s, sin_td), direction=-1)),
-            ("flight_before_touchdown", _event(stance_liftoff(0), direction=1)),
-            ("no_touchdown", _event(lambda t, s: s[3], direction=1)),
-        ]
-    if phase.name == "double_stance":
-        return [
-            ("liftoff", _event(stance_liftoff(0), direction=1)),
-            ("front_leg_liftoff_first", _event(stance_liftoff(1), direction=1)),
-        ]
-    return [
-        ("apex", _event(lambda t, s: gait.apex_event(s), direction=-1)),
-        ("flight_before_apex", _event(stance_liftoff(0), direction=1)),
-    ]
+    def liftoff(i):
+        return _terminal(lambda t, s: leg_length(s[0], s[2], s[4 + 2 * i]) - 1, 1)
+
+    def yd_rising(t, s):
+        return s[3]
+
+    if end.kind == "touchdown":
+        out = [("touchdown", _terminal(regular, -1)), ("flight_before_touchdown", liftoff(0))]
+        if not segment.through_apex:
+            out.append(("no_touchdown", _terminal(yd_rising, 1)))
+        return out
+    if end.kind == "liftoff":
+        return [("liftoff", _terminal(regular, 1)), ("front_leg_liftoff_first", liftoff(1))]
+    if end.kind == "symmetric_point":
+        return [("symmetric_point", _terminal(regular, 1)),
+                ("liftoff_before_symmetric_point", liftoff(0)),
+                ("front_leg_liftoff_first", liftoff(1))]
+    return [("apex", _terminal(regular, -1)), ("flight_before_apex", liftoff(0))]
 
 
 def integrate_phase(rhs, z0, events, names, n_states, *, method="DOP853", rtol=DEFAULT_RTOL,
                     atol=DEFAULT_ATOL):
-    """Integrate one phase from ``z0`` until its first terminal event.
+    """Integrate one segment from ``z0`` until its first terminal event.
 
-    ``z`` may carry more than the ``n_states`` phase states (e.g. sensitivities); the
-    returned ``states`` hold only the phase states. ``events`` are ``solve_ivp`` events,
-    ``names[i]`` names event ``i``; event 0 is the phase's regular end.
+    ``z`` may carry more than the ``n_states`` segment states (e.g. sensitivities); the
+    returned ``states`` hold only the segment states. ``events`` are ``solve_ivp`` events,
+    ``names[i]`` names event ``i``; event 0 is the segment's regular end.
 
     Returns
     -------
     status : str
-        ``"ok"`` if event 0 ended the phase, else the name of what ended it.
+        ``"ok"`` if event 0 ended the segment, else the name of what ended it.
     t_end : float
     z_end : ndarray
         The full integrated vector at ``t_end``.
     t_rel, states : ndarray
-        Times (from the phase start) and phase states of the accepted steps, ending at
+        Times (from the segment start) and states of the accepted steps, ending at
         ``t_end``.
     sol : OdeSolution
         Dense output of the full vector.
@@ -280,132 +335,86 @@ def integrate_phase(rhs, z0, events, names, n_states, *, method="DOP853", rtol=D
     return status, t_end, z_end, t_rel, states, sol
 
 
-def step_start(conditions, cop_speed_apex, cop_speed_touchdown, initial_state=None):
-    """``(phase-1 state, fd_apex, fd_touchdown)`` of a step; COP speeds are 0 for SLIP."""
-    c = conditions
-    if not c.cop_moves:
-        cop_speed_apex = cop_speed_touchdown = 0.0
-    if initial_state is None:
-        state = np.array(gait.apex_state(c.apex_speed, c.apex_height, cop_speed_apex), float)
-    else:
-        state = np.asarray(initial_state, float)
-    return state, cop_speed_apex, cop_speed_touchdown
-
-
-def simulate_step(
-    conditions: gait.GaitConditions,
-    stiffness: float,
-    cop_speed_apex: float,
-    cop_speed_touchdown: float,
-    *,
-    rtol: float = DEFAULT_RTOL,
-    atol: float = DEFAULT_ATOL,
-    method: str = "DOP853",
-    initial_state=None,
-    sensitivities: bool = False,
-    half_step: bool = False,
-):
-    """Simulate one step (or its first half) from the apex with the given parameters.
+def simulate_cycle(cycle: cycles.Cycle, params: CycleParameters, start, *,
+                   rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
+                   method: str = "DOP853", sensitivities: bool = False) -> CycleSimulation:
+    """Simulate ``cycle`` from the state ``start`` of its first segment.
 
     Parameters
     ----------
-    conditions : GaitConditions
-        Model, mu, apex speed and height, touchdown angle.
-    stiffness, cop_speed_apex, cop_speed_touchdown : float
-        Relative stiffness ``k``, right COP speed at the apex, left COP speed at
-        touchdown (both ignored, i.e. zero, for SLIP).
+    cycle : Cycle
+        Any cycle of :mod:`slipcop_ocp.cycle` (its closure is not imposed here).
+    params : CycleParameters
+    start : array_like
+        ``(x, xd, y, yd, f, fd)`` of the first segment's stance leg
+        (:func:`slipcop_ocp.cycle.start_state` at an apex).
     rtol, atol : float
-        Integrator tolerances. With sensitivities the error control covers them too,
-        so they are accurate to about ``rtol`` relative to their own size.
+        Integrator tolerances; with sensitivities the error control covers them too, so
+        they are accurate to about ``rtol`` relative to their own size.
     method : str
         ``solve_ivp`` method.
-    initial_state : array_like, optional
-        Phase-1 state to start from instead of the nominal apex (used for the
-        linearised return map).
     sensitivities : bool
-        Also integrate the variational equations (see the module docstring).
-    half_step : bool
-        Stop at the symmetric point of double stance (``yd = 0``, the COM rising again):
-        the shooting's half step (see ``docs/formulation.md``). The periodicity error is
-        then None: the caller imposes the symmetric-point conditions.
+        Also integrate the variational equations (module docstring).
 
     Returns
     -------
-    StepSimulation, or StepSensitivity if ``sensitivities``
-        If the step is not a walking step, ``status`` (``simulation.status``) says why
-        and the lists hold only the phases simulated.
+    CycleSimulation
+        If the motion is not a walking gait, ``status`` says why and the lists hold only
+        the segments simulated.
     """
-    c = conditions
-    state, cop_speed_apex, cop_speed_touchdown = step_start(
-        c, cop_speed_apex, cop_speed_touchdown, initial_state)
-    sin_td, cos_td = gait.touchdown_trig(c.touchdown_angle_rad)
-    mu = c.mu_value
+    state = np.asarray(start, float)
+    legs, k, mu, cop = params.legs, params.k, params.mu, params.cop_moves
     S = None
     if sensitivities:
         S = np.zeros((6, N_Q))
         S[:, :6] = np.eye(6)
     phases, end_states, end_jacs, dur_jacs = [], [], [], []
-    t0 = 0.0
-
-    def finish(status, error):
-        simulation = StepSimulation(status, phases, error)
-        if not sensitivities:
-            return simulation
-        return StepSensitivity(simulation, end_states, end_jacs,
-                               np.array(dur_jacs).reshape(-1, N_Q))
-
-    for ip, phase in enumerate(STEP_PHASES[:2] if half_step else STEP_PHASES):
-        if phase.name == "double_stance":
-            state = np.array(gait.touchdown_reset(state, sin_td, cos_td, cop_speed_touchdown))
-            S = None if S is None else _touchdown_reset_jacobian(S)
-        elif phase.name == "single_stance_2":
-            state = np.array(gait.liftoff_reset(state))
-            S = None if S is None else _liftoff_reset_jacobian(S)
-        n = phase.n_states
-        names, events = zip(*_phase_events(phase, sin_td, half_step))
+    t0, status, previous = 0.0, "ok", None
+    for seg in cycle.segments:
+        if previous is not None:
+            state = np.array(cycles.reset(previous, state, legs), float)
+            S = None if S is None else reset_jacobian(previous, S)
+        phase, n = seg.phase, len(seg.phase.state_names)
+        names, events = zip(*segment_events(seg, legs))
         if S is None:
             def rhs(t, s, phase=phase):
-                return stance_dynamics(phase, s, stiffness, mu, c.cop_moves)
+                return stance_dynamics(phase, s, k, mu, cop)
 
             z0 = state
         else:
             def rhs(t, z, phase=phase, n=n):
-                ds, dS = variational_rhs(phase, z[:n], z[n:].reshape(n, N_Q), stiffness, mu,
-                                         c.cop_moves)
+                ds, dS = variational_rhs(phase, z[:n], z[n:].reshape(n, N_Q), k, mu, cop)
                 return np.concatenate([ds, dS.ravel()])
 
             events = [_on_states(ev, n) for ev in events]
             z0 = np.concatenate([state, S.ravel()])
-        status, t_end, z_end, t_rel, states, sol = integrate_phase(
+        seg_status, t_end, z_end, t_rel, states, sol = integrate_phase(
             rhs, z0, events, names, n, method=method, rtol=rtol, atol=atol)
         dense = sol.sol if S is None else _states_only(sol.sol, n)
         phases.append(PhaseSimulation(phase, t0 + t_rel, states, dense, t0))
         t0 += t_end
         state = z_end[:n]
-        if status != "ok":
-            return finish(f"{phase.name}: {status}", None)
+        if seg_status != "ok":
+            status = f"{seg.name}: {seg_status}"
+            break
         if S is not None:
             S = z_end[n:].reshape(n, N_Q)
-            f_end = np.asarray(stance_dynamics(phase, state, stiffness, mu, c.cop_moves),
-                               float)
-            g_s = np.asarray(_event_gradient(ip, half_step)(state)).ravel()
+            f_end = np.asarray(stance_dynamics(phase, state, k, mu, cop), float)
+            g_s = event_gradient(seg.end, state)
             dt = -(g_s @ S) / (g_s @ f_end)
             S = S + np.outer(f_end, dt)
             end_jacs.append(S.copy())
             dur_jacs.append(dt)
         end_states.append(state.copy())
-    if half_step:
-        return finish("ok", None)
-    err = np.array(gait.periodicity_error(state, c.apex_speed, c.apex_height, cop_speed_apex))
-    return finish("ok", err)
-
-
-def simulate_step_sensitivity(conditions, stiffness, cop_speed_apex, cop_speed_touchdown, *,
-                              rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
-                              initial_state=None) -> StepSensitivity:
-    """:func:`simulate_step` with ``sensitivities=True`` (DOP853)."""
-    return simulate_step(conditions, stiffness, cop_speed_apex, cop_speed_touchdown, rtol=rtol,
-                         atol=atol, initial_state=initial_state, sensitivities=True)
+        previous = seg.end
+    error = None
+    if status == "ok" and cycle.segments[-1].end.kind == "apex":
+        s0 = np.asarray(start, float)
+        error = np.array(cycles.periodicity_error(state, s0[0] - s0[4], s0[1], s0[2], s0[5]))
+    if not sensitivities:
+        return CycleSimulation(status, phases, end_states, error)
+    return CycleSimulation(status, phases, end_states, error, end_jacs,
+                           np.array(dur_jacs).reshape(-1, N_Q))
 
 
 def _on_states(event, n):
@@ -423,7 +432,132 @@ def _states_only(dense, n):
     return sample
 
 
-def phase_leg_forces(phase_sim: PhaseSimulation, stiffness: float) -> dict:
-    """Leg force magnitudes along a simulated phase, ``{leg: array}``."""
-    s = phase_sim.states.T
-    return {leg: np.asarray(v) for leg, v in leg_forces(phase_sim.phase, s, stiffness).items()}
+# -- the symmetric step (the initial guesses, examples, tests) -------------------------
+
+def step_start(conditions, cop_speed_apex, cop_speed_touchdown, initial_state=None):
+    """``(start state, fd_apex, fd_touchdown)`` of a step; COP speeds are 0 for SLIP."""
+    c = conditions
+    if not c.cop_moves:
+        cop_speed_apex = cop_speed_touchdown = 0.0
+    if initial_state is None:
+        state = np.array(cycles.start_state(0.0, c.apex_speed, c.apex_height, cop_speed_apex),
+                         float)
+    else:
+        state = np.asarray(initial_state, float)
+    return state, cop_speed_apex, cop_speed_touchdown
+
+
+def simulate_step(
+    conditions: GaitConditions,
+    stiffness: float,
+    cop_speed_apex: float,
+    cop_speed_touchdown: float,
+    *,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+    method: str = "DOP853",
+    initial_state=None,
+    sensitivities: bool = False,
+    half_step: bool = False,
+) -> CycleSimulation:
+    """Simulate one step of equal legs (or its first half) from the apex.
+
+    :func:`simulate_cycle` of ``cycle.steps(1)`` (or ``cycle.half_step()``) with both
+    legs' parameters from the conditions.
+
+    Parameters
+    ----------
+    conditions : GaitConditions
+        Model, mu, apex speed and height, touchdown angle.
+    stiffness, cop_speed_apex, cop_speed_touchdown : float
+        Relative stiffness ``k``, right COP speed at the apex, left COP speed at
+        touchdown (both ignored, i.e. zero, for SLIP).
+    initial_state : array_like, optional
+        Start state instead of the nominal apex (the linearised return map's checks).
+    sensitivities : bool
+        Also integrate the variational equations; the stiffness of the step is then the
+        sum of the columns ``k_r`` and ``k_l``.
+    half_step : bool
+        Stop at the symmetric point of double stance: the shooting's half step
+        (``docs/formulation.md``); the periodicity error is then None.
+    """
+    state, _, cop_speed_touchdown = step_start(conditions, cop_speed_apex, cop_speed_touchdown,
+                                               initial_state)
+    cycle = cycles.half_step() if half_step else cycles.steps(1, "open")
+    params = CycleParameters.equal_legs(conditions, stiffness, cop_speed_touchdown)
+    return simulate_cycle(cycle, params, state, rtol=rtol, atol=atol, method=method,
+                          sensitivities=sensitivities)
+
+
+def simulate_step_sensitivity(conditions, stiffness, cop_speed_apex, cop_speed_touchdown, *,
+                              rtol: float = DEFAULT_RTOL, atol: float = DEFAULT_ATOL,
+                              initial_state=None) -> CycleSimulation:
+    """:func:`simulate_step` with ``sensitivities=True`` (DOP853)."""
+    return simulate_step(conditions, stiffness, cop_speed_apex, cop_speed_touchdown, rtol=rtol,
+                         atol=atol, initial_state=initial_state, sensitivities=True)
+
+
+# -- a result's cycle ------------------------------------------------------------------
+
+def result_parameters(result) -> CycleParameters:
+    """The per-leg parameters of a :class:`~slipcop_ocp.result.GaitResult`: its ``legs``
+    block when it has one, else equal legs."""
+    cop = result.model == "slip_cop"
+    legs = result.legs
+    if not legs:
+        cond = GaitConditions(result.model, result.mu, result.apex_speed, result.apex_height,
+                              result.touchdown_angle_rad)
+        return CycleParameters.equal_legs(cond, result.stiffness, result.cop_speed_touchdown)
+    side = {"r": legs["right"], "l": legs["left"]}
+    return CycleParameters({g: float(side[g]["stiffness"]) for g in LEGS},
+                           {g: float(side[g]["mu"] or 0) if cop else 0.0 for g in LEGS},
+                           {g: float(side[g]["touchdown_angle_rad"]) for g in LEGS},
+                           {g: float(side[g]["cop_speed_touchdown"]) if cop else 0.0
+                            for g in LEGS}, cop)
+
+
+def result_start(result) -> np.ndarray:
+    """The start state of a result's cycle: its apex with the apex offset."""
+    fd0 = float(result.cop_speed_apex) if result.model == "slip_cop" else 0.0
+    return np.array(cycles.start_state(float(result.apex_offset or 0.0), result.apex_speed,
+                                       result.apex_height, fd0), float)
+
+
+def section_map(sim: CycleSimulation, model: str) -> np.ndarray:
+    """``M = dz_end / dz0`` on the section ``z = (x - f, xd, y[, fd])`` from a simulation
+    with sensitivities of a cycle that ends at an apex (its stance leg first)."""
+    J = sim.final_jacobian
+    cols = list(SECTION_COLUMNS[model])
+    rows = [J[0] - J[4], J[1], J[2], J[5]][:len(cols)]
+    return np.array([r[cols] for r in rows])
+
+
+def cycle_return_map(result, rtol: float | None = None, atol: float | None = None):
+    """The return map ``M = dP/dz`` of a result's cycle on the section
+    ``z = (x - f, xd, y[, fd])`` at the apex, its parameters (stiffness, touchdown COP
+    speeds) held fixed, from the variational equations.
+
+    The cycle is the result's ``period`` (:func:`slipcop_ocp.cycle.cycle_of_period`), from
+    its apex with its ``apex_offset``, per-leg parameters from its ``legs`` block; the
+    tolerances default to the result's ``shooting.rtol`` / ``shooting.atol``.
+
+    Raises
+    ------
+    ValueError
+        If the result's cycle is not a walking gait.
+    """
+    raw = (result.config or {}).get("shooting") or {}
+    sim = simulate_cycle(cycles.cycle_of_period(result.period, "open"),
+                         result_parameters(result), result_start(result),
+                         rtol=rtol or raw.get("rtol", DEFAULT_RTOL),
+                         atol=atol or raw.get("atol", DEFAULT_ATOL), sensitivities=True)
+    if not sim.ok:
+        raise ValueError(f"the gait's {result.period} is not a walking gait: {sim.status}")
+    return section_map(sim, result.model)
+
+
+__all__ = ["B_COLUMNS", "COLUMN", "CycleParameters", "CycleSimulation", "K_COLUMNS", "N_Q",
+           "PhaseSimulation", "SECTION_COLUMNS", "SENSITIVITY_COLUMNS", "cycle_return_map",
+           "event_gradient", "integrate_phase", "reset_jacobian", "result_parameters",
+           "result_start", "section_map", "segment_events", "simulate_cycle",
+           "simulate_step", "simulate_step_sensitivity", "variational_rhs"]

@@ -247,10 +247,10 @@ def judge_stride(result, success: bool, return_map=None):
 
 
 def _stride_extras(result, return_map=None):
-    from .stride_shooting import stride_return_map
+    from .simulate import cycle_return_map
     from .symmetry import leg_metrics
 
-    M = stride_return_map(result) if return_map is None else return_map()
+    M = cycle_return_map(result) if return_map is None else return_map()
     if M is not None:
         equal = (result.legs["stiffness_scale"] == 1.0
                  and result.legs["left"]["mu"] == result.legs["right"]["mu"])

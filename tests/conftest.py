@@ -53,9 +53,9 @@ def assert_stride_shooting_returns(cfg, x0, tol):
     """The shooting baseline (stride shooting, its own integrator and Newton) started from
     the stride unknowns ``x0`` (``k_r, a[, b_l, b_r]``) converges to them within ``tol``
     in ``k_r`` and the apex offset: ``x0`` is a stride of the equations."""
-    from slipcop_ocp.stride_shooting import StrideShootingSolver
+    from slipcop_ocp.shooting import ShootingSolver
 
-    sh = StrideShootingSolver(cfg).solve(cfg, x0=x0)
+    sh = ShootingSolver(cfg).solve(cfg, x0=x0)
     assert sh.converged, sh.failure
     assert abs(sh.stiffness - x0[0]) < tol
     assert abs(sh.legs["apex_offset"] - x0[1]) < tol

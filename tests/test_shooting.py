@@ -19,7 +19,8 @@ from slipcop_ocp import ShootingSolver, load_config, shoot
 from slipcop_ocp.gait import GaitConditions
 from slipcop_ocp.model import STEP_PHASES, stance_dynamics
 from slipcop_ocp.simulate import (
-    K_COLUMN,
+    B_COLUMNS,
+    K_COLUMNS,
     N_Q,
     simulate_step,
     simulate_step_sensitivity,
@@ -44,19 +45,23 @@ CASES = [(ip, mu, moves) for ip in range(3) for mu, moves in ((0.0, False), (0.0
                          ids=[f"{STEP_PHASES[c[0]].name}-mu{c[1]:g}-{'cop' if c[2] else 'slip'}"
                               for c in CASES])
 def test_variational_rhs_is_the_jacobian_of_the_dynamics(ip, mu, cop_moves):
+    """Unequal legs (k_r = 17, k_l = 13, mu_l = mu / 2): each leg's stiffness column is
+    the derivative in that leg's stiffness alone."""
     phase = STEP_PHASES[ip]
     n = phase.n_states
     rng = np.random.default_rng(ip)
     state = np.array([0.1, 0.3, 0.95, -0.05, 0.0, 0.1, 0.4, 0.2][:n])
     S = rng.normal(size=(n, N_Q))
-    k = 17.0
-    ds, dS = variational_rhs(phase, state, S, k, mu, cop_moves)
-    s_sym, k_sym = ca.SX.sym("s", n), ca.SX.sym("k")
-    f = ca.vertcat(*stance_dynamics(phase, [s_sym[i] for i in range(n)], k_sym, mu, cop_moves))
+    k, mus = {"r": 17.0, "l": 13.0}, {"r": mu, "l": mu / 2}
+    ds, dS = variational_rhs(phase, state, S, k, mus, cop_moves)
+    s_sym, k_sym = ca.SX.sym("s", n), ca.SX.sym("k", 2)
+    f = ca.vertcat(*stance_dynamics(phase, [s_sym[i] for i in range(n)],
+                                    {"r": k_sym[0], "l": k_sym[1]}, mus, cop_moves))
     jac = ca.Function("j", [s_sym, k_sym], [f, ca.jacobian(f, s_sym), ca.jacobian(f, k_sym)])
-    f0, A, b = (np.asarray(v, float) for v in jac(state, k))
+    f0, A, B = (np.asarray(v, float) for v in jac(state, [k["r"], k["l"]]))
     expected = A @ S
-    expected[:, K_COLUMN] += b.ravel()
+    expected[:, K_COLUMNS["r"]] += B[:, 0]
+    expected[:, K_COLUMNS["l"]] += B[:, 1]
     # both are exact expressions of the same derivative: agreement to rounding
     np.testing.assert_allclose(ds, f0.ravel(), rtol=0, atol=1e-12)
     np.testing.assert_allclose(dS, expected, rtol=0, atol=1e-11)
@@ -66,25 +71,28 @@ def test_step_sensitivities_match_finite_differences_of_another_integrator():
     cond, k, fd_apex, fd_td = MU1_GAIT
     sens = simulate_step_sensitivity(cond, k, fd_apex, fd_td)
     assert sens.ok
-    q0 = np.array([0.0, cond.apex_speed, cond.apex_height, 0.0, 0.0, fd_apex, k, fd_td])
+    # the step's stiffness moves both legs' columns, its touchdown COP speed the left's
+    d_k = sens.final_jacobian[:, K_COLUMNS["r"]] + sens.final_jacobian[:, K_COLUMNS["l"]]
+    d_b = sens.final_jacobian[:, B_COLUMNS["l"]]
+    dT = sens.duration_jacobians
+    exact = {"k": (d_k, dT[:, K_COLUMNS["r"]] + dT[:, K_COLUMNS["l"]]),
+             "b": (d_b, dT[:, B_COLUMNS["l"]])}
+    q0 = {"k": k, "b": fd_td}
 
     def final(q):
-        sim = simulate_step(cond, q[6], q[5], q[7], initial_state=q[:6], method="Radau",
-                            rtol=1e-12, atol=1e-14)
+        sim = simulate_step(cond, q["k"], fd_apex, q["b"], method="Radau", rtol=1e-12,
+                            atol=1e-14)
         return sim.final_state, np.array(sim.phase_durations)
 
     # the parameters k and fd_td; the apex-state columns are checked in test_stability.py
-    for j in (6, 7):
-        h = 1e-5 * max(1.0, abs(q0[j]))
-        qp, qm = q0.copy(), q0.copy()
-        qp[j] += h
-        qm[j] -= h
-        (sp, dp), (sm, dm) = final(qp), final(qm)
+    for name in ("k", "b"):
+        h = 1e-5 * max(1.0, abs(q0[name]))
+        (sp, dp), (sm, dm) = final({**q0, name: q0[name] + h}), final({**q0, name: q0[name] - h})
         # central difference: truncation ~h^2 ~ 1e-10, integration noise ~1e-12 / h ~ 1e-7
-        np.testing.assert_allclose(sens.final_jacobian[:, j], (sp - sm) / (2 * h), atol=2e-6,
-                                   err_msg=f"column {j}")
-        np.testing.assert_allclose(sens.duration_jacobians[:, j], (dp - dm) / (2 * h),
-                                   atol=2e-6, err_msg=f"durations, column {j}")
+        np.testing.assert_allclose(exact[name][0], (sp - sm) / (2 * h), atol=2e-6,
+                                   err_msg=f"column {name}")
+        np.testing.assert_allclose(exact[name][1], (dp - dm) / (2 * h), atol=2e-6,
+                                   err_msg=f"durations, column {name}")
 
 
 @pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))

@@ -16,6 +16,7 @@ from conftest import ROOT, TABLE1, run_cli
 
 from slipcop_ocp import load_config
 from slipcop_ocp.shooting import shoot
+from slipcop_ocp.simulate import cycle_return_map
 from slipcop_ocp.solver import solve
 from slipcop_ocp.stride import (
     StrideSolver,
@@ -42,22 +43,20 @@ def equal_leg_strides(table1_gaits):
 
 
 # The collocated stride map (implicit-function theorem) against the shooting baseline's
-# central differences of its DOP853 stride (rtol 1e-12, step 1e-6: error ~1e-8 from the
-# integration over the step, ~1e-12 truncation) and the discretisation error of the
-# collocation (~1e-9 at these gaits): 1e-6 leaves a factor 100.
+# variational equations of its DOP853 stride (exact to the integration tolerance, rtol
+# 1e-10, amplified by the map's largest multipliers ~10 over a stride: ~1e-9) and the
+# discretisation error of the collocation (~1e-9 at these gaits): 1e-6 leaves a factor 100.
 RETURN_MAP_TOL = 1e-6
 
 
 @pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
 def test_collocated_stride_map_matches_the_dop853_stride_map(name):
-    from slipcop_ocp.stride_shooting import stride_return_map
-
     cfg = load_config(TABLE1[name], ["legs.left.stiffness_scale=0.8"])
     solver = StrideSolver(cfg)
     res = solver.solve(cfg)
     assert res.converged, res.failure
     M = solver.return_map(res.warm_start["x"], stride_parameters(cfg))
-    M_fd = stride_return_map(res)
+    M_fd = cycle_return_map(res)
     assert M.shape == M_fd.shape == ((3, 3) if cfg.model == "slip" else (4, 4))
     assert np.max(np.abs(M - M_fd)) < RETURN_MAP_TOL
     # and the judge reports the collocated map's multipliers
@@ -250,7 +249,7 @@ def test_other_left_leg_parameters_agree_between_methods(override):
     """Several mu = 1 stride branches coexist (docs/formulation.md), and the two methods'
     cold starts can pick different ones; started from the collocation's unknowns, the
     shooting (another integrator, its own Newton) must converge to the same stride."""
-    from slipcop_ocp.stride_shooting import StrideShootingSolver
+    from slipcop_ocp.shooting import ShootingSolver
 
     cfg = load_config(TABLE1["slipcop_mu1"], [override])
     col = solve(cfg)
@@ -259,7 +258,7 @@ def test_other_left_leg_parameters_agree_between_methods(override):
     x0 = [col.stiffness, col.legs["apex_offset"], col.legs["left"]["cop_speed_touchdown"],
           col.legs["right"]["cop_speed_touchdown"]]
     assert len(x0) == len(names)
-    sh = StrideShootingSolver(cfg).solve(cfg, x0=x0)
+    sh = ShootingSolver(cfg).solve(cfg, x0=x0)
     assert sh.converged, sh.failure
     assert abs(col.legs["apex_offset"] - sh.legs["apex_offset"]) < METHODS_TOL
     assert abs(col.stiffness - sh.stiffness) < METHODS_TOL

@@ -91,7 +91,7 @@ def test_a_landed_row_agrees_with_the_shooting_baseline(stride_sweep_run):
     """The row of the second speed, reached by the continuation from the seed, against a
     cold solve of the same point by the stride shooting (the shooting baseline: DOP853
     event-driven simulation and its own Newton, sharing no code with the collocation)."""
-    from slipcop_ocp.stride_shooting import StrideShootingSolver
+    from slipcop_ocp.shooting import ShootingSolver
 
     path, _, _, rows = stride_sweep_run
     row = next(r for r in rows if r["point"] == "1")
@@ -99,7 +99,7 @@ def test_a_landed_row_agrees_with_the_shooting_baseline(stride_sweep_run):
     (line,) = plan_lines(load_config(path))
     cfg = line.config_at(1)
     assert cfg.apex.speed == pytest.approx(float(row["apex_speed"]), rel=CSV_REL)
-    baseline = StrideShootingSolver(cfg).solve(cfg)
+    baseline = ShootingSolver(cfg).solve(cfg)
     assert baseline.converged, baseline.failure
     assert abs(baseline.legs["right"]["stiffness"] - float(row["stiffness"])) < METHODS_TOL
     assert abs(baseline.legs["left"]["stiffness"] - float(row["stiffness_left"])) \
