@@ -242,8 +242,11 @@ class ShootingSolver:
         return D
 
     # -- the cycle map ----------------------------------------------------------------
-    def evaluate(self, config: Config, x, blend: float = 1.0) -> _Evaluation:
-        """Simulate the cycle at unknowns ``x``: the imposed equations and their Jacobian.
+    def evaluate(self, config: Config, x, blend: float = 1.0,
+                 jacobian: bool = True) -> _Evaluation:
+        """Simulate the cycle at unknowns ``x``: the imposed equations and (unless
+        ``jacobian`` is False: no variational equations, about a third of the cost) their
+        Jacobian.
 
         Symmetric step: ``2 x - f_r - f_l`` and, for SLIP_COP, ``fd_r - fd_l`` at the
         symmetric point. Periodic cycles: :func:`slipcop_ocp.cycle.imposed_rows`.
@@ -253,19 +256,22 @@ class ShootingSolver:
         params, start, scale = self._cycle_parameters(config, vals, blend)
         sh = config.shooting
         sim = simulate_cycle(self.cycle, params, start, rtol=sh.rtol, atol=sh.atol,
-                             sensitivities=True)
+                             sensitivities=jacobian)
         ev = _Evaluation(x, vals, sim, blend=blend)
         if not sim.ok:
             return ev
         rows, drows = self._rows(config, sim, params.cop_speed_touchdown)
         ev.residual = np.array(rows, float)
-        ev.jacobian = np.array(drows) @ self._unknown_columns(scale)
+        if jacobian:
+            ev.jacobian = np.array(drows) @ self._unknown_columns(scale)
         return ev
 
     def _rows(self, config: Config, sim: CycleSimulation, b: dict) -> tuple:
         """The imposed equations and their gradients in the sensitivity columns (``b``:
-        each leg's touchdown COP speed)."""
-        s, J = sim.final_state, sim.final_jacobian
+        each leg's touchdown COP speed; zero gradients from a simulation without
+        sensitivities)."""
+        s = sim.final_state
+        J = sim.final_jacobian if sim.end_jacobians else np.zeros((len(s), N_Q))
         cop = config.model == "slip_cop"
         if self.symmetric:
             cond = gait.symmetric_point_conditions(s, cop)[1:]  # yd = 0 is the event

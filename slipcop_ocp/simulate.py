@@ -517,10 +517,13 @@ def result_parameters(result) -> CycleParameters:
 
 
 def result_start(result) -> np.ndarray:
-    """The start state of a result's cycle: its apex with the apex offset."""
+    """The start state of a result's cycle: its apex with the apex offset (that of the
+    ``legs`` block when the result has one: the collocation's stride results record it
+    there only)."""
     fd0 = float(result.cop_speed_apex) if result.model == "slip_cop" else 0.0
-    return np.array(cycles.start_state(float(result.apex_offset or 0.0), result.apex_speed,
-                                       result.apex_height, fd0), float)
+    a = (result.legs or {}).get("apex_offset", result.apex_offset)
+    return np.array(cycles.start_state(float(a or 0.0), result.apex_speed, result.apex_height,
+                                       fd0), float)
 
 
 def section_map(sim: CycleSimulation, model: str) -> np.ndarray:

@@ -14,8 +14,10 @@ import numpy as np
 import pytest
 import reference_step
 from conftest import TABLE1, run_cli
+from scipy.integrate import solve_ivp
 
 from slipcop_ocp import ShootingSolver, load_config, shoot
+from slipcop_ocp import cycle as cycles
 from slipcop_ocp.gait import GaitConditions
 from slipcop_ocp.model import STEP_PHASES, stance_dynamics
 from slipcop_ocp.simulate import (
@@ -93,6 +95,147 @@ def test_step_sensitivities_match_finite_differences_of_another_integrator():
                                    err_msg=f"column {name}")
         np.testing.assert_allclose(exact[name][1], (dp - dm) / (2 * h), atol=2e-6,
                                    err_msg=f"durations, column {name}")
+
+
+# the residual's exact Jacobian (variational equations) on two cycles: the symmetric half
+# step of SLIP_COP mu = 1 near its gait, and the stride of SLIP at left scale 0.8
+JACOBIAN_CASES = {"step": (TABLE1["slipcop_mu1"], [], [11.6116, 0.18818]),
+                  "stride": (TABLE1["slip"], ["legs.left.stiffness_scale=0.8"],
+                             [32.1247, -0.0002])}
+FD_STEP = 1e-3  # relative; the differences' error is then far above the integration noise
+
+
+@pytest.mark.parametrize("case", list(JACOBIAN_CASES), ids=list(JACOBIAN_CASES))
+def test_exact_jacobian_agrees_with_central_differences_to_their_error(case):
+    """Central differences ``D(h)`` of the residual have the error ``c h^2`` (plus the
+    integration noise over ``h``, ~1e-10 / 1e-3 here); ``D(2h)`` has ``4 c h^2``, so the
+    Richardson extrapolation ``R = (4 D(h) - D(2h)) / 3`` removes it and ``D(h) - R`` is
+    the differences' own error (1.5e-7 on the step, 3.6e-5 on the stride). The exact
+    Jacobian must agree with ``R`` to 1 % of that error (measured: 1e-4 and 5e-4 of it,
+    the rest of ``R``'s higher-order error): a Jacobian wrong in any entry by more than
+    the differences can resolve fails, whatever the size of the entries."""
+    path, sets, x = JACOBIAN_CASES[case]
+    cfg = load_config(path, sets)
+    solver = ShootingSolver(cfg)
+    x = np.array(x, float)
+    J = solver.evaluate(cfg, x).jacobian
+
+    def differences(h):
+        cols = []
+        for j in range(len(x)):
+            e = np.zeros(len(x))
+            e[j] = h * max(1.0, abs(x[j]))
+            rp = solver.evaluate(cfg, x + e, jacobian=False).residual
+            rm = solver.evaluate(cfg, x - e, jacobian=False).residual
+            cols.append((rp - rm) / (2 * e[j]))
+        return np.array(cols).T
+
+    D1, D2 = differences(FD_STEP), differences(2 * FD_STEP)
+    R = (4 * D1 - D2) / 3
+    fd_error = np.max(np.abs(D1 - R))
+    assert fd_error > 0
+    assert np.max(np.abs(J - R)) <= 0.01 * fd_error, (J, R, fd_error)
+
+
+# -- the full step of equal legs with the apex offset free ----------------------------
+
+FULL_STEP_SPEED = 0.366  # SLIP, apex height 0.986, theta0 76.33 deg (Table 1's SLIP config)
+
+
+def independent_slip_step(k, a, apex_speed, apex_height, theta0, rtol=1e-12):
+    """The full SLIP step from an apex with the COM at ``x = a`` from the stance foot at
+    0, by scipy's LSODA (a multistep method, not the shooting's DOP853) and events written
+    here: touchdown ``y = sin theta0`` falling, lift-off of the rear leg, apex ``yd = 0``
+    falling. The first event of each phase must be its end (not the stance leg's flight,
+    the COM rising before touchdown, the front leg lifting off first). Returns the apex
+    error ``[xd - xd0, (x - f) - a, y - y0]`` and the phase durations."""
+    def rhs(t, s):
+        return reference_step._rhs(t, s, k, 0.0, (len(s) - 4) // 2)
+
+    def event(fun, direction):
+        fun.terminal, fun.direction = True, direction
+        return fun
+
+    def leg(i):
+        return event(lambda t, s: math.hypot(s[0] - s[4 + 2 * i], s[2]) - 1.0, 1)
+
+    phases = [[event(lambda t, s: s[2] - math.sin(theta0), -1), leg(0),
+               event(lambda t, s: s[3], 1)],
+              [leg(0), leg(1)],
+              [event(lambda t, s: s[3], -1), leg(0)]]
+    s, durations = [a, apex_speed, apex_height, 0.0, 0.0, 0.0], []
+    for ip, events in enumerate(phases):
+        r = solve_ivp(rhs, (0, 10), s, method="LSODA", rtol=rtol, atol=rtol * 1e-2,
+                      events=events)
+        first = min((i for i, te in enumerate(r.t_events) if len(te)),
+                    key=lambda i: r.t_events[i][0])
+        assert first == 0, f"phase {ip} ended by event {first}"
+        durations.append(r.t_events[0][0])
+        e = list(r.y_events[0][0])
+        s = e + [e[0] + math.cos(theta0), 0.0] if ip == 0 else e[:4] + e[6:8]
+    x, xd, y, _, f, _ = e
+    return np.array([xd - apex_speed, x - f - a, y - apex_height]), np.array(durations)
+
+
+@pytest.fixture(scope="module")
+def full_steps():
+    """The full step of equal legs (``cycle.steps(1)``, apex offset free) shot from the
+    apex offsets -0.04 and 0, each with its independent re-integration, and the symmetric
+    step gait (half step) at the same conditions.
+
+    The full step's system is ill-conditioned here (0.366 is near the speed fold
+    0.369885; condition number of the exact Jacobian 1.8e3 at the symmetric gait): at the
+    default rtol 1e-10 / atol 1e-12 its k is 4e-8 from the half step's, at rtol 1e-12 /
+    atol 1e-14 both agree to rounding; so these solves integrate at the tighter
+    tolerances for the 1e-8 comparisons."""
+    cfg = load_config(TABLE1["slip"], [f"apex.speed={FULL_STEP_SPEED}", "shooting.rtol=1.0e-12",
+                                       "shooting.atol=1.0e-14"])
+    out = {}
+    for a in (-0.04, 0.0):
+        g = ShootingSolver(cfg, cycle=cycles.steps(1), apex_offset_guess=a).solve(cfg)
+        out[a] = (g, *independent_slip_step(g.stiffness, g.apex_offset, cfg.apex.speed,
+                                            cfg.apex.height, cfg.touchdown_angle_rad))
+    return out, shoot(cfg)
+
+
+@pytest.mark.parametrize("offset", [-0.04, 0.0], ids=["from-0.04", "from-0"])
+def test_full_step_closes_under_an_independent_integration(full_steps, offset):
+    """Newton stops at max |imposed row| <= 1e-11 with a step below 1e-10; LSODA at rtol
+    1e-12 re-integrates the step of the result's (k, a) to ~1e-11 (the energy makes xd
+    return): the step closes to 1e-8, and the phase durations agree to 1e-8."""
+    g, error, durations = full_steps[0][offset]
+    assert g.solver_status == "Converged", g.failure
+    assert g.period == "step" and g.warm_start["x"][1] == g.apex_offset
+    assert np.max(np.abs(error)) < 1e-8, error
+    np.testing.assert_allclose(g.phase_durations, durations, rtol=0, atol=1e-8)
+
+
+def test_full_step_from_offset_minus_004_is_an_asymmetric_gait(full_steps):
+    """The root from -0.04 is not the symmetric gait: its apex is behind the stance foot
+    and its first and last single stances differ (by the independent integration)."""
+    g, _, durations = full_steps[0][-0.04]
+    assert g.apex_offset < -1e-2
+    assert abs(durations[0] - durations[2]) > 1e-2
+    assert abs(g.stiffness - full_steps[1].stiffness) > 1.0
+
+
+def test_full_step_from_offset_zero_is_the_symmetric_gait(full_steps):
+    """From 0 the full step returns the symmetric gait: apex above the foot, equal single
+    stances (the independent integration), the symmetric step's k (half-step shooting,
+    another system of equations) to 1e-8; and it passes the verification."""
+    (g, _, durations), symmetric = full_steps[0][0.0], full_steps[1]
+    assert g.converged, g.failure
+    assert abs(g.apex_offset) < 1e-8
+    assert abs(durations[0] - durations[2]) < 1e-8
+    assert symmetric.converged and abs(g.stiffness - symmetric.stiffness) < 1e-8
+
+
+@pytest.mark.xfail(strict=True, reason="verify.py re-simulates a step from the apex offset "
+                   "0 until the one verification of every cycle (branch verifyc) lands; "
+                   "remove this mark then")
+def test_full_step_asymmetric_gait_is_verified(full_steps):
+    g = full_steps[0][-0.04][0]
+    assert g.converged, g.failure
 
 
 @pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))

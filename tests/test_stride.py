@@ -252,13 +252,19 @@ def test_other_left_leg_parameters_agree_between_methods(override):
     from slipcop_ocp.shooting import ShootingSolver
 
     cfg = load_config(TABLE1["slipcop_mu1"], [override])
+    # the stride system is ill-conditioned here (condition number of the shooting's exact
+    # Jacobian 4.3e3 at left_angle75): the default integration error (rtol 1e-10) moves k
+    # by 5e-8, rtol 1e-11 by 2e-9, rtol 1e-12 by < 1e-14; so the shooting integrates at
+    # 1e-12 for the 1e-8 agreement (its default result is as accurate as its rtol allows)
+    shooting_cfg = load_config(TABLE1["slipcop_mu1"], [override, "shooting.rtol=1e-12",
+                                                       "shooting.atol=1e-14"])
     col = solve(cfg)
     assert col.converged, col.failure
     names = stride_unknowns(cfg.model)
     x0 = [col.stiffness, col.legs["apex_offset"], col.legs["left"]["cop_speed_touchdown"],
           col.legs["right"]["cop_speed_touchdown"]]
     assert len(x0) == len(names)
-    sh = ShootingSolver(cfg).solve(cfg, x0=x0)
+    sh = ShootingSolver(shooting_cfg).solve(shooting_cfg, x0=x0)
     assert sh.converged, sh.failure
     assert abs(col.legs["apex_offset"] - sh.legs["apex_offset"]) < METHODS_TOL
     assert abs(col.stiffness - sh.stiffness) < METHODS_TOL
