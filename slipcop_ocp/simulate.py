@@ -167,8 +167,8 @@ class CycleSimulation:
         return self
 
 
-# the step's simulation under its historical names (initial guesses, stability)
-StepSimulation = StepSensitivity = CycleSimulation
+# the step's simulation under its historical name (the initial guesses)
+StepSimulation = CycleSimulation
 
 
 def variational_rhs(phase, state, S, k, mu, cop_moves):

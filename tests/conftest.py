@@ -1,4 +1,5 @@
 import csv
+import dataclasses
 import os
 import subprocess
 import sys
@@ -50,12 +51,18 @@ def csv_rows(path) -> list:
 
 
 def assert_stride_shooting_returns(cfg, x0, tol):
-    """The shooting baseline (stride shooting, its own integrator and Newton) started from
+    """The shooting baseline (the stride cycle, its own integrator and Newton) started from
     the stride unknowns ``x0`` (``k_r, a[, b_l, b_r]``) converges to them within ``tol``
     in ``k_r`` and the apex offset: ``x0`` is a stride of the equations."""
+    from slipcop_ocp.cycle import steps
     from slipcop_ocp.shooting import ShootingSolver
 
-    sh = ShootingSolver(cfg).solve(cfg, x0=x0)
+    # near equal legs with mu = 1 the stride system is ill-conditioned (the shooting's
+    # exact Jacobian has condition numbers of a few 1e3 there), so the default integration
+    # error (rtol 1e-10) moves k by up to ~7e-8; at rtol 1e-12 by < 1e-9
+    cfg = dataclasses.replace(cfg, shooting=dataclasses.replace(cfg.shooting, rtol=1e-12,
+                                                                atol=1e-14))
+    sh = ShootingSolver(cfg, cycle=steps(2)).solve(cfg, x0=x0)
     assert sh.converged, sh.failure
     assert abs(sh.stiffness - x0[0]) < tol
     assert abs(sh.legs["apex_offset"] - x0[1]) < tol
