@@ -186,12 +186,13 @@ def test_a_bug_in_the_shooting_event_code_is_caught(monkeypatch):
     from slipcop_ocp import load_config
     from slipcop_ocp.shooting import ShootingSolver
 
-    real = simulate._phase_events
+    real = simulate.segment_events
 
-    def shifted(phase, sin_td, *args):
-        return real(phase, sin_td + 1e-3, *args)
+    def shifted(segment, legs):
+        return real(segment, replace(legs, sin={g: v + 1e-3
+                                              for g, v in legs.sin.items()}))
 
-    monkeypatch.setattr(simulate, "_phase_events", shifted)
+    monkeypatch.setattr(simulate, "segment_events", shifted)
     cfg = load_config(TABLE1["slip"])
     g = ShootingSolver(cfg).solve(cfg)
     assert g.solver_status == "Converged"  # Newton solved the buggy equations
