@@ -42,7 +42,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from . import gait
-from .model import Phase
+from .model import STEP_PHASES, Phase
 
 EVENTS = ("touchdown", "liftoff", "apex", "symmetric_point")
 CLOSURES = ("symmetric_point", "periodic", "open")
@@ -180,8 +180,8 @@ def half_step() -> Cycle:
 
 
 def _names(n: int) -> list:
-    if n == 1:
-        return ["single_stance_1", "double_stance", "single_stance_2"]
+    if n == 1:  # the paper's step
+        return [p.name for p in STEP_PHASES]
     if n == 2:
         return ["single_stance_r", "double_stance_rl", "single_stance_l", "double_stance_lr",
                 "single_stance_r_end"]

@@ -117,15 +117,3 @@ def leg_forces(phase: Phase, state, k):
         leg: leg_force(per_leg(k, leg), x, y, state[4 + 2 * i])
         for i, leg in enumerate(phase.stance)
     }
-
-
-# A stride (unequal legs): apex of right single stance -> left touchdown -> right lift-off
-# -> (left apex, no event) -> right touchdown -> left lift-off -> next right apex. In
-# double stance the trailing leg comes first, so its COP is at state[4] in both.
-STRIDE_PHASES = (
-    Phase("single_stance_r", ("r",)),
-    Phase("double_stance_rl", ("r", "l")),
-    Phase("single_stance_l", ("l",)),
-    Phase("double_stance_lr", ("l", "r")),
-    Phase("single_stance_r_end", ("r",)),
-)

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from . import cycle as cyc
 from .config import Config
 from .gait import GaitConditions
 
@@ -72,6 +73,34 @@ def structure_of(config: Config) -> GaitStructure:
     if config.model == "slip_cop" and sel in OBJECTIVES[1:]:
         objective = sel
     return GaitStructure(config.model, config.mu, objective)
+
+
+def config_cycle(config: Config) -> cyc.Cycle:
+    """The cycle a config's gait is sought on: a stride for unequal legs, else
+    ``gait.cycle`` (the symmetric half step, or the full step with the apex offset free)."""
+    if config.stride:
+        return cyc.steps(2)
+    if config.gait.cycle == "step":
+        return cyc.steps(1)
+    return cyc.half_step()
+
+
+def check_square(config: Config) -> None:
+    """A periodic cycle needs a fixed apex COP speed (SLIP, or a fixing selection)."""
+    if not structure_of(config).square:
+        raise ValueError(f"cop.selection {config.cop.selection!r} leaves the apex COP speed "
+                         "free; a periodic cycle (the full step, the stride) needs it fixed: "
+                         "use fixed_apex_speed or apex_speed_fraction")
+
+
+def leg_conditions(config: Config, blend: float = 1.0) -> tuple:
+    """``(apex speed, apex height, theta_r, theta_l, stiffness scale)``: the left leg's
+    touchdown angle and stiffness scale moved by ``blend`` in [0, 1] from the right leg's
+    values (0) to the configured ones (1), the homotopy of a stride's cold start."""
+    th_r, th_l = config.touchdown_angle_rad, config.left_touchdown_angle_rad
+    scale = config.legs.left.stiffness_scale
+    return (config.apex.speed, config.apex.height, th_r, th_r + blend * (th_l - th_r),
+            1.0 + blend * (scale - 1.0))
 
 
 def conditions_of(config_or_result) -> GaitConditions:
@@ -121,5 +150,6 @@ def unknown_names(config: Config) -> tuple:
     return ("stiffness", "cop_speed_apex", "cop_speed_touchdown")
 
 
-__all__ = ["GaitStructure", "OBJECTIVES", "apex_cop_speed_guess", "conditions_of",
+__all__ = ["GaitStructure", "OBJECTIVES", "apex_cop_speed_guess", "check_square",
+           "conditions_of", "config_cycle", "leg_conditions",
            "cop_apex_bounds", "cop_touchdown_bounds", "structure_of", "unknown_names"]

@@ -37,7 +37,13 @@ from .config import Config, as_config
 from .cycle_map import CycleMap
 from .judge import gait_result, judge
 from .newton import DenseOutputs, SparseSystem
-from .problem import cop_apex_bounds, cop_touchdown_bounds, structure_of
+from .problem import (
+    config_cycle,
+    cop_apex_bounds,
+    cop_touchdown_bounds,
+    leg_conditions,
+    structure_of,
+)
 from .result import GaitResult, PhaseTrajectory
 from .stability import equal_cop_speeds, floquet, trivial_multipliers
 from .transcription import APEX_OFFSET_BOUNDS, PARAMETERS, CycleTranscription, Structure
@@ -72,15 +78,6 @@ WARM_START_OPTIONS = {
 __all__ = ["GaitSolver", "config_cycle", "nlp_parameters", "solve", "transcription_structure"]
 
 
-def config_cycle(config: Config) -> cyc.Cycle:
-    """The cycle a config solves: a stride for unequal legs, else ``gait.cycle``."""
-    if config.stride:
-        return cyc.steps(2)
-    if config.gait.cycle == "step":
-        return cyc.steps(1)
-    return cyc.half_step()
-
-
 def nlp_parameters(config: Config, blend: float = 1.0) -> np.ndarray:
     """The parameter vector (:data:`~slipcop_ocp.transcription.PARAMETERS`) of a config:
     the conditions, the objective's targets (non-dimensional), and the left leg's touchdown
@@ -88,13 +85,10 @@ def nlp_parameters(config: Config, blend: float = 1.0) -> np.ndarray:
     (0) to the configured ones (1) (the homotopy of a stride)."""
     target = config.cop.target_mean_speed or 0.0
     distance = (config.cop.target_cop_distance_m or 0.0) / config.physical.leg_length_m
-    th_r, th_l = config.touchdown_angle_rad, config.left_touchdown_angle_rad
-    scale = config.legs.left.stiffness_scale
-    values = dict(apex_speed=config.apex.speed, apex_height=config.apex.height,
-                  touchdown_angle_rad=th_r, target_mean_cop_speed=target,
-                  target_cop_distance=distance,
-                  touchdown_angle_left_rad=th_r + blend * (th_l - th_r),
-                  stiffness_scale=1.0 + blend * (scale - 1.0))
+    speed, height, th_r, th_l, scale = leg_conditions(config, blend)
+    values = dict(apex_speed=speed, apex_height=height, touchdown_angle_rad=th_r,
+                  target_mean_cop_speed=target, target_cop_distance=distance,
+                  touchdown_angle_left_rad=th_l, stiffness_scale=scale)
     return np.array([values[n] for n in PARAMETERS], float)
 
 

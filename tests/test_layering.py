@@ -6,13 +6,11 @@ bodies; function-level: run when the function is called). The rules:
 
 (a) no cycle among the top-level edges;
 (b) no function-level import of a package module, except in the CLI (it imports a
-    command's stack only when that command runs) and, until the merge of issue 17, in the
-    files other engineers are rewriting (:data:`UNDER_REWRITE`);
+    command's stack only when that command runs);
 (c) every module has a layer (:data:`LAYER_ORDER`), and every edge goes to the same layer
     or a lower one, so the imports at the top of a file say which parts it stands on;
 
-and no module is longer than :data:`MAX_LINES` (``config.py`` and, until the merge, the
-files under rewrite excepted).
+and no module is longer than :data:`MAX_LINES` (``config.py`` excepted).
 
 A package's ``__init__`` is imported before any of its submodules, but that is the order
 of initialisation, not a dependency of the submodule: only import statements are edges.
@@ -42,14 +40,6 @@ PACKAGE = "slipcop_ocp"
 DATA_DIRS = ("docs", "configs", "data", "schemas")
 #: modules allowed to import package modules inside functions for good
 FUNCTION_IMPORTS_ALLOWED = {"slipcop_ocp.cli"}
-#: TEMPORARY: the modules the other engineers of issue 17 are rewriting now (their
-#: function-level imports, and the layers those imports cross, are theirs to remove);
-#: the lead empties this set at the merge.
-UNDER_REWRITE = {f"{PACKAGE}.{name}" for name in (
-    "cycle", "gait", "model", "transcription", "solver", "stride", "problem",
-    "initial_guess", "result", "verify", "stride_check", "judge", "stability",
-    "shooting", "stride_shooting", "simulate", "branches", "stride_branches",
-    "period_doubling", "sweep_rows", "cold_start", "cycle_map", "layout")}
 
 #: layer name -> the modules in it (a subpackage's name stands for all its modules),
 #: lowest first; an import may go to its own layer or a lower one
@@ -64,16 +54,16 @@ LAYER_ORDER = (
                   "cold_start", "newton")),
     # is it a gait: independent re-simulation, Floquet, judge, metrics, the result
     ("check", ("verify", "stability", "judge", "metrics", "leg_asymmetry", "result")),
-    # finding gaits: collocation and shooting, step and stride (stride_check: the stride's
-    # old names, forwarding to the check and to the stride's shooting)
-    ("solve", ("solver", "shooting", "stride", "stride_shooting", "stride_check")),
+    # finding gaits of any cycle: collocation and shooting
+    ("solve", ("solver", "shooting")),
     # branches of gaits: the generic continuation engine and the gait problems on it
-    ("branches", ("arclength", "branches", "stride_branches", "period_doubling")),
+    ("branches", ("arclength", "branches", "period_doubling")),
     # figures and text of results
     ("plotting", ("gait_figure", "paper_figures", "gait_text")),
     # studies: sweeps, the paper's claims and checks, the report, comparisons
     ("studies", ("sweep", "sweep_rows", "table1", "verdicts", "claims", "family_claims",
-                 "paper_checks", "human", "invariance", "compare", "report")),
+                 "paper_checks", "human", "invariance", "compare", "asymmetry_study",
+                 "report")),
     ("cli", ("cli", "__main__")),
 )
 
@@ -253,14 +243,14 @@ def test_no_import_cycle_among_top_level_imports(graph):
 
 def test_no_function_level_import_of_a_package_module(graph):
     _, edges = graph
-    bad = function_level_violations(edges, FUNCTION_IMPORTS_ALLOWED | UNDER_REWRITE)
+    bad = function_level_violations(edges, FUNCTION_IMPORTS_ALLOWED)
     assert not bad, "\n".join(f"{e.source}:{e.line} imports {e.target} inside a function"
                               for e in bad)
 
 
 def test_every_import_goes_to_the_same_or_a_lower_layer(graph):
     modules, edges = graph
-    bad = layer_violations(modules, edges, layers_of(), exempt=UNDER_REWRITE)
+    bad = layer_violations(modules, edges, layers_of())
     assert not bad, "\n".join(bad)
 
 
@@ -273,7 +263,7 @@ LONG_ALLOWED = {"slipcop_ocp.config"}
 def test_no_module_is_over_600_lines():
     too_long = {name: n for name, path in package_modules(ROOT).items()
                 if (n := len(path.read_text().splitlines())) > MAX_LINES
-                and name not in LONG_ALLOWED | UNDER_REWRITE}
+                and name not in LONG_ALLOWED}
     assert not too_long, f"split by concern: {too_long}"
 
 
@@ -336,13 +326,13 @@ def test_a_planted_violation_in_a_copy_of_the_package_fails_all_three_rules(tmp_
         """))
     modules, edges = import_graph(tmp_path)
     assert find_cycle(edges) is not None  # report -> ... -> metrics/result -> model -> report
-    bad = function_level_violations(edges, FUNCTION_IMPORTS_ALLOWED | UNDER_REWRITE)
+    bad = function_level_violations(edges, FUNCTION_IMPORTS_ALLOWED)
     assert [(e.source, e.target) for e in bad] == [("slipcop_ocp.config",
                                                     "slipcop_ocp.solver")]
-    upward = layer_violations(modules, edges, layers_of(), exempt=UNDER_REWRITE)
+    upward = layer_violations(modules, edges, layers_of())
     assert any(v.startswith("slipcop_ocp.config:") and "slipcop_ocp.solver" in v
                for v in upward)
-    # model is under rewrite: its top-level edges are checked all the same
+    # and the planted upward edge of the model
     assert any(v.startswith("slipcop_ocp.model:") and "slipcop_ocp.report" in v
                for v in upward)
 

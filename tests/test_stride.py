@@ -18,6 +18,7 @@ from test_verify import RECORDED
 from slipcop_ocp import cycle, load_config
 from slipcop_ocp.leg_asymmetry import LEG_METRICS
 from slipcop_ocp.shooting import shoot
+from slipcop_ocp.simulate import cycle_return_map
 from slipcop_ocp.solver import GaitSolver, solve
 from slipcop_ocp.verify import verification_report, verify, verify_saved
 
@@ -48,22 +49,20 @@ def equal_leg_strides(table1_gaits):
 
 
 # The collocated stride map (implicit-function theorem) against the shooting baseline's
-# central differences of its DOP853 stride (rtol 1e-12, step 1e-6: error ~1e-8 from the
-# integration over the step, ~1e-12 truncation) and the discretisation error of the
-# collocation (~1e-9 at these gaits): 1e-6 leaves a factor 100.
+# variational equations of its DOP853 stride (exact to the integration tolerance, rtol
+# 1e-10, amplified by the map's largest multipliers ~10 over a stride: ~1e-9) and the
+# discretisation error of the collocation (~1e-9 at these gaits): 1e-6 leaves a factor 100.
 RETURN_MAP_TOL = 1e-6
 
 
 @pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
 def test_collocated_stride_map_matches_the_dop853_stride_map(name):
-    from slipcop_ocp.stride_shooting import stride_return_map
-
     cfg = load_config(TABLE1[name], ["legs.left.stiffness_scale=0.8"])
     solver = StrideSolver(cfg)
     res = solver.solve(cfg)
     assert res.converged, res.failure
     M = solver.return_map(cfg, res.warm_start["x"])
-    M_fd = stride_return_map(res)
+    M_fd = cycle_return_map(res)
     assert M.shape == M_fd.shape == ((3, 3) if cfg.model == "slip" else (4, 4))
     assert np.max(np.abs(M - M_fd)) < RETURN_MAP_TOL
     # and the judge reports the collocated map's multipliers
@@ -298,16 +297,22 @@ def test_other_left_leg_parameters_agree_between_methods(override):
     """Several mu = 1 stride branches coexist (docs/formulation.md), and the two methods'
     cold starts can pick different ones; started from the collocation's unknowns, the
     shooting (another integrator, its own Newton) must converge to the same stride."""
-    from slipcop_ocp.stride_shooting import StrideShootingSolver
+    from slipcop_ocp.shooting import ShootingSolver
 
     cfg = load_config(TABLE1["slipcop_mu1"], [override])
+    # the stride system is ill-conditioned here (condition number of the shooting's exact
+    # Jacobian 4.3e3 at left_angle75): the default integration error (rtol 1e-10) moves k
+    # by 5e-8, rtol 1e-11 by 2e-9, rtol 1e-12 by < 1e-14; so the shooting integrates at
+    # 1e-12 for the 1e-8 agreement (its default result is as accurate as its rtol allows)
+    shooting_cfg = load_config(TABLE1["slipcop_mu1"], [override, "shooting.rtol=1e-12",
+                                                       "shooting.atol=1e-14"])
     col = solve(cfg)
     assert col.converged, col.failure
     names = stride_unknowns(cfg.model)
     x0 = [col.stiffness, col.legs["apex_offset"], col.legs["left"]["cop_speed_touchdown"],
           col.legs["right"]["cop_speed_touchdown"]]
     assert len(x0) == len(names)
-    sh = StrideShootingSolver(cfg).solve(cfg, x0=x0)
+    sh = ShootingSolver(shooting_cfg).solve(shooting_cfg, x0=x0)
     assert sh.converged, sh.failure
     assert abs(col.legs["apex_offset"] - sh.legs["apex_offset"]) < METHODS_TOL
     assert abs(col.stiffness - sh.stiffness) < METHODS_TOL
