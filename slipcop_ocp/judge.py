@@ -16,7 +16,7 @@ return map. The judge, in order of cost:
    (:func:`slipcop_ocp.stability.result_trivial_multipliers`); then the metrics: the
    step's gait metrics (:func:`slipcop_ocp.metrics.gait_metrics`) for a one-step result
    of equal legs, the per-leg metrics and symmetry indices
-   (:func:`slipcop_ocp.symmetry.leg_metrics`, merged into ``legs``) for a stride with the
+   (:func:`slipcop_ocp.leg_asymmetry.leg_metrics`, merged into ``legs``) for a stride with the
    ``legs`` block.
 
 ``judge_time_s`` records the time of all of it.

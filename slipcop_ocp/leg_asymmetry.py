@@ -3,7 +3,7 @@
 The clinical index of gait analysis measures how unequal the legs are (0 for equal legs);
 it is not the symmetric-point condition of the half-step gait system.
 
-A stride (:mod:`slipcop_ocp.stride`) runs from the apex of right single stance (``t = 0``)
+A stride (``cycle.steps(2)``) runs from the apex of right single stance (``t = 0``)
 through phases 1..5 with durations ``T1..T5`` (``T = sum``) and advances the COM by the
 stride length ``S``. With ``P_l`` the left touchdown point (start of phase 2) and ``P_r``
 the right one (start of phase 4), per leg (dimensional with the config's ``physical``):

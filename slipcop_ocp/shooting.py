@@ -31,7 +31,7 @@ This is the paper's approach (Algorithm 1), tuned as a fair peer of the collocat
   coexisting gaits; a periodic cycle from the symmetric shooting gait of the right leg's
   parameters repeated, with the apex offset guess, and with unequal legs follows the
   homotopy in the left leg's stiffness scale, touchdown angle and COP mode from equal legs
-  (:func:`slipcop_ocp.stride.stride_parameters`); or a warm start ``{"x": unknowns}``.
+  (:func:`slipcop_ocp.problem.leg_conditions`); or a warm start ``{"x": unknowns}``.
 
 The result is a :class:`~slipcop_ocp.result.GaitResult` (:func:`slipcop_ocp.judge.
 gait_result`) with ``method = "shooting"``, judged like a collocation result with the

@@ -9,7 +9,7 @@ offset free (``gait.cycle: step``), the stride for unequal legs; any other cycle
 ``cycle.steps(2)``).
 
 - a **warm** start (a previous or predicted solution) of a square structure is corrected
-  by Newton's method on the square equality system (:mod:`slipcop_ocp.corrector`), then
+  by Newton's method on the square equality system (:mod:`slipcop_ocp.newton`), then
   every inequality and bound is checked; if Newton fails or a check fails, IPOPT is
   started from the same point;
 - a **cold** start goes to IPOPT from the default guess: for the half step a simulation

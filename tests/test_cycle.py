@@ -10,12 +10,15 @@ import math
 
 import numpy as np
 import pytest
+from conftest import run_cli
 from scipy.integrate import solve_ivp
 from scipy.optimize import fsolve
 
 from slipcop_ocp import cycle as cyc
 from slipcop_ocp.config import ConfigError, load_config
+from slipcop_ocp.result import load_result
 from slipcop_ocp.solver import GaitSolver
+from slipcop_ocp.verify import verify
 
 SLIP = "configs/table1_slip.yaml"
 # the conditions of issue 17: a SLIP speed past the branch point of the asymmetric gaits
@@ -97,14 +100,19 @@ def _reference_gait(k0, a0, xd0, y0, theta):
 
 
 @pytest.fixture(scope="module")
-def full_step_gaits():
+def full_step_gaits(tmp_path_factory):
+    """The asymmetric gait through the command line (saved, loaded, re-verified), the
+    symmetric one through the Python API."""
     base = load_config(SLIP, CONDITIONS + ["gait.cycle=step"])
-    solver = GaitSolver(base)
-    out = {}
-    for a0 in (-0.04, 0.0):
-        cfg = load_config(SLIP, CONDITIONS + ["gait.cycle=step", f"gait.apex_offset_guess={a0}"])
-        out[a0] = solver.solve(cfg)
-    return base, out
+    out = tmp_path_factory.mktemp("full_step") / "asymmetric"
+    sets = [a for s in CONDITIONS + ["gait.cycle=step", "gait.apex_offset_guess=-0.04"]
+            for a in ("--set", s)]
+    proc = run_cli("solve", SLIP, *sets, "--out", out)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    gaits = {-0.04: load_result(out)}
+    cfg = load_config(SLIP, CONDITIONS + ["gait.cycle=step", "gait.apex_offset_guess=0"])
+    gaits[0.0] = GaitSolver(base).solve(cfg)
+    return base, gaits
 
 
 def test_full_step_from_an_offset_finds_the_asymmetric_gait(full_step_gaits):
@@ -112,7 +120,7 @@ def test_full_step_from_an_offset_finds_the_asymmetric_gait(full_step_gaits):
     g = gaits[-0.04]
     assert g.status == "converged", g.failure
     assert g.period == "step" and abs(g.apex_offset) > 0.01
-    assert g.verification["passed"]
+    assert g.verification["passed"] and verify(g)["passed"]  # as saved, re-verified
     k, a = _reference_gait(g.stiffness, g.apex_offset, base.apex.speed, base.apex.height,
                            base.touchdown_angle_rad)
     assert abs(a) > 0.01

@@ -40,6 +40,10 @@ SLOW = {
             "7-9 s; tests/test_continue.py covers the command",
         "slipcop-ocp solve configs/table1_slip.yaml --set legs.left.stiffness_scale=0.8 "
         "--out runs/stride": "4-5 s; the same stride solve runs in docs/asymmetry.md's",
+        "slipcop-ocp solve configs/table1_slip.yaml --set gait.cycle=step --set "
+        "gait.apex_offset_guess=-0.04 --set apex.speed=0.366 --set touchdown_angle_deg=76.33 "
+        "--out runs/asymmetric": "6-9 s; tests/test_cycle.py solves the same gait through "
+        "the CLI",
         "slipcop-ocp sweep configs/paper_sweep.yaml --out runs/paper":
             "the paper's sweep (40-75 s on 2 cores)",
         "python examples/reproduce_paper.py --out runs/paper2": "the paper's sweep and report",

@@ -6,7 +6,7 @@ are the columns ``t_1 .. t_n`` (:func:`duration_columns`), the same names for an
 A stride (unequal legs, or a period-2 gait of equal legs) adds the per-leg block
 (:data:`LEG_COLUMNS`, :func:`leg_values`): the left stiffness, the apex offset, the right
 leg's touchdown COP speed, the stride's length and time, and per metric of
-:data:`~slipcop_ocp.symmetry.LEG_METRICS` both legs' values, the symmetry index and the
+:data:`~slipcop_ocp.leg_asymmetry.LEG_METRICS` both legs' values, the symmetry index and the
 ratio left / right.
 
 :data:`SCHEMA_VERSION` 2 is this layout. Version 1 (files written before it) named the
