@@ -138,6 +138,8 @@ class CopConfig:
 
 @dataclass(frozen=True)
 class StiffnessConfig:
+    """The relative leg stiffness k L0 / (m g): its bounds and the gait sought."""
+
     lower: float = _key(5.0, "Lower bound on the relative stiffness k L0 / (m g).",
                         "a number > 0", _positive)
     upper: float = _key(80.0, "Upper bound on the relative stiffness.", "a number > lower",
@@ -224,8 +226,10 @@ class GaitConfig:
 
 @dataclass(frozen=True)
 class PhysicalConfig:
-    leg_length_m: float = _key(1.0, "Rest leg length L0 used to dimensionalise.",
-                               "a number > 0", _positive)
+    """The physical units the non-dimensional results are scaled back to."""
+
+    leg_length_m: float = _key(
+        1.0, "Rest leg length L0 used to dimensionalise.", "a number > 0", _positive)
     gravity_mps2: float = _key(9.81, "Gravitational acceleration g.", "a number > 0",
                                _positive)
     body_height_m: float = _key(1.7, "Body height h (for D_COP = 0.152 h).", "a number > 0",
@@ -379,23 +383,24 @@ class SweepConfig:
 class Config:
     """A validated run configuration (see ``docs/config.md``)."""
 
+    # one scalar key between each few sections (the sections are alike line by line)
     model: str = _key("slip_cop", "Model: SLIP (fixed pivot) or SLIP_COP (translating COP).",
                       "slip | slip_cop", lambda v: v in ("slip", "slip_cop"), types=(str,))
-    mu: int | None = _key(None, "COP mode of SLIP_COP: 0 constant COP speed, 1 COP "
-                          "accelerated by the fore-aft GRF. Must be null for SLIP.",
-                          "0 or 1 (slip_cop); null (slip)", types=(int, type(None)))
-    touchdown_angle_deg: float | str = _key(
-        TABLE2, "Leg angle theta0 at touchdown, degrees, or the Table 2 relation.",
-        "'table2' or a number in (0, 90)", _number_or_table2, types=(float, str))
     apex: ApexConfig = field(default_factory=ApexConfig)
     cop: CopConfig = field(default_factory=CopConfig)
     stiffness: StiffnessConfig = field(default_factory=StiffnessConfig)
     walking_domain: WalkingDomainConfig = field(default_factory=WalkingDomainConfig)
+    mu: int | None = _key(None, "COP mode of SLIP_COP: 0 constant COP speed, 1 COP "
+                          "accelerated by the fore-aft GRF. Must be null for SLIP.",
+                          "0 or 1 (slip_cop); null (slip)", types=(int, type(None)))
     transcription: TranscriptionConfig = field(default_factory=TranscriptionConfig)
     solver: SolverConfig = field(default_factory=SolverConfig)
     verification: VerificationConfig = field(default_factory=VerificationConfig)
     shooting: ShootingConfig = field(default_factory=ShootingConfig)
     physical: PhysicalConfig = field(default_factory=PhysicalConfig)
+    touchdown_angle_deg: float | str = _key(
+        TABLE2, "Leg angle theta0 at touchdown, degrees, or the Table 2 relation.",
+        "'table2' or a number in (0, 90)", _number_or_table2, types=(float, str))
     output: OutputConfig = field(default_factory=OutputConfig)
     sweep: SweepConfig = field(default_factory=SweepConfig)
     legs: LegsConfig = field(default_factory=LegsConfig)

@@ -300,7 +300,7 @@ class ShootingSolver:
         Parameters
         ----------
         config : Config
-            Must have this solver's structure.
+            Of this solver's cycle and structure (model, mu, selection).
         warm_start : dict, optional
             ``{"x": unknowns}`` of a previous result (``GaitResult.warm_start``), possibly
             extrapolated by a predictor.

@@ -17,6 +17,7 @@ from scipy.optimize import fsolve
 from slipcop_ocp import cycle as cyc
 from slipcop_ocp.config import ConfigError, load_config
 from slipcop_ocp.result import load_result
+from slipcop_ocp.shooting import ShootingSolver
 from slipcop_ocp.solver import GaitSolver
 from slipcop_ocp.verify import verify
 
@@ -131,6 +132,20 @@ def test_full_step_from_an_offset_finds_the_asymmetric_gait(full_step_gaits):
     assert abs(T[0] - T[2]) > 0.01
     assert abs(_reference_step(k, a, base.apex.speed, base.apex.height,
                                base.touchdown_angle_rad)[1] - base.apex.speed) < 1e-9
+
+
+def test_the_shooting_baseline_finds_the_same_asymmetric_gait(full_step_gaits):
+    """Another method (event-driven DOP853 and Newton on the exact variational Jacobian)
+    on the same cycle from the same offset: the same gait to 1e-8. The full step is
+    ill-conditioned near the speed fold (condition number ~2e3), so the shooting
+    integrates at rtol 1e-12 for this comparison (docs/shooting.md)."""
+    _, gaits = full_step_gaits
+    cfg = load_config(SLIP, CONDITIONS + ["gait.cycle=step", "gait.apex_offset_guess=-0.04",
+                                          "shooting.rtol=1.0e-12", "shooting.atol=1.0e-14"])
+    shot = ShootingSolver(cfg).solve(cfg)
+    assert shot.converged, shot.failure
+    assert shot.stiffness == pytest.approx(gaits[-0.04].stiffness, abs=1e-8)
+    assert shot.apex_offset == pytest.approx(gaits[-0.04].apex_offset, abs=1e-8)
 
 
 def test_full_step_from_zero_offset_is_the_symmetric_gait(full_step_gaits):

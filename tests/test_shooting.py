@@ -230,12 +230,11 @@ def test_full_step_from_offset_zero_is_the_symmetric_gait(full_steps):
     assert symmetric.converged and abs(g.stiffness - symmetric.stiffness) < 1e-8
 
 
-@pytest.mark.xfail(strict=True, reason="verify.py re-simulates a step from the apex offset "
-                   "0 until the one verification of every cycle (branch verifyc) lands; "
-                   "remove this mark then")
-def test_full_step_asymmetric_gait_is_verified(full_steps):
-    g = full_steps[0][-0.04][0]
+@pytest.mark.parametrize("offset", [-0.04, 0.0], ids=["from-0.04", "from-0"])
+def test_full_step_gaits_pass_the_independent_verification(full_steps, offset):
+    g = full_steps[0][offset][0]
     assert g.converged, g.failure
+    assert g.verification["passed"] and g.verification["periodicity_residual"] < 1e-9
 
 
 @pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
