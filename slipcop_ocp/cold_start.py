@@ -31,13 +31,10 @@ import numpy as np
 from . import cycle as cyc
 from .config import Config, from_dict, to_dict
 from .initial_guess import guess_parameters, phase_sampler
-from .newton import SparseSystem
+from .newton import NEWTON_MAX_ITER, NEWTON_SUCCESS, NEWTON_TOLERANCE, SparseSystem
 from .problem import apex_cop_speed_guess, conditions_of, cop_touchdown_bounds
 
 HOMOTOPY_MIN_STEP = 1.0 / 64
-NEWTON_TOLERANCE = 1e-12
-NEWTON_MAX_ITER = 20
-NEWTON_SUCCESS = "Newton_Converged"
 
 __all__ = ["HOMOTOPY_MIN_STEP", "default_guess", "half_step_guess", "periodic",
            "repeated_step", "symmetric_step_config"]

@@ -23,11 +23,9 @@ from functools import cache
 
 import numpy as np
 
-from .newton import DenseOutputs, SparseSystem
+from .newton import NEWTON_MAX_ITER, NEWTON_TOLERANCE, DenseOutputs, SparseSystem
 from .transcription import CycleTranscription
 
-NEWTON_TOLERANCE = 1e-12
-NEWTON_MAX_ITER = 20
 REFINEMENT_STEPS = 6
 REFINEMENT_TOLERANCE = 1e-10
 

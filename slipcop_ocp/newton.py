@@ -30,6 +30,12 @@ BACKTRACKS = 4  # halvings of a freshly factorised step that does not reduce the
 # Jacobian of another gait can converge to another root (measured: from the k = 17.8 gait's
 # factorisation a start on the k = 19.1 branch ended on the k = 17.3 one).
 CHORD_RADIUS = 0.02
+# the square gait systems are well scaled (k ~ 10-60, states ~ 1): Newton reaches ~1e-14
+# in a few steps from a good start; these are the package's one tolerance and iteration
+# limit of a Newton correction at fixed conditions, and its status name on success
+NEWTON_TOLERANCE = 1e-12
+NEWTON_MAX_ITER = 20
+NEWTON_SUCCESS = "Newton_Converged"
 
 
 @dataclass
@@ -173,4 +179,5 @@ class SparseSystem:
         return NewtonResult(u, False, max_iter, norm, factorizations, "max_iterations")
 
 
-__all__ = ["DenseOutputs", "NewtonResult", "SparseSystem"]
+__all__ = ["DenseOutputs", "NEWTON_MAX_ITER", "NEWTON_SUCCESS", "NEWTON_TOLERANCE",
+           "NewtonResult", "SparseSystem"]

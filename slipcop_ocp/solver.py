@@ -36,7 +36,13 @@ from . import cycle as cyc
 from .config import Config, as_config
 from .cycle_map import CycleMap
 from .judge import gait_result, judge
-from .newton import DenseOutputs, SparseSystem
+from .newton import (
+    NEWTON_MAX_ITER,
+    NEWTON_SUCCESS,
+    NEWTON_TOLERANCE,
+    DenseOutputs,
+    SparseSystem,
+)
 from .problem import (
     config_cycle,
     cop_apex_bounds,
@@ -49,11 +55,6 @@ from .stability import equal_cop_speeds, floquet, trivial_multipliers
 from .transcription import APEX_OFFSET_BOUNDS, PARAMETERS, CycleTranscription, Structure
 
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-NEWTON_SUCCESS = "Newton_Converged"
-NEWTON_MAX_ITER = 20
-# the square systems are well scaled (k ~ 10-60, states ~ 1): Newton reaches ~1e-14 in
-# a few steps from a good start
-NEWTON_TOLERANCE = 1e-12
 BOUNDS_CACHE_SIZE = 64
 FULL_STEP_CACHE_SIZE = 4  # completed full steps kept (GaitSolver._full_step)
 # IPOPT moves bounds by its bound_relax_factor (1e-8 relative, default) before solving; a
