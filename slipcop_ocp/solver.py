@@ -150,6 +150,13 @@ class GaitSolver:
             self._solver(warm=False)
         self.build_time_s = time.perf_counter() - t0
 
+    @property
+    def unknown_scalars(self) -> tuple:
+        """The scalars of the decision vector the structure leaves free (the stiffness,
+        the apex offset of a periodic cycle, free COP speeds)."""
+        tr = self.transcription
+        return tuple(n for n in tr.scalars if n not in tr.fixed_names)
+
     def _solver(self, warm: bool):
         if warm not in self._solvers:
             opts = dict(self._options)

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 import pytest
-from conftest import run_cli
+from conftest import csv_rows, run_cli
 from scipy.integrate import solve_ivp
 from scipy.optimize import fsolve
 
@@ -170,3 +170,21 @@ def test_full_step_is_refused_where_its_rows_are_not_square(tmp_path):
     with pytest.raises(ConfigError, match="gait.apex_offset_guess"):
         load_config(SLIP, ["gait.cycle=step", "gait.apex_offset_guess=0.7"])
     assert np.isfinite(load_config(SLIP, ["gait.cycle=step"]).apex.speed)
+
+
+def test_continue_follows_the_asymmetric_gaits_in_apex_speed(tmp_path):
+    """``slipcop-ocp continue`` on the full step: the branch of asymmetric gaits through
+    the solve above, its rows with their apex offset; every row converged is a verified
+    gait (the judge re-simulates each), and the offset stays away from 0 (the branch does
+    not fall back onto the symmetric gaits)."""
+    out = tmp_path / "branch"
+    sets = [a for s in CONDITIONS + ["gait.cycle=step", "gait.apex_offset_guess=-0.04"]
+            for a in ("--set", s)]
+    proc = run_cli("continue", SLIP, *sets, "--parameter", "apex.speed", "--range", "0.365",
+                   "0.367", "--out", out, "--no-progress")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    rows = csv_rows(out / "branch.csv")
+    assert len(rows) >= 3 and all(r["gait_status"] == "converged" for r in rows)
+    offsets = [float(r["apex_offset"]) for r in rows]
+    assert max(offsets) < -0.01
+    assert "stiffness_left" not in rows[0]

@@ -68,6 +68,10 @@ SLOW = {
         "--range 0.6 1 --direction down --out runs/slip_scale": "a stride branch (12 s)",
         "slipcop-ocp continue configs/table1_slip.yaml --parameter apex.speed --range 0.30 "
         "0.40 --switch --out runs/slip_speed_switch": "a branch and its period-2 branch (19 s)",
+        "slipcop-ocp continue configs/table1_slip.yaml --set gait.cycle=step --set "
+        "gait.apex_offset_guess=-0.04 --set apex.speed=0.366 --set touchdown_angle_deg=76.33 "
+        "--parameter apex.speed --range 0.365 0.367 --out runs/asymmetric_branch":
+            "8 s; tests/test_cycle.py runs the same branch",
     },
     "sweep.md": {
         "slipcop-ocp sweep configs/quick_sweep.yaml --out runs/quick "

@@ -36,10 +36,12 @@ _TAIL = ("periodicity_residual", "max_floquet_modulus", "stable", "solve_time_s"
 BRANCH_LEG_METRICS = tuple(c for c in LEG_METRIC_COLUMNS if c.startswith(("si_", "ratio_")))
 
 
-def branch_columns(n_segments: int = 3, legs: bool = False) -> tuple:
+def branch_columns(n_segments: int = 3, legs: bool = False, apex_offset: bool = False) -> tuple:
     """The columns of ``branch.csv``: a branch of gaits of ``n_segments`` phases, with
-    the per-leg block when ``legs`` (strides)."""
-    return (_HEAD + (LEG_VALUES if legs else ()) + (N_SEGMENTS,)
+    the per-leg block when ``legs`` (strides), else the ``apex_offset`` when the cycle
+    has it free (the full step, ``gait.cycle: step``)."""
+    extra = LEG_VALUES if legs else (("apex_offset",) if apex_offset else ())
+    return (_HEAD + extra + (N_SEGMENTS,)
             + duration_columns(n_segments) + _TAIL + (BRANCH_LEG_METRICS if legs else ()))
 
 
@@ -92,8 +94,9 @@ class BranchResult:
     def columns(self) -> tuple:
         """The columns of this branch's ``branch.csv`` (:func:`branch_columns`)."""
         n = max((r.get(N_SEGMENTS) or 0 for r in self.rows), default=0)
-        legs = any(r.get("apex_offset") not in (None, "") for r in self.rows)
-        return branch_columns(n or 3, legs)
+        legs = any(r.get("stiffness_left") not in (None, "") for r in self.rows)
+        offset = any(r.get("apex_offset") not in (None, "") for r in self.rows)
+        return branch_columns(n or 3, legs, offset)
 
     def write_csv(self, path) -> Path:
         path = Path(path)
@@ -162,6 +165,8 @@ def branch_row(problem, i: int, point, gait: GaitResult, judged_after: bool = Fa
         "note": _note(problem, point, gait)}
     if gait.legs:
         row.update(leg_values(gait.legs))
+    elif "apex_offset" in getattr(getattr(problem, "solver", None), "unknown_scalars", ()):
+        row["apex_offset"] = _number(gait.apex_offset)  # the full step: its offset is free
     return row
 
 
