@@ -777,6 +777,10 @@ def _check_entry_keys(source, key, entry, allowed) -> None:
 def _validate_sweep(cfg: Config) -> None:
     """Cross-key checks of the ``sweep`` section (each entry of its lists)."""
     s, sw = cfg.source, cfg.sweep
+    if sw.families and cfg.gait.cycle != "symmetric_step":
+        raise ConfigError(s, "sweep.families", f"true with gait.cycle {cfg.gait.cycle!r}: the "
+                          "families are traced on the symmetric half step",
+                          "false (or gait.cycle: symmetric_step)")
     if sw.walking_speed_max_mps < sw.walking_speed_min_mps:
         raise ConfigError(s, "sweep.walking_speed_max_mps", f"{sw.walking_speed_max_mps} < "
                           f"walking_speed_min_mps {sw.walking_speed_min_mps}",

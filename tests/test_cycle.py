@@ -188,3 +188,9 @@ def test_continue_follows_the_asymmetric_gaits_in_apex_speed(tmp_path):
     offsets = [float(r["apex_offset"]) for r in rows]
     assert max(offsets) < -0.01
     assert "stiffness_left" not in rows[0]
+
+
+def test_a_sweep_of_full_steps_refuses_the_families():
+    with pytest.raises(ConfigError, match="sweep.families"):
+        load_config("configs/quick_sweep.yaml", ["gait.cycle=step", "sweep.families=true",
+                                                 "sweep.models=[{model: slip}]"])
