@@ -4,6 +4,7 @@ import csv
 import subprocess
 import sys
 
+import pytest
 import yaml
 from conftest import CONFIGS, ROOT
 
@@ -21,6 +22,7 @@ def test_solve_one_gait_example(tmp_path):
     assert fig.stat().st_size > 10_000
 
 
+@pytest.mark.slow  # a sweep and its report (30 s); tests/test_report.py runs the report
 def test_reproduce_paper_example_on_a_small_sweep(tmp_path):
     # the quick sweep cut to two speeds, one height and a two-point height line (12
     # gaits): the example's two commands end to end, with the report's checks

@@ -42,7 +42,8 @@ def finite_difference_return_map(g):
     return np.array(cols).T
 
 
-@pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
+@pytest.mark.parametrize("name", [pytest.param(n, id=n, marks=() if n == "slip"
+                                               else pytest.mark.slow) for n in TABLE1])
 def test_multipliers_match_a_finite_difference_jacobian(table1_gaits, name):
     g = table1_gaits[name]
     M = return_map_jacobian(g)

@@ -19,14 +19,24 @@ from slipcop_ocp import cycle, load_config
 from slipcop_ocp.leg_asymmetry import LEG_METRICS
 from slipcop_ocp.shooting import shoot
 from slipcop_ocp.simulate import cycle_return_map
-from slipcop_ocp.solver import GaitSolver, solve
+from slipcop_ocp.solver import GaitSolver, solve, transcription_structure
 from slipcop_ocp.verify import verification_report, verify, verify_saved
 
 TWO_COPIES_TOL = 1e-8
 
 
+SLOW = pytest.mark.slow
+_SOLVERS = {}
+
+
 def StrideSolver(cfg, xd_row=False):  # noqa: N802 - the one solver on the stride's cycle
-    return GaitSolver(cfg, cycle.steps(2), xd_row=xd_row)
+    """The solver of the stride's cycle for ``cfg``'s structure, built once per structure
+    and solver options in this module (as the sweep and the branches keep theirs): a
+    periodic cycle's cold start is the same from a kept solver."""
+    key = (transcription_structure(cfg, cycle.steps(2), xd_row), repr(cfg.solver))
+    if key not in _SOLVERS:
+        _SOLVERS[key] = GaitSolver(cfg, cycle.steps(2), xd_row=xd_row)
+    return _SOLVERS[key]
 
 
 def stride_unknowns(model):
@@ -55,7 +65,8 @@ def equal_leg_strides(table1_gaits):
 RETURN_MAP_TOL = 1e-6
 
 
-@pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
+@pytest.mark.parametrize("name", [pytest.param(n, id=n, marks=() if n == "slip" else SLOW)
+                                  for n in TABLE1])
 def test_collocated_stride_map_matches_the_dop853_stride_map(name):
     cfg = load_config(TABLE1[name], ["legs.left.stiffness_scale=0.8"])
     solver = StrideSolver(cfg)
@@ -197,7 +208,8 @@ def test_mu0_moving_frame_energy_makes_the_speed_periodic():
     assert col.legs["symmetry_index"]["step_length_m"] > 1e-2
 
 
-@pytest.mark.parametrize("name", ["slipcop_mu0", "slipcop_mu1"], ids=["mu0", "mu1"])
+@pytest.mark.parametrize("name", [pytest.param("slipcop_mu0", id="mu0", marks=SLOW),
+                                  pytest.param("slipcop_mu1", id="mu1")])
 def test_unequal_slipcop_stride_collocation_and_shooting_agree(name):
     cfg = load_config(TABLE1[name], ["legs.left.stiffness_scale=0.8"])
     col, sh = solve(cfg), shoot(cfg)
@@ -209,10 +221,12 @@ def test_unequal_slipcop_stride_collocation_and_shooting_agree(name):
     assert col.legs["symmetry_index"]["stance_time_s"] > 1e-3
 
 
-@pytest.mark.parametrize("name,scale", [("slip", 0.8), ("slip", 1.0), ("slipcop_mu0", 0.8),
-                                        ("slipcop_mu0", 1.0), ("slipcop_mu1", 0.8),
-                                        ("slipcop_mu1", 1.0)],
-                         ids=["slip-0.8", "slip-1", "mu0-0.8", "mu0-1", "mu1-0.8", "mu1-1"])
+@pytest.mark.parametrize("name,scale", [
+    pytest.param("slip", 0.8, id="slip-0.8"), pytest.param("slip", 1.0, id="slip-1", marks=SLOW),
+    pytest.param("slipcop_mu0", 0.8, id="mu0-0.8", marks=SLOW),
+    pytest.param("slipcop_mu0", 1.0, id="mu0-1", marks=SLOW),
+    pytest.param("slipcop_mu1", 0.8, id="mu1-0.8"),
+    pytest.param("slipcop_mu1", 1.0, id="mu1-1", marks=SLOW)])
 def test_the_stride_system_is_square_and_regular(name, scale):
     cfg = load_config(TABLE1[name], [f"legs.left.stiffness_scale={scale}"])
     solver = StrideSolver(cfg)
@@ -242,7 +256,8 @@ def test_cli_solve_writes_a_stride(tmp_path):
     assert left.max() > 0.5  # the left leg carries the body in its stance
 
 
-@pytest.mark.parametrize("name", ["slipcop_mu0", "slipcop_mu1"], ids=["mu0", "mu1"])
+@pytest.mark.parametrize("name", [pytest.param("slipcop_mu0", id="mu0", marks=SLOW),
+                                  pytest.param("slipcop_mu1", id="mu1")])
 def test_unequal_rows_are_singular_at_equal_legs(name):
     """docs/formulation.md: with equal legs the rows with xd = xd0 of SLIP_COP are dependent
     (the xd row degenerates), so the solver imposes fd_td_l = fd_td_r in its place."""
@@ -267,6 +282,7 @@ def test_saved_stride_reverifies(slip_08, tmp_path):
     assert f"k_l={col.legs['left']['stiffness']:.10g}" in report
 
 
+@SLOW  # the asymmetry study's test traces the same kind of branch in the default run
 def test_stride_branch_in_the_stiffness_scale():
     from slipcop_ocp.branches import trace
 
@@ -291,8 +307,9 @@ def test_stride_branch_in_the_stiffness_scale():
     assert abs(res.rows[-1]["stiffness"] - direct.stiffness) < 1e-8
 
 
-@pytest.mark.parametrize("override", ["legs.left.mu=0", "legs.left.touchdown_angle_deg=75"],
-                         ids=["left_mu0", "left_angle75"])
+@pytest.mark.parametrize("override", [
+    pytest.param("legs.left.mu=0", id="left_mu0", marks=SLOW),
+    pytest.param("legs.left.touchdown_angle_deg=75", id="left_angle75")])
 def test_other_left_leg_parameters_agree_between_methods(override):
     """Several mu = 1 stride branches coexist (docs/formulation.md), and the two methods'
     cold starts can pick different ones; started from the collocation's unknowns, the

@@ -239,6 +239,7 @@ def test_resume_with_a_damaged_config_snapshot_is_bad_input(small_sweep_run, tmp
     assert (out / "sweep.csv").read_text() == before
 
 
+@pytest.mark.slow  # an optional dependency's local cluster (7 s); --scheduler's bad input runs
 def test_dask_local_cluster(tmp_path):
     import distributed  # in the test extra: the Dask path is always tested
     raw = small_sweep(walking_speeds=(1.0, 1.1), heights=(0.4, 0.6))
