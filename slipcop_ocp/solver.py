@@ -146,8 +146,6 @@ class GaitSolver:
         self._bounds = {}
         self._full_steps = {}
         self.step_solvers = {}  # the symmetric step's solvers a cold start uses, built once
-        if not self.structure.periodic:
-            self._solver(warm=False)
         self.build_time_s = time.perf_counter() - t0
 
     @property
@@ -158,6 +156,8 @@ class GaitSolver:
         return tuple(n for n in tr.scalars if n not in tr.fixed_names)
 
     def _solver(self, warm: bool):
+        """IPOPT of the cycle (built on first use: a solver that only corrects by Newton,
+        along a branch or from a warm start, never needs it)."""
         if warm not in self._solvers:
             opts = dict(self._options)
             if warm:
@@ -474,7 +474,8 @@ def _excess(values, lower, upper) -> np.ndarray:
 def solve(config: Config | str, warm_start: dict | None = None,
           solver: GaitSolver | None = None) -> GaitResult:
     """Solve one gait of a config: build its collocated cycle (unless ``solver`` is
-    given), solve, judge. The cycle is the config's (:func:`config_cycle`).
+    given; pass one to re-solve without a rebuild), solve, judge. The cycle is the
+    config's (:func:`config_cycle`).
 
     ``config`` is a :class:`~slipcop_ocp.config.Config` or the path of a YAML config
     (anything else: ``TypeError``).

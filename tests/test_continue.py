@@ -136,7 +136,8 @@ def test_cli_continue_writes_the_branch(tmp_path):
 
 @pytest.mark.parametrize("args, message", [
     (["--parameter", "apex.sped", "--range", "0.3", "0.4"], "unknown key"),
-    (["--parameter", "apex.speed", "--range", "0.4", "0.3"], "below"),
+    pytest.param(["--parameter", "apex.speed", "--range", "0.4", "0.3"], "below",
+                 marks=pytest.mark.slow),
     (["--parameter", "apex.speed", "--range", "0.34", "0.4"], "outside"),
     (["--parameter", "apex.speed", "--range", "0.3", "0.4", "--method", "newton"],
      "unknown method"),

@@ -203,7 +203,11 @@ WITH_COMMANDS = [p for p in DOCS if planned(p, slow=True)]
 WITH_FAST = [p for p in DOCS if planned(p, slow=False)]
 
 
-@pytest.mark.parametrize("path", WITH_FAST, ids=[p.name for p in WITH_FAST])
+# asymmetry.md's fast commands (8 s) repeat the stride solves and branches of
+# tests/test_stride.py: slow
+@pytest.mark.parametrize("path", [pytest.param(p, id=p.name, marks=pytest.mark.slow
+                                               if p.name == "asymmetry.md" else ())
+                                  for p in WITH_FAST])
 def test_doc_commands_fast(path, tmp_path):
     assert run_sequence(path, tmp_path, slow=False)
 

@@ -58,6 +58,7 @@ def test_every_readme_block_is_known_and_filled():
     assert all(body.strip() for _, body in names)
 
 
+@pytest.mark.slow  # 11 s; a changed source number failing the check runs by default
 def test_a_hand_edited_readme_number_fails_the_check(copy):
     readme = copy / "README.md"
     text = readme.read_text()

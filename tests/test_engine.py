@@ -18,7 +18,9 @@ CASES = {**{name: (path, []) for name, path in TABLE1.items()},
 GUESSES = np.geomspace(5.0, 80.0, 12)
 
 
-@pytest.fixture(scope="module", params=sorted(CASES), ids=sorted(CASES))
+@pytest.fixture(scope="module", params=[
+    pytest.param(n, id=n, marks=() if n in ("slip", "slipcop_mu1") else pytest.mark.slow)
+    for n in sorted(CASES)])
 def case(request):
     path, overrides = CASES[request.param]
     config = load_config(path, overrides)

@@ -100,6 +100,7 @@ def test_a_speed_without_a_family_within_half_the_grid_spacing_is_said(tmp_path)
     assert "half the grid spacing" in e["note"]
 
 
+@pytest.mark.slow  # 6 s of solves; the family claims' own tests run by default
 def test_a_config_reproduces_a_family_member_by_its_cop_distance():
     """cop.selection target_cop_distance: aimed at the D_COP of the Table 1 mu = 1 gait
     (apex COP speed 0.087, selected by fixed_apex_speed), both methods return that member,

@@ -47,8 +47,9 @@ def test_geyer_gait_is_the_same_by_both_methods():
     np.testing.assert_allclose(b.phase_durations, a.phase_durations, atol=1e-6)
 
 
-@pytest.mark.parametrize("name,k", [("slipcop_mu0", 13.4358), ("slipcop_mu1", 10.1153)],
-                         ids=["mu0", "mu1"])
+@pytest.mark.parametrize("name,k", [
+    pytest.param("slipcop_mu0", 13.4358, id="mu0", marks=pytest.mark.slow),
+    pytest.param("slipcop_mu1", 10.1153, id="mu1")])
 def test_stiffness_scan_for_slip_cop(name, k):
     # stiffness.guess null: the bounds [5, 80] are scanned by simulation and the lowest
     # root taken; for mu = 0 the coexisting gaits are 13.44 and 55.81, for mu = 1 (the

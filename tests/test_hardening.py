@@ -235,6 +235,8 @@ def plain_script_sweep(tmp_path_factory):
     return tmp, proc, out, err, _group_alive(proc.pid)
 
 
+# the sweep from a plain script (11 s) and what is checked on it: slow
+@pytest.mark.slow
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_sweep_from_a_plain_script_works_and_leaves_no_process(plain_script_sweep):
     tmp, proc, out, err, alive = plain_script_sweep
@@ -247,6 +249,7 @@ def test_sweep_from_a_plain_script_works_and_leaves_no_process(plain_script_swee
     assert "\r" not in err  # item 15: no progress bar off a terminal
 
 
+@pytest.mark.slow
 def test_resume_solves_again_the_rows_of_a_lost_worker(plain_script_sweep, tmp_path):
     from slipcop_ocp.sweep import plan_entries, row_id, speed_scale, sweep
     from slipcop_ocp.sweep.executors import WORKER_LOST
@@ -452,6 +455,7 @@ def test_solution_json_records_command_time_version_and_commit(tmp_path, table1_
     assert load_result(tmp_path / "g").provenance is None  # not "made now"
 
 
+@pytest.mark.slow
 def test_sweep_records_its_run_in_meta_config_and_gaits(plain_script_sweep):
     tmp, *_ = plain_script_sweep
     out = tmp / "out"

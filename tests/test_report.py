@@ -152,6 +152,7 @@ def test_a_value_within_the_printed_rounding_is_reached(tmp_path):
     assert claims["fig5a_k_high"].agrees is False and claims["fig5a_k_high"].why
 
 
+@pytest.mark.slow  # a sweep and its report (8 s); the partial-sweep report runs by default
 def test_report_without_height_rows_omits_fig5_and_says_why(tmp_path):
     folder = _write(tmp_path / "s", [_row("slip", None, 0.3, 0.98)])
     text = write_report(folder, tmp_path / "r", table1={}).read_text()
@@ -326,6 +327,7 @@ def test_sweep_then_report_end_to_end(tmp_path):
     check_report(sweep_dir, rep)
 
 
+@pytest.mark.slow  # a sweep and its report (13 s); the stride sweep's report runs by default
 def test_report_on_a_partial_sweep_warns_how_many_points_are_missing(synthetic, capsys,
                                                                      monkeypatch):
     import json

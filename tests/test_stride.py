@@ -50,12 +50,19 @@ METHODS_TOL = 1e-8
 
 @pytest.fixture(scope="module")
 def equal_leg_strides(table1_gaits):
-    out = {}
-    for name, path in TABLE1.items():
-        cfg = load_config(path)
-        assert not cfg.stride
-        out[name] = (StrideSolver(cfg).solve(cfg), table1_gaits[name])
-    return out
+    """``name -> (stride of equal legs, step gait)``, each stride solved when first asked."""
+    class Strides(dict):
+        def __missing__(self, name):
+            cfg = load_config(TABLE1[name])
+            assert not cfg.stride
+            self[name] = (StrideSolver(cfg).solve(cfg), table1_gaits[name])
+            return self[name]
+
+    return Strides()
+
+
+# the equal-legs checks run for SLIP by default, all three Table 1 configs with -m slow
+EQUAL_LEGS = [pytest.param(n, id=n, marks=() if n == "slip" else SLOW) for n in TABLE1]
 
 
 # The collocated stride map (implicit-function theorem) against the shooting baseline's
@@ -81,7 +88,7 @@ def test_collocated_stride_map_matches_the_dop853_stride_map(name):
     np.testing.assert_allclose(mods, sorted(np.abs(np.linalg.eigvals(M))), atol=1e-12)
 
 
-@pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
+@pytest.mark.parametrize("name", EQUAL_LEGS)
 def test_equal_legs_stride_multipliers_are_the_squared_step_multipliers(
         equal_leg_strides, name):
     """With equal legs the stride map is the step map (on the stance leg's relative
@@ -95,7 +102,7 @@ def test_equal_legs_stride_multipliers_are_the_squared_step_multipliers(
                                rtol=1e-6, atol=1e-9)
 
 
-@pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
+@pytest.mark.parametrize("name", EQUAL_LEGS)
 def test_equal_legs_stride_is_two_copies_of_the_step(equal_leg_strides, name):
     stride, step = equal_leg_strides[name]
     assert stride.converged, stride.failure
@@ -113,7 +120,7 @@ def test_equal_legs_stride_is_two_copies_of_the_step(equal_leg_strides, name):
     assert abs(stride.cop_speed_apex - step.cop_speed_apex) < TWO_COPIES_TOL
 
 
-@pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
+@pytest.mark.parametrize("name", EQUAL_LEGS)
 def test_equal_legs_have_zero_symmetry_indices(equal_leg_strides, name):
     stride, _ = equal_leg_strides[name]
     for metric in LEG_METRICS:
@@ -242,6 +249,7 @@ def test_defaults_still_solve_the_step(table1_gaits):
     assert g.period == "step" and g.legs is None and len(g.phase_durations) == 3
 
 
+@SLOW  # 5 s; the stride sweep's test writes and reads stride files through the CLI
 def test_cli_solve_writes_a_stride(tmp_path):
     out = tmp_path / "run"
     proc = run_cli("solve", TABLE1["slip"], "--set", "legs.left.stiffness_scale=0.8",
@@ -257,7 +265,7 @@ def test_cli_solve_writes_a_stride(tmp_path):
 
 
 @pytest.mark.parametrize("name", [pytest.param("slipcop_mu0", id="mu0", marks=SLOW),
-                                  pytest.param("slipcop_mu1", id="mu1")])
+                                  pytest.param("slipcop_mu1", id="mu1", marks=SLOW)])
 def test_unequal_rows_are_singular_at_equal_legs(name):
     """docs/formulation.md: with equal legs the rows with xd = xd0 of SLIP_COP are dependent
     (the xd row degenerates), so the solver imposes fd_td_l = fd_td_r in its place."""
@@ -364,6 +372,7 @@ def test_sweep_asymmetry_range_is_validated(value, ok):
             load_config(*args)
 
 
+@SLOW  # a study (10 s): four stride branches and its report section
 def test_asymmetry_study_and_its_report_section(tmp_path):
     from slipcop_ocp.asymmetry_study import asymmetry_section, asymmetry_study
 

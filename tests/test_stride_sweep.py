@@ -131,6 +131,7 @@ def test_what_a_stride_cannot_do_is_bad_input(tmp_path, command, sets, key):
     assert not out.exists()
 
 
+@pytest.mark.slow  # 12 s; the stride branch's chain rule and the CLI's continue run by default
 def test_continue_in_apex_speed_on_unequal_legs_follows_the_stride_branch(tmp_path):
     """``continue --parameter apex.speed`` with ``legs.left.stiffness_scale`` set: the
     stride branch; its end gait agrees with a cold collocation solve of that point (the

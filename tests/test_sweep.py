@@ -269,6 +269,7 @@ def test_missing_dask_is_a_clear_error(tmp_path, monkeypatch):
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow  # 7 s; the shooting and the collocation agree in tests/test_shooting.py
 def test_shooting_continuation_agrees_with_collocation(small_sweep_run, tmp_path):
     path, out, _ = small_sweep_run
     raw = small_sweep()
@@ -288,6 +289,7 @@ def test_shooting_continuation_agrees_with_collocation(small_sweep_run, tmp_path
                                                       abs=1e-5)
 
 
+@pytest.mark.slow  # 8 s; compare's end-to-end tests are in tests/test_compare.py
 def test_compare_reads_a_sweep_table_against_its_gait_files(small_sweep_run, tmp_path):
     # the table and the saved solution.json files are two records of the same gaits: every
     # converged row is matched, and they differ only by the table's number formatting
