@@ -42,8 +42,11 @@ def finite_difference_return_map(g):
     return np.array(cols).T
 
 
-@pytest.mark.parametrize("name", [pytest.param(n, id=n, marks=() if n == "slip"
-                                               else pytest.mark.slow) for n in TABLE1])
+# 6-10 s each: slow; by default the multipliers are checked against the variational
+# equations of another integrator (tests/test_engine.py) and, for an asymmetric step,
+# against scipy's differences (test_judge_of_an_asymmetric_step_gives_the_scipy_map_...)
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(TABLE1), ids=list(TABLE1))
 def test_multipliers_match_a_finite_difference_jacobian(table1_gaits, name):
     g = table1_gaits[name]
     M = return_map_jacobian(g)

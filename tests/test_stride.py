@@ -317,7 +317,7 @@ def test_stride_branch_in_the_stiffness_scale():
 
 @pytest.mark.parametrize("override", [
     pytest.param("legs.left.mu=0", id="left_mu0", marks=SLOW),
-    pytest.param("legs.left.touchdown_angle_deg=75", id="left_angle75")])
+    pytest.param("legs.left.touchdown_angle_deg=75", id="left_angle75", marks=SLOW)])
 def test_other_left_leg_parameters_agree_between_methods(override):
     """Several mu = 1 stride branches coexist (docs/formulation.md), and the two methods'
     cold starts can pick different ones; started from the collocation's unknowns, the
