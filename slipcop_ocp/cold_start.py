@@ -33,6 +33,7 @@ from .config import Config, from_dict, to_dict
 from .initial_guess import guess_parameters, phase_sampler
 from .newton import NEWTON_MAX_ITER, NEWTON_SUCCESS, NEWTON_TOLERANCE, SparseSystem
 from .problem import apex_cop_speed_guess, conditions_of, cop_touchdown_bounds
+from .transcription import completion_structure
 
 HOMOTOPY_MIN_STEP = 1.0 / 64
 
@@ -109,11 +110,9 @@ def _step_solver(solver, step_cfg: Config):
            step_cfg.cop.selection, repr(step_cfg.solver))
     if key not in solver.step_solvers:
         # a full-step solver's own map rows are those its half step completes to
-        own = solver.cycle_map if solver.cycle == cyc.steps(1) else None
-        half = type(solver)(step_cfg, cyc.half_step(), completion=own)
-        if own is not None and half.completion_structure != solver.structure:
-            del half.__dict__["cycle_map"]  # another structure: the half step builds its own
-        solver.step_solvers[key] = half
+        own = completion_structure(solver.structure) == solver.structure
+        solver.step_solvers[key] = type(solver)(
+            step_cfg, cyc.half_step(), completion=solver.cycle_map if own else None)
     return solver.step_solvers[key]
 
 

@@ -39,10 +39,14 @@ touchdown; it is not built.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from . import gait
-from .model import STEP_PHASES, Phase
+from .gait import GaitConditions
+from .model import LEGS, STEP_PHASES, Phase
 
 EVENTS = ("touchdown", "liftoff", "apex", "symmetric_point")
 CLOSURES = ("symmetric_point", "periodic", "open")
@@ -147,11 +151,6 @@ class Cycle:
     def period(self) -> str:
         """What a result of this cycle is periodic over (``GaitResult.period``)."""
         return period_name(self.n_steps)
-
-    def with_closure(self, closure: str) -> Cycle:
-        if closure not in CLOSURES:
-            raise ValueError(f"unknown closure {closure!r}; allowed: {CLOSURES}")
-        return Cycle(self.name, self.segments, closure, self.n_steps)
 
 
 def period_name(n_steps: int) -> str:
@@ -282,6 +281,79 @@ def periodicity_error(end, apex_offset, apex_speed, apex_height, cop_speed_apex)
     return [xd - apex_speed, x - f - apex_offset, y - apex_height, yd, fd - cop_speed_apex]
 
 
+@dataclass(frozen=True)
+class CycleParameters:
+    """Per-leg values of a cycle (dicts keyed by ``"r"``, ``"l"``).
+
+    Attributes
+    ----------
+    k, mu, touchdown_angle_rad, cop_speed_touchdown : dict
+        Each leg's relative stiffness, COP mode (any real number: a homotopy blends it),
+        touchdown angle and touchdown COP speed (0 for SLIP).
+    cop_moves : bool
+        False for SLIP (fixed pivots).
+    """
+
+    k: dict
+    mu: dict
+    touchdown_angle_rad: dict
+    cop_speed_touchdown: dict
+    cop_moves: bool
+
+    @property
+    def legs(self) -> Legs:
+        th = self.touchdown_angle_rad
+        return Legs({g: math.sin(th[g]) for g in LEGS}, {g: math.cos(th[g]) for g in LEGS},
+                    dict(self.cop_speed_touchdown))
+
+    @classmethod
+    def equal_legs(cls, conditions: GaitConditions, stiffness, cop_speed_touchdown):
+        """Both legs alike: the conditions' mu and angle, one stiffness and COP speed."""
+        c = conditions
+        b = float(cop_speed_touchdown) if c.cop_moves else 0.0
+        return cls({g: float(stiffness) for g in LEGS}, {g: c.mu_value for g in LEGS},
+                   {g: c.touchdown_angle_rad for g in LEGS}, {g: b for g in LEGS},
+                   c.cop_moves)
+
+
+def result_parameters(result) -> CycleParameters:
+    """The per-leg parameters of a gait result: its ``legs`` block when it has one, else
+    equal legs (the one reading of a result's parameters, for the shooting's variational
+    equations and for the verification)."""
+    cop = result.model == "slip_cop"
+    legs = result.legs
+    if not legs:
+        cond = GaitConditions(result.model, result.mu, result.apex_speed, result.apex_height,
+                              result.touchdown_angle_rad)
+        return CycleParameters.equal_legs(cond, result.stiffness, result.cop_speed_touchdown)
+    side = {"r": legs["right"], "l": legs["left"]}
+    return CycleParameters({g: float(side[g]["stiffness"]) for g in LEGS},
+                           {g: float(side[g]["mu"] or 0) if cop else 0.0 for g in LEGS},
+                           {g: float(side[g]["touchdown_angle_rad"]) for g in LEGS},
+                           {g: float(side[g]["cop_speed_touchdown"]) if cop else 0.0
+                            for g in LEGS}, cop)
+
+
+def result_apex_offset(result) -> float:
+    """``x - f`` at a result's starting apex (that of its ``legs`` block when it has one:
+    files written before the top-level field record it there only)."""
+    return float((result.legs or {}).get("apex_offset", result.apex_offset) or 0.0)
+
+
+def result_start(result) -> np.ndarray:
+    """The state at a result's starting apex, with its apex offset and apex COP speed."""
+    fd0 = float(result.cop_speed_apex) if result.model == "slip_cop" else 0.0
+    return np.array(start_state(result_apex_offset(result), float(result.apex_speed),
+                                float(result.apex_height), fd0), float)
+
+
+def section_rows(J_end) -> list:
+    """Rows ``(x - f, xd, y, fd)`` of a Jacobian of the end state ``(x, xd, y, yd, f, fd)``
+    of a cycle closed at an apex (the section of every return map; SLIP takes the first
+    three)."""
+    return [J_end[0] - J_end[4], J_end[1], J_end[2], J_end[5]]
+
+
 def imposed_rows(model: str, cycle: Cycle, mu_right, mu_left, equal_legs: bool,
                  xd_row: bool = False) -> tuple:
     """Names of the closure rows a periodic cycle imposes (the others follow).
@@ -319,7 +391,9 @@ def touchdown_speed_of_leg(cycle: Cycle) -> dict:
     return {"l": names[0], "r": names[1]}
 
 
-__all__ = ["CLOSURES", "Cycle", "EQUAL_COP_ROW", "EVENTS", "Event", "IMPOSED", "Legs",
+__all__ = ["CLOSURES", "Cycle", "CycleParameters", "EQUAL_COP_ROW", "EVENTS", "Event",
+           "IMPOSED", "Legs", "result_apex_offset", "result_parameters", "result_start",
+           "section_rows",
            "PERIODICITY_COMPONENTS", "Segment", "cycle_of_period", "event_value",
            "half_step", "imposed_rows", "period_name", "phase_named", "periodicity_error", "reset",
            "start_state", "steps", "steps_of_period", "touchdown_speed_names",

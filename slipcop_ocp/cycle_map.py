@@ -23,20 +23,26 @@ from functools import cache
 
 import numpy as np
 
+from . import cycle as cyc
 from .newton import NEWTON_MAX_ITER, NEWTON_TOLERANCE, DenseOutputs, SparseSystem
 from .transcription import CycleTranscription
 
 REFINEMENT_STEPS = 6
 REFINEMENT_TOLERANCE = 1e-10
 
-__all__ = ["CycleMap", "section_rows"]
+__all__ = ["CycleMap"]
 
 
-def section_rows(J_end: np.ndarray, cop_moves: bool) -> np.ndarray:
-    """Rows ``(x - f, xd, y[, fd])`` of a Jacobian of the end state
-    ``(x, xd, y, yd, f, fd)``."""
-    rows = [J_end[0] - J_end[4], J_end[1], J_end[2], J_end[5]]
-    return np.array(rows[:4 if cop_moves else 3])
+def _refined(lu, J, b, tol) -> tuple:
+    """``(x, converged)``: ``J x = b`` by the factorisation ``lu`` (of ``J`` or of a nearby
+    matrix) and :data:`REFINEMENT_STEPS` steps of iterative refinement, to ``tol``."""
+    x = lu.solve(b)
+    for _ in range(REFINEMENT_STEPS):
+        r = J @ x - b
+        if np.max(np.abs(r)) <= tol:
+            return x, True
+        x -= lu.solve(r)
+    return x, False
 
 
 class CycleMap:
@@ -69,10 +75,7 @@ class CycleMap:
                                  max_iter=NEWTON_MAX_ITER)
         return res.u if res.converged else None
 
-    def end_state(self, W, s, p) -> np.ndarray:
-        return self.sensitivities(W, s, p)[2].ravel()
-
-    def return_map(self, W, s, p, refactorise: bool = False) -> np.ndarray:
+    def return_map(self, W, s, p) -> np.ndarray:
         """``M`` on the section at a point ``(W, s, p)`` whose map rows hold."""
         tr = self.transcription
         sys_ = self.system
@@ -80,21 +83,18 @@ class CycleMap:
         cols = tr.section_columns()
         R_z = np.column_stack([(R_s if kind == "s" else R_p)[:, j] for kind, j in cols])
         E_z = np.column_stack([(E_s if kind == "s" else E_p)[:, j] for kind, j in cols])
-        sys_.evaluate(W, s, p)
+        sys_.evaluate(W, s, p)  # the Jacobian at W into the buffer (factorised if need be)
         J_W = sys_.jacobian()
-        scale = REFINEMENT_TOLERANCE * max(1.0, float(np.max(np.abs(R_z))))
-        lu = sys_.lu if (sys_.lu is not None and not refactorise) else sys_.factorize()
-        for attempt in range(2):
-            dW = -lu.solve(R_z)
-            for _ in range(REFINEMENT_STEPS):
-                r = J_W @ dW + R_z
-                if np.max(np.abs(r)) <= scale:
-                    return section_rows(E_z + E_W @ dW, tr.structure.cop_moves)
-                dW -= lu.solve(r)
-            if attempt == 0:
-                sys_.evaluate(W, s, p)  # the buffer may hold another point's Jacobian
-                lu = sys_.factorize()
-        return section_rows(E_z + E_W @ dW, tr.structure.cop_moves)
+        tol = REFINEMENT_TOLERANCE * max(1.0, float(np.max(np.abs(R_z))))
+        # the kept factorisation (of a nearby point) refined iteratively; a fresh one at W
+        # if that does not converge, refined as far as it goes
+        kept = sys_.lu
+        dW, converged = _refined(kept if kept is not None else sys_.factorize(), J_W, -R_z,
+                                 tol)
+        if not converged and kept is not None:
+            dW, _ = _refined(sys_.factorize(), J_W, -R_z, tol)
+        n = 4 if tr.structure.cop_moves else 3
+        return np.array(cyc.section_rows(E_z + E_W @ dW)[:n])
 
     def deferred_return_map(self, W, s, p):
         """A cached ``() -> M`` (the judge asks for it only of a verified gait)."""

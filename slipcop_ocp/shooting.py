@@ -52,6 +52,7 @@ from . import gait
 from .cold_start import HOMOTOPY_MIN_STEP
 from .cold_start import symmetric_step_config as step_config
 from .config import Config, as_config
+from .cycle import CycleParameters
 from .initial_guess import guess_parameters
 from .judge import gait_result, judge
 from .problem import (
@@ -70,7 +71,6 @@ from .simulate import (
     COLUMN,
     K_COLUMNS,
     N_Q,
-    CycleParameters,
     CycleSimulation,
     cycle_return_map,
     simulate_cycle,

@@ -34,7 +34,6 @@ deliberately uses another integrator and its own event location.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -42,6 +41,7 @@ from scipy.integrate import solve_ivp
 
 from . import cycle as cycles
 from .config import ShootingConfig
+from .cycle import CycleParameters
 from .gait import GaitConditions
 from .model import Phase, leg_length, per_leg, stance_dynamics
 
@@ -57,42 +57,6 @@ K_COLUMNS = {"r": COLUMN["k_r"], "l": COLUMN["k_l"]}
 B_COLUMNS = {"r": COLUMN["b_r"], "l": COLUMN["b_l"]}
 # the section z = (x - f, xd, y[, fd]) at the start: columns of q (the start COP is at 0)
 SECTION_COLUMNS = {"slip": (0, 1, 2), "slip_cop": (0, 1, 2, 5)}
-LEGS = ("r", "l")
-
-
-@dataclass(frozen=True)
-class CycleParameters:
-    """Per-leg values of a simulation (dicts keyed by ``"r"``, ``"l"``).
-
-    Attributes
-    ----------
-    k, mu, touchdown_angle_rad, cop_speed_touchdown : dict
-        Each leg's relative stiffness, COP mode (any real number: a homotopy blends it),
-        touchdown angle and touchdown COP speed (0 for SLIP).
-    cop_moves : bool
-        False for SLIP (fixed pivots).
-    """
-
-    k: dict
-    mu: dict
-    touchdown_angle_rad: dict
-    cop_speed_touchdown: dict
-    cop_moves: bool
-
-    @property
-    def legs(self) -> cycles.Legs:
-        th = self.touchdown_angle_rad
-        return cycles.Legs({g: math.sin(th[g]) for g in LEGS}, {g: math.cos(th[g]) for g in LEGS},
-                           dict(self.cop_speed_touchdown))
-
-    @classmethod
-    def equal_legs(cls, conditions: GaitConditions, stiffness, cop_speed_touchdown):
-        """Both legs alike: the conditions' mu and angle, one stiffness and COP speed."""
-        c = conditions
-        b = float(cop_speed_touchdown) if c.cop_moves else 0.0
-        return cls({g: float(stiffness) for g in LEGS}, {g: c.mu_value for g in LEGS},
-                   {g: c.touchdown_angle_rad for g in LEGS}, {g: b for g in LEGS},
-                   c.cop_moves)
 
 
 @dataclass
@@ -499,39 +463,11 @@ def simulate_step_sensitivity(conditions, stiffness, cop_speed_apex, cop_speed_t
 
 # -- a result's cycle ------------------------------------------------------------------
 
-def result_parameters(result) -> CycleParameters:
-    """The per-leg parameters of a :class:`~slipcop_ocp.result.GaitResult`: its ``legs``
-    block when it has one, else equal legs."""
-    cop = result.model == "slip_cop"
-    legs = result.legs
-    if not legs:
-        cond = GaitConditions(result.model, result.mu, result.apex_speed, result.apex_height,
-                              result.touchdown_angle_rad)
-        return CycleParameters.equal_legs(cond, result.stiffness, result.cop_speed_touchdown)
-    side = {"r": legs["right"], "l": legs["left"]}
-    return CycleParameters({g: float(side[g]["stiffness"]) for g in LEGS},
-                           {g: float(side[g]["mu"] or 0) if cop else 0.0 for g in LEGS},
-                           {g: float(side[g]["touchdown_angle_rad"]) for g in LEGS},
-                           {g: float(side[g]["cop_speed_touchdown"]) if cop else 0.0
-                            for g in LEGS}, cop)
-
-
-def result_start(result) -> np.ndarray:
-    """The start state of a result's cycle: its apex with the apex offset (that of the
-    ``legs`` block when the result has one: the collocation's stride results record it
-    there only)."""
-    fd0 = float(result.cop_speed_apex) if result.model == "slip_cop" else 0.0
-    a = (result.legs or {}).get("apex_offset", result.apex_offset)
-    return np.array(cycles.start_state(float(a or 0.0), result.apex_speed, result.apex_height,
-                                       fd0), float)
-
-
 def section_map(sim: CycleSimulation, model: str) -> np.ndarray:
     """``M = dz_end / dz0`` on the section ``z = (x - f, xd, y[, fd])`` from a simulation
     with sensitivities of a cycle that ends at an apex (its stance leg first)."""
-    J = sim.final_jacobian
     cols = list(SECTION_COLUMNS[model])
-    rows = [J[0] - J[4], J[1], J[2], J[5]][:len(cols)]
+    rows = cycles.section_rows(sim.final_jacobian)[:len(cols)]
     return np.array([r[cols] for r in rows])
 
 
@@ -551,7 +487,7 @@ def cycle_return_map(result, rtol: float | None = None, atol: float | None = Non
     """
     raw = (result.config or {}).get("shooting") or {}
     sim = simulate_cycle(cycles.cycle_of_period(result.period, "open"),
-                         result_parameters(result), result_start(result),
+                         cycles.result_parameters(result), cycles.result_start(result),
                          rtol=rtol or raw.get("rtol", DEFAULT_RTOL),
                          atol=atol or raw.get("atol", DEFAULT_ATOL), sensitivities=True)
     if not sim.ok:
@@ -559,8 +495,7 @@ def cycle_return_map(result, rtol: float | None = None, atol: float | None = Non
     return section_map(sim, result.model)
 
 
-__all__ = ["B_COLUMNS", "COLUMN", "CycleParameters", "CycleSimulation", "K_COLUMNS", "N_Q",
-           "PhaseSimulation", "SECTION_COLUMNS", "SENSITIVITY_COLUMNS", "cycle_return_map",
-           "event_gradient", "integrate_phase", "reset_jacobian", "result_parameters",
-           "result_start", "section_map", "segment_events", "simulate_cycle",
-           "simulate_step", "simulate_step_sensitivity", "variational_rhs"]
+__all__ = ["B_COLUMNS", "COLUMN", "CycleSimulation", "K_COLUMNS", "N_Q", "PhaseSimulation",
+           "SECTION_COLUMNS", "SENSITIVITY_COLUMNS", "cycle_return_map", "event_gradient",
+           "integrate_phase", "reset_jacobian", "section_map", "segment_events",
+           "simulate_cycle", "simulate_step", "simulate_step_sensitivity", "variational_rhs"]

@@ -52,7 +52,13 @@ from .problem import (
 )
 from .result import GaitResult, PhaseTrajectory
 from .stability import equal_cop_speeds, floquet, trivial_multipliers
-from .transcription import APEX_OFFSET_BOUNDS, PARAMETERS, CycleTranscription, Structure
+from .transcription import (
+    APEX_OFFSET_BOUNDS,
+    PARAMETERS,
+    CycleTranscription,
+    Structure,
+    completion_structure,
+)
 
 SUCCESS_STATUSES = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 BOUNDS_CACHE_SIZE = 64
@@ -188,14 +194,7 @@ class GaitSolver:
         (built on first use)."""
         if self.structure.periodic:
             return CycleMap(self.transcription)
-        return CycleMap(CycleTranscription(self.completion_structure))
-
-    @property
-    def completion_structure(self) -> Structure:
-        """The structure of the full step a half step completes to."""
-        s = self.structure
-        return Structure(s.model, s.mu, s.scheme, s.degree, s.intervals, "none",
-                         cycle=cyc.steps(1), mu_left=s.mu_left)
+        return CycleMap(CycleTranscription(completion_structure(self.structure)))
 
     # -- inputs -----------------------------------------------------------------------
     def parameters(self, config: Config, blend: float = 1.0) -> np.ndarray:

@@ -57,14 +57,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .cycle import steps_of_period
+from .cycle import result_start, steps_of_period
 from .problem import conditions_of
-from .simulate import simulate_step_sensitivity
-from .verify import cycle_parameters, tolerances_of
-
-# section coordinates z -> columns of the sensitivity matrix (initial x, xd, y, fd_r)
-_SECTION_COLUMNS = {"slip": (0, 1, 2), "slip_cop": (0, 1, 2, 5)}
-
+from .simulate import section_map, simulate_step_sensitivity
+from .verify import tolerances_of
 
 EQUAL_COP_SPEEDS = 1e-6  # |b_l - b_r| below this: the mu = 0 branch with equal COP speeds
 
@@ -136,19 +132,15 @@ def return_map_jacobian(result, rtol=None, atol=None) -> np.ndarray:
         raise ValueError(f"the variational equations here are of one step of equal legs, "
                          f"not of a {result.period} (pass the method's return map)")
     tol = tolerances_of(result)
-    p = cycle_parameters(result)
-    start = [p.apex_offset, result.apex_speed, result.apex_height, 0.0, 0.0, p.cop_speed_apex]
+    start = result_start(result)
     step = simulate_step_sensitivity(
         conditions_of(result), result.stiffness, result.cop_speed_apex,
         result.cop_speed_touchdown, rtol=rtol or tol.rtol, atol=atol or tol.atol,
         initial_state=start)
     if not step.ok:
         raise ValueError(f"the gait's step is not a walking step: {step.simulation.status}")
-    J = step.final_jacobian  # final (x, xd, y, yd, f_l, fd_l) w.r.t. initial state, k, fd_td
-    rows = [J[0] - J[4], J[1], J[2], J[5]]  # next apex (x - f_l, xd, y, fd_l)
-    cols = list(_SECTION_COLUMNS[result.model])
     # the starting COP is at f_r = 0, so a shift of x0 is a shift of x - f
-    return np.array([r[cols] for r in rows[:len(cols)]])
+    return section_map(step, result.model)
 
 
 def floquet(M, model: str, mu, trivial=None) -> tuple:
@@ -179,14 +171,6 @@ def stability(result) -> tuple:
                    result_trivial_multipliers(result))
 
 
-def section_jacobian(J_end: np.ndarray, model: str) -> np.ndarray:
-    """``M`` from the Jacobian of the next apex state ``(x, xd, y, yd, f_l, fd_l)`` with
-    respect to the starting apex ``(x0, xd0, y0, fd_r0)`` (both on the section)."""
-    rows = [J_end[0] - J_end[4], J_end[1], J_end[2], J_end[5]]
-    n = len(_SECTION_COLUMNS[model])
-    return np.array([r[:n] for r in rows[:n]])
-
-
 __all__ = ["EQUAL_COP_SPEEDS", "equal_cop_speeds", "equal_legs", "floquet",
-           "result_trivial_multipliers", "return_map_jacobian", "section_jacobian",
+           "result_trivial_multipliers", "return_map_jacobian",
            "stability", "trivial_multipliers"]

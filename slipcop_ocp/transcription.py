@@ -44,7 +44,7 @@ import numpy as np
 
 from . import cycle as cyc
 from . import gait
-from .collocation import PhaseCollocation, collocation_scheme
+from .collocation import PhaseCollocation
 from .layout import Layout, Rows
 from .problem import OBJECTIVES
 
@@ -54,11 +54,10 @@ PARAMETERS = ("apex_speed", "apex_height", "touchdown_angle_rad", "target_mean_c
 DURATION_BOUNDS = (1e-3, 5.0)
 APEX_OFFSET_BOUNDS = (-0.5, 0.5)
 HALF_STEP_SCALARS = ("stiffness", "cop_speed_apex", "cop_speed_touchdown")
-# the section coordinates of a return map, and where they come from at the start
-SECTION = ("x_minus_f", "xd", "y", "fd")
 
 __all__ = ["APEX_OFFSET_BOUNDS", "CycleTranscription", "DURATION_BOUNDS", "Layout",
-           "OBJECTIVES", "PARAMETERS", "SECTION", "Structure", "scalar_names",
+           "completion_structure",
+           "OBJECTIVES", "PARAMETERS", "Structure", "scalar_names",
            "segment_intervals"]
 
 
@@ -119,6 +118,14 @@ class Structure:
                                 self.xd_row)
 
 
+def completion_structure(structure: Structure) -> Structure:
+    """The structure of the full step (``steps(1)``, square) that a half step of
+    ``structure``'s model, mu and collocation completes to."""
+    s = structure
+    return Structure(s.model, s.mu, s.scheme, s.degree, s.intervals, "none",
+                     cycle=cyc.steps(1), mu_left=s.mu_left)
+
+
 def segment_intervals(cycle: cyc.Cycle, intervals) -> tuple:
     """Intervals per segment from a step's three ``(n1, n2, n3)``: the half step takes
     ``(n1, ceil(n2 / 2))``; ``n`` steps take ``n1, n2``, then ``n3 + n1, n2`` for each
@@ -175,7 +182,6 @@ class CycleTranscription:
             raise ValueError("an open cycle is the map rows of its periodic cycle "
                              "(CycleTranscription.map_functions)")
         self.colloc = PhaseCollocation(s, c.phases, segment_intervals(c, s.intervals))
-        self.scheme = collocation_scheme(s.degree, s.scheme)
         lay = self.layout = Layout()
         self.scalars = scalar_names(s)
         for name in self.scalars:
@@ -192,15 +198,14 @@ class CycleTranscription:
     def _legs(self, v, p):
         """Per-leg stiffness, touchdown trigonometry and COP speeds of the cycle."""
         c = self.cycle
-        theta_r, theta_l, scale = p[2], p[5], p[6]
         k = v["stiffness"]
+        theta = {"r": p[2], "l": p[5]}  # touchdown angles; equal legs: the right leg's
         if c.per_leg:
-            k = {"r": k, "l": scale * k}
-            sin = {"r": ca.sin(theta_r), "l": ca.sin(theta_l)}
-            cos = {"r": ca.cos(theta_r), "l": ca.cos(theta_l)}
+            k = {"r": k, "l": p[6] * k}  # k_l = stiffness scale k_r
         else:
-            sin = {"r": ca.sin(theta_r), "l": ca.sin(theta_r)}
-            cos = {"r": ca.cos(theta_r), "l": ca.cos(theta_r)}
+            theta["l"] = theta["r"]
+        sin = {leg: ca.sin(th) for leg, th in theta.items()}
+        cos = {leg: ca.cos(th) for leg, th in theta.items()}
         names = cyc.touchdown_speed_of_leg(c)
         b = {leg: v[names[leg]] for leg in ("r", "l")}
         return k, cyc.Legs(sin, cos, b)
@@ -245,7 +250,7 @@ class CycleTranscription:
         self._n_map_rows = int(sum(1 for lo, hi in zip(rows.lbg, rows.ubg) if lo == hi))
         objective = ca.SX(0)
         if c.closure == "symmetric_point":
-            objective = self._objective(w, v, p, starts, end)
+            objective = self._objective(v, p, starts, end)
             error = None
         else:
             error = cyc.periodicity_error(end, a, apex_speed, apex_height, fd0)
@@ -267,14 +272,13 @@ class CycleTranscription:
             self.error = ca.Function("periodicity_error", [w, p], [ca.vertcat(*error)])
         self._w, self._p, self._g = w, p, g
 
-    def _objective(self, w, v, p, starts, end):
+    def _objective(self, v, p, starts, end):
         """The objective that selects one half step of a family (``structure.objective``)."""
         # mean COP speed over one stance: by the symmetry, touchdown -> lift-off of a leg
         # travels twice (2 x_mid - f_l(TD)) in 2 (T_1 + T_2) = 2 (T_1 + 2 T_half)
         T1, Th = v["durations"][0], v["durations"][1]
         cop_distance = 2 * (2 * end[0] - starts[1][6])
         mean_cop = cop_distance / (2 * (T1 + 2 * Th))
-        self.mean_cop_speed = ca.Function("mean_cop_speed", [w, p], [mean_cop])
         return {"target_mean_speed": (mean_cop - p[3]) ** 2,
                 "target_cop_distance": (cop_distance - p[4]) ** 2,
                 "min_stiffness": v["stiffness"]}.get(self.structure.objective, ca.SX(0))

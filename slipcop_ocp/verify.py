@@ -80,7 +80,6 @@ is present, null where the check stopped before it):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from functools import cache, lru_cache
 from pathlib import Path
 
@@ -113,51 +112,6 @@ def tolerances_of(result) -> VerificationConfig:
 
 # -- the gait's parameters ---------------------------------------------------------------
 
-@dataclass(frozen=True)
-class CycleParameters:
-    """What the re-simulation of a result needs besides its durations.
-
-    Attributes
-    ----------
-    stiffness, mu : dict
-        Per leg (``"r"``, ``"l"``); ``mu`` is 0 for SLIP (a fixed pivot is a COP that
-        never moves: ``fdd = mu Fx = 0`` and its speed 0).
-    legs : slipcop_ocp.cycle.Legs
-        Per-leg ``sin`` / ``cos`` of the touchdown angle and touchdown COP speed.
-    apex_offset, cop_speed_apex : float
-        ``x - f`` and the stance COP speed at the starting apex.
-    """
-
-    stiffness: dict
-    mu: dict
-    legs: cyc.Legs
-    apex_offset: float
-    cop_speed_apex: float
-
-
-def cycle_parameters(result) -> CycleParameters:
-    """Per-leg parameters of a result: from ``result.legs`` when present, else equal legs."""
-    cop = result.model == "slip_cop"
-    legs = result.legs
-    if legs:
-        side = {"r": legs["right"], "l": legs["left"]}
-        k = {leg: float(side[leg]["stiffness"]) for leg in side}
-        mu = {leg: float(side[leg]["mu"] or 0) if cop else 0.0 for leg in side}
-        theta = {leg: float(side[leg]["touchdown_angle_rad"]) for leg in side}
-        b = {leg: float(side[leg]["cop_speed_touchdown"]) if cop else 0.0 for leg in side}
-        offset = float(legs.get("apex_offset", result.apex_offset))
-    else:
-        k = dict.fromkeys("rl", float(result.stiffness))
-        mu = dict.fromkeys("rl", float(result.mu or 0) if cop else 0.0)
-        theta = dict.fromkeys("rl", float(result.touchdown_angle_rad))
-        b = dict.fromkeys("rl", float(result.cop_speed_touchdown) if cop else 0.0)
-        offset = float(result.apex_offset or 0.0)
-    trig = cyc.Legs({leg: math.sin(v) for leg, v in theta.items()},
-                    {leg: math.cos(v) for leg, v in theta.items()}, b)
-    return CycleParameters(k, mu, trig, offset,
-                           float(result.cop_speed_apex) if cop else 0.0)
-
-
 # -- the integrators -------------------------------------------------------------------
 
 @lru_cache(maxsize=64)
@@ -187,13 +141,13 @@ def _segment_integrator(n_legs: int, grid: tuple, reltol: float, abstol: float) 
 class _Stance:
     """A segment's legs with their stiffness and COP mode, in state order."""
 
-    def __init__(self, segment, params: CycleParameters):
+    def __init__(self, segment, params: cyc.CycleParameters):
         self.phase = segment.phase
         legs = self.phase.stance
         pad = [0.0] * (2 - len(legs))
-        self.p = ([params.stiffness[leg] for leg in legs] + pad
+        self.p = ([params.k[leg] for leg in legs] + pad
                   + [params.mu[leg] for leg in legs] + pad)
-        self.k, self.mu = params.stiffness, params.mu
+        self.k, self.mu = params.k, params.mu
 
     def rate(self, s) -> np.ndarray:
         return np.asarray(stance_dynamics(self.phase, s, self.k, self.mu, True), float)
@@ -333,10 +287,9 @@ def resimulate(result, tol: VerificationConfig) -> dict:
         ``max_state_error`` and the per-segment ``states`` on ``grids``.
     """
     cycle = result.cycle
-    params = cycle_parameters(result)
+    params = cyc.result_parameters(result)
     trajectory = list(result.trajectory or [])
-    s = np.array(cyc.start_state(params.apex_offset, float(result.apex_speed),
-                                 float(result.apex_height), params.cop_speed_apex), float)
+    s = cyc.result_start(result)
     out = {"status": "ok", "phase_durations": [], "final_state": None,
            "max_state_error": None, "states": [], "grids": []}
     worst = None
@@ -406,10 +359,8 @@ def verify(result, tolerances: VerificationConfig | None = None) -> dict:
         out["message"] = (f"failed: re-simulation is not a walking {_noun(cycle)}: "
                           f"{sim['status']}")
         return out
-    params = cycle_parameters(result)
-    error = np.array(cyc.periodicity_error(sim["final_state"], params.apex_offset,
-                                           float(result.apex_speed), float(result.apex_height),
-                                           params.cop_speed_apex), float)
+    a, xd0, y0, _, _, fd0 = cyc.result_start(result)
+    error = np.array(cyc.periodicity_error(sim["final_state"], a, xd0, y0, fd0), float)
     residual = float(np.max(np.abs(error)))
     duration_error = float(np.max(np.abs(np.subtract(sim["phase_durations"], durations))))
     passed = residual <= tol.periodicity_tolerance and duration_error <= tol.duration_tolerance
@@ -469,10 +420,10 @@ def verification_report(result, ver: dict) -> str:
              f"apex_height={result.apex_height:g} k={result.stiffness:.10g} "
              f"fd_apex={result.cop_speed_apex:.10g} "
              f"fd_touchdown={result.cop_speed_touchdown:.10g} (saved status: {result.status})"]
-    params = cycle_parameters(result)
-    if result.period != "step" or result.legs or params.apex_offset:
-        lines.append(f"  {result.period}: apex_offset={params.apex_offset:.10g} "
-                     f"k_r={params.stiffness['r']:.10g} k_l={params.stiffness['l']:.10g} "
+    params, offset = cyc.result_parameters(result), cyc.result_apex_offset(result)
+    if result.period != "step" or result.legs or offset:
+        lines.append(f"  {result.period}: apex_offset={offset:.10g} "
+                     f"k_r={params.k['r']:.10g} k_l={params.k['l']:.10g} "
                      f"fd_touchdown_r={params.legs.cop_speed_touchdown['r']:.10g} "
                      f"fd_touchdown_l={params.legs.cop_speed_touchdown['l']:.10g}")
 
