@@ -795,12 +795,12 @@ def block_asymmetry_numbers(src: Sources) -> str:
         a, b = m["first"], m["last"]
         lo, hi = m["max_floquet_modulus_range"]
         stab = [f"{r['parameter_value']:.4f} ({r['kind']})" for r in m["specials"]
-                if r["special"] == "stability"]
+                if str(r["kind"]) in ("+1", "-1", "complex")]
         lines.append(
             f"- {label}: {m['points']} points from scale {a['parameter_value']:.3g} "
             f"(k_r = {a['stiffness']:.4f}) to {b['parameter_value']:.3g} "
             f"(k_r = {b['stiffness']:.4f}, {100 * (b['stiffness'] / a['stiffness'] - 1):+.0f} %);"
-            f" largest Floquet modulus {lo:.3f}-{hi:.3f}; stability changes: "
+            f" largest Floquet modulus {lo:.3f}-{hi:.3f}; multiplier crossings: "
             f"{', '.join(stab) or 'none'}; at scale {b['parameter_value']:.3g} the symmetry "
             f"index of step length is {b['si_step_length_m']:.3f}, of stance time "
             f"{b['si_stance_time_s']:.3f}, of peak vertical GRF "

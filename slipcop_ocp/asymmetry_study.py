@@ -144,7 +144,8 @@ def asymmetry_study(config: Config, out, *, scale_range=STUDY_RANGE, max_points:
                            progress=progress)
         folder = out / (cfg.model + ("" if cfg.mu is None else f"_mu{cfg.mu}"))
         found = {label: res}
-        if res.ok and res.specials("branch_point"):  # the other branch through it
+        if res.ok and any(r["kind"] == "crossing" for r in res.specials("branch_point")):
+            # the other branch through it
             found[f"{label} (switched)"] = switch_branch(res)
         for name, r in found.items():
             results[name] = r

@@ -358,9 +358,9 @@ class SweepConfig:
         "an integer in [0, 10]", lambda v: 0 <= v <= 10, types=(int,))
     location_tolerance: float = _key(
         1e-8, "Tolerance in the line's parameter (apex speed or height) to which the "
-        "special points of the lines are located (folds, stability changes, bounds, branch "
-        "points); `slipcop-ocp continue` uses 1e-9. 1e-8 keeps them within 1e-7 of a "
-        "location to 1e-9 at fewer corrections.", "a number in [1e-12, 1e-4]",
+        "special points of the lines are located (folds, branch points, period doublings, "
+        "Neimark-Sacker points, bounds); `slipcop-ocp continue` uses 1e-9. 1e-8 keeps them "
+        "within 1e-7 of a location to 1e-9 at fewer corrections.", "a number in [1e-12, 1e-4]",
         lambda v: 1e-12 <= v <= 1e-4)
     method: str = _key("collocation", "Gait solver along the lines.",
                        " | ".join(SWEEP_METHODS), lambda v: v in SWEEP_METHODS, types=(str,))

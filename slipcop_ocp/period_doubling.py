@@ -1,7 +1,7 @@
 """Symmetry breaking of equal legs: the period-2 stride branch at a period doubling.
 
 Where a Floquet multiplier of a (symmetric) step gait passes -1 along a step branch (a
-``stability`` point of kind ``-1``), a branch of asymmetric gaits of equal legs leaves it:
+``period_doubling`` point, kind ``-1``), a branch of asymmetric gaits of equal legs leaves it:
 gaits periodic over a stride but not over a step (a "limp" of a symmetric walker, apex
 offset ``a != 0``, alternating step lengths). Over a stride the doubled step's multipliers
 are squared, so there the stride system (:class:`~slipcop_ocp.branches.
@@ -31,6 +31,7 @@ import time
 import numpy as np
 
 from . import cycle as cyc
+from .arclength.special import PERIOD_DOUBLING
 from .branches import (
     LAM_TOL,
     STRIDE_CONTINUATION_PARAMETERS,
@@ -67,14 +68,14 @@ class NotOffered(ValueError):
 def period_doublings(result: BranchResult) -> list[int]:
     """Rows of ``result`` where a step multiplier passes -1."""
     return [i for i, r in enumerate(result.rows)
-            if r["special"] == "stability" and str(r["kind"]) == "-1"]
+            if r["special"] == PERIOD_DOUBLING]
 
 
 def _check(result: BranchResult, index: int) -> None:
     row = result.rows[index]
-    if row["special"] != "stability" or str(row["kind"]) != "-1":
-        raise NotOffered(f"row {index} is not a period doubling (a stability point of kind "
-                         f"-1): {row['special'] or 'regular'} {row['kind']}")
+    if row["special"] != PERIOD_DOUBLING:
+        raise NotOffered(f"row {index} is not a period doubling (a multiplier through -1): "
+                         f"{row['special'] or 'regular'} {row['kind']}")
     if not isinstance(result.problem, GaitBranchProblem):
         raise NotOffered("a period-2 switch needs a step branch traced by collocation")
     if result.parameter not in STRIDE_CONTINUATION_PARAMETERS:

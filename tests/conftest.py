@@ -30,6 +30,18 @@ def table1_solvers():
 
 
 @pytest.fixture(scope="session")
+def slip_speed_branch():
+    """The SLIP apex-speed branch through Table 1 (height 0.986, theta0 = 76.33 deg), up
+    from 0.335 round its fold and back down to 0.30: the issue 18 line, with its +1 point,
+    fold, Neimark-Sacker point and two period doublings."""
+    from slipcop_ocp import load_config
+    from slipcop_ocp.branches import trace
+
+    return trace(load_config(TABLE1["slip"]), "apex.speed", 0.30, 0.40, direction="up",
+                 max_points=200, targets=[0.335])
+
+
+@pytest.fixture(scope="session")
 def table1_gaits(table1_solvers):
     """The three Table 1 configs, each solved once from its default guess."""
     from slipcop_ocp import load_config

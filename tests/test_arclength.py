@@ -221,11 +221,14 @@ def test_bratu_fold_at_one_over_e(problem, u0, predictor):
 
 # --- stability, bounds, failures, branch points --------------------------------------------
 
-def test_stability_changes_of_a_known_linear_map():
+def test_multiplier_crossings_of_a_known_linear_map():
     problem = LinearMap()
     branch = continuation(problem, np.array([0.0]), 0.0, lam_range=(0.0, 1.2), ds=0.05,
                           ds_max=0.1)
-    rows = branch.specials("stability")
+    rows = [p for p in branch.points if p.special in ("branch_point", "period_doubling",
+                                                        "neimark_sacker")]
+    assert [(p.special, p.data["kind"]) for p in rows] == [
+        ("branch_point", "+1"), ("neimark_sacker", "complex"), ("period_doubling", "-1")]
     assert [(p.data["kind"]) for p in rows] == [kind for kind, _ in problem.crossings]
     for p, (_, lam) in zip(rows, problem.crossings):
         assert abs(p.lam - lam) <= LAM_TOL

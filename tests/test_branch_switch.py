@@ -75,4 +75,4 @@ def test_switch_without_a_branch_point_says_so():
     res = trace(cfg, "apex.speed", 0.33, 0.34, direction="up", max_points=5)
     assert res.ok and not res.specials("branch_point")
     other = switch_branch(res)
-    assert not other.ok and other.notes == ["no branch point to switch at"]
+    assert not other.ok and other.notes == ["no branch point where two branches cross to switch at"]

@@ -19,6 +19,7 @@ import pytest
 from conftest import TABLE1, run_cli
 
 from slipcop_ocp import load_config
+from slipcop_ocp.arclength.special import is_crossing
 from slipcop_ocp.branches import BRANCH_COLUMNS, trace
 from slipcop_ocp.config import ConfigError, from_dict
 from slipcop_ocp.schema import typed_row, validate
@@ -31,11 +32,10 @@ HIGH_K_AT_0335 = 53.1182  # issue 2: the second SLIP gait of Table 1's condition
 
 
 @pytest.fixture(scope="module")
-def speed_branch():
-    """The issue's acceptance branch: SLIP, height 0.986, theta0 = 76.33 deg, speed up."""
-    config = load_config(TABLE1["slip"])
-    return trace(config, "apex.speed", 0.33, 0.40, direction="up", max_points=200,
-                 targets=[0.335])
+def speed_branch(slip_speed_branch):
+    """The issue's acceptance branch: SLIP, height 0.986, theta0 = 76.33 deg, speed up
+    (round the fold and back down to 0.30)."""
+    return slip_speed_branch
 
 
 def test_speed_branch_folds_and_returns_on_the_high_stiffness_gait(speed_branch):
@@ -50,7 +50,7 @@ def test_speed_branch_folds_and_returns_on_the_high_stiffness_gait(speed_branch)
     assert back[0]["stiffness"] == pytest.approx(HIGH_K_AT_0335, abs=1e-3)
     assert back[0]["gait_status"] == "converged"
     # and it leaves the range at its lower end, on the way down in speed
-    assert rows[-1]["special"] == "end" and rows[-1]["parameter_value"] == 0.33
+    assert rows[-1]["special"] == "end" and rows[-1]["parameter_value"] == 0.30
 
 
 def _jacobian_sigma_min(gait) -> float:
@@ -80,16 +80,24 @@ def test_fold_row_has_vanishing_tangent_lam_and_a_singular_jacobian(speed_branch
     assert s_fold < 1e-6 * s_next, (s_fold, s_next)
 
 
-def test_stability_rows_have_a_multiplier_crossing_between_neighbours(speed_branch):
-    rows = speed_branch.specials("stability")
+def _outside(gait) -> int:
+    """Nontrivial multipliers outside the unit circle, from the variational equations (not
+    the branch's collocation Jacobian); the trivial 1 is the one nearest to 1."""
+    mu = sorted((complex(*m) for m in stability(gait)[0]), key=lambda m: abs(m - 1.0))
+    return sum(abs(m) > 1.0 for m in mu[1:])
+
+
+def test_crossing_rows_have_a_multiplier_crossing_between_neighbours(speed_branch):
+    rows = [r for r in speed_branch.rows if is_crossing(r["special"], r["kind"])]
     assert rows, "the SLIP speed branch changes stability on its way round the fold"
     for row in rows:
         i = row["index"]
-        # stability of the neighbours from the variational equations, not the branch's
-        # collocation Jacobian
-        flags = [stability(speed_branch.gaits[j])[1] for j in (i - 1, i + 1)]
-        assert flags[0] != flags[1], (row["parameter_value"], row["kind"])
-        assert abs(row["max_floquet_modulus"] - 1) < 1e-6
+        before, after = (speed_branch.gaits[j] for j in (i - 1, i + 1))
+        # one real multiplier (two for a pair) more or fewer outside the circle, whatever
+        # the stability on either side (a period doubling of an unstable gait)
+        assert abs(_outside(before) - _outside(after)) == (2 if row["kind"] == "complex"
+                                                           else 1), row["parameter_value"]
+        assert abs(row["max_floquet_modulus"] - 1) < 1e-6 or not row["stable"]
         assert row["kind"] in ("+1", "-1", "complex")
 
 
@@ -213,7 +221,7 @@ def test_shooting_branch_agrees_with_collocation_at_the_fold(speed_branch):
     """The same branch with the shooting solver's own corrector (an independent
     discretisation: adaptive integration, not collocation) folds at the same speed."""
     config = load_config(TABLE1["slip"])
-    shot = trace(config, "apex.speed", 0.33, 0.40, direction="up", max_points=200,
+    shot = trace(config, "apex.speed", 0.30, 0.40, direction="up", max_points=200,
                  targets=[0.335], method="shooting")
     (fold_s,) = shot.specials("fold")
     (fold_c,) = speed_branch.specials("fold")

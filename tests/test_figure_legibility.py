@@ -42,11 +42,11 @@ def _branch(rows, model="slip", mu=None, parameter="apex.speed"):
 
 
 def _step_branch():
-    # start, a target, a +1 stability change, a fold, a period doubling, the end
+    # start, a target, a +1 branch point, a fold, a period doubling, the end
     return _branch([_row(0.33, 28.0, status="start"), _row(0.335, 28.5, target=0.335),
-                    _row(0.34, 29.0, special="stability", kind="+1", stable=True),
+                    _row(0.34, 29.0, special="branch_point", kind="+1", stable=True),
                     _row(0.37, 35.0, special="fold", stable=True),
-                    _row(0.36, 45.0, special="stability", kind="-1"),
+                    _row(0.36, 45.0, special="period_doubling", kind="-1"),
                     _row(0.33, 55.0, special="end")])
 
 
@@ -63,7 +63,7 @@ def test_branch_figure_labels_markers_and_one_legend():
     ax = fig.axes[0]
     assert ax.get_xlabel() == PARAMETER_LABELS["apex.speed"] == "apex speed [sqrt(g L0)]"
     assert "[" in ax.get_ylabel() and "stiffness" in ax.get_ylabel()
-    kinds = ("start", "target", "stability +1", "fold", "stability -1", "end")
+    kinds = ("start", "target", "branch_point +1", "fold", "period_doubling", "end")
     assert _marked(ax) == {SPECIAL_MARKERS[k][0] for k in kinds}
     assert len({SPECIAL_MARKERS[k][0] for k in SPECIAL_MARKERS}) == len(SPECIAL_MARKERS)
     texts = _legend_texts(fig)
@@ -119,7 +119,7 @@ def test_overview_overlays_main_switched_and_period2_branches():
 
 def test_asymmetry_figure_legend_off_the_curves_and_no_overlapping_labels():
     rows = [_row(s, 30 - 10 * s, k_left=s * (30 - 10 * s), offset=0.0, stable=s < 0.8,
-                 special="stability" if s == 0.8 else "", kind="+1")
+                 special="branch_point" if s == 0.8 else "", kind="+1")
             for s in (0.6, 0.7, 0.8, 0.9, 1.0)]
     fig = asymmetry_figure({"SLIP": SimpleNamespace(rows=rows)})
     assert len(fig.legends) == 1 and all(a.get_legend() is None for a in fig.axes)
@@ -129,7 +129,7 @@ def test_asymmetry_figure_legend_off_the_curves_and_no_overlapping_labels():
     # no marker on a curve: the only markers are the special points'
     assert {line.get_marker() for line in fig.axes[0].get_lines()} - {"None", "s"} == set()
     assert {"k_r (right leg)", "k_l (left leg)", "unstable strides",
-            "stability change (+1)"} <= set(_legend_texts(fig))
+            "branch point (+1)"} <= set(_legend_texts(fig))
     plt.close(fig)
 
 

@@ -32,7 +32,7 @@ def test_continue_switches_onto_the_period_two_branch(tmp_path):
     assert rc == 0
     steps = csv_rows(out / "branch.csv")
     (pd_index,) = [i for i, r in enumerate(steps)
-                   if r["special"] == "stability" and r["kind"] == "-1"]
+                   if r["special"] == "period_doubling" and r["kind"] == "-1"]
     lam_pd = float(steps[pd_index]["parameter_value"])
     rows = csv_rows(out / f"period2-{pd_index:04d}" / "branch.csv")
     (head,) = [r for r in rows if r["status"] == "switch"]

@@ -303,8 +303,9 @@ def test_stride_branch_in_the_stiffness_scale():
         assert abs(row["stiffness_left"] - row["parameter_value"] * row["stiffness"]) < 1e-9
     si = [r["si_step_length_m"] for r in res.rows]
     assert si[0] < 1e-9 and all(b > a for a, b in zip(si, si[1:]))
-    # the unstable equal-legs gait becomes stable: one located stability point
-    stab = res.specials("stability")
+    # the unstable equal-legs gait becomes stable: one located crossing of a multiplier
+    stab = [r for r in res.rows if r["special"] in ("branch_point", "period_doubling",
+                                                     "neimark_sacker") and r["kind"] != "crossing"]
     assert len(stab) == 1 and 0.8 < stab[0]["parameter_value"] < 0.84
     lam_s = stab[0]["parameter_value"]
     for row in res.rows:  # the judge's flag (trivial multiplier 1 excluded) switches there

@@ -7,7 +7,8 @@ It knows nothing of gaits: a problem supplies ``residual(u, lam)`` and
 - :mod:`.corrector`: Newton, pseudo-arclength and at fixed lam;
 - :mod:`.predictor`: tangent (bordered system) and secant;
 - :mod:`.stepsize`: step-length control;
-- :mod:`.special`: folds, branch points, stability changes, bounds: detection, location;
+- :mod:`.special`: folds, branch points, period doublings, Neimark-Sacker points, bounds:
+  detection (test functions per kind, multiplier counts), location;
 - :mod:`.branch`: the result, a table of labelled points;
 - :mod:`.engine`: :func:`continuation`, :func:`continuation_both`;
 - :mod:`.switch`: :func:`switch`, onto the other branch at a branch point.

@@ -29,7 +29,8 @@ class Point:
         ``"target"`` (landed on a target lam), ``"failed"`` or ``"switch"`` (the branch
         point a switched branch starts from, :func:`~.switch.switch`).
     special : str or None
-        ``"fold"``, ``"branch_point"``, ``"stability"``, ``"bound"``, ``"end"``,
+        ``"fold"``, ``"branch_point"``, ``"period_doubling"``, ``"neimark_sacker"``,
+        ``"bound"``, ``"end"``,
         ``"failed"`` or None for a regular point.
     target : float or None
         The target lam this point was solved at exactly, if any.

@@ -95,7 +95,7 @@ def _step(cfg: _Settings, a: State, d: np.ndarray, ds: float):
     problem, control, corrector = cfg.problem, cfg.control, cfg.corrector
     while True:
         # Newton proper (no chord steps): its iteration count steers the step length,
-        # and with it which points the monitors see (a pair of stability changes inside
+        # and with it which points the monitors see (a pair of multiplier crossings inside
         # one step is not seen)
         res = corrector.arclength(a.x, d, ds, chord=False)
         why = f"{res.status}, residual {res.residual_norm:.3g}"
@@ -103,9 +103,12 @@ def _step(cfg: _Settings, a: State, d: np.ndarray, ds: float):
             try:
                 b = evaluate(problem, res.u, res.lam, d, corrector, res.linearization,
                              res.time_s)
-                if not control.too_sharp(a.t, b.t, ds):
+                if control.too_sharp(a.t, b.t, ds):
+                    why = "tangent turned too sharply"
+                elif control.moved_too_far(sp_.multiplier_move(a, b), ds):
+                    why = "a multiplier moved too far"
+                else:
                     return b, res.iterations, res.tested_iterations, ds, "converged"
-                why = "tangent turned too sharply"
             except SingularMatrix:
                 why = "singular bordered system at the corrected point"
         smaller = control.after_failure(ds)
@@ -169,29 +172,40 @@ def _events(cfg: _Settings, a: State, b: State, b_iterations: int, d: np.ndarray
 
     events: list[_Event] = []
 
-    def locate(kind: str, psi, data_fn, stop=None) -> None:
+    def locate(kind: str, psi, data_fn, stop=None, bracket=None, special_of=None) -> None:
+        """Locate the sign change of ``psi`` in ``bracket`` (default: the whole step) and
+        add the point; ``special_of(data)`` names it from its located data (a crossing's
+        kind), else it is ``kind``."""
+        s0, s1 = bracket or (0.0, sigma_b)
         t0, n_cached = time.perf_counter(), len(cache)
         try:
-            s = sp_.locate(phi, psi, 0.0, sigma_b, cfg.lam_tol)
+            s = sp_.locate(phi, psi, s0, s1, cfg.lam_tol)
             state, iterations = phi_it(s)
             data = {"located": True, "evaluations": len(cache) - n_cached, **data_fn(state)}
         except (sp_.LocationFailed, SingularMatrix, ValueError) as exc:
-            bracket = getattr(exc, "bracket", None)
-            if bracket is None:
-                notes.append(f"{kind} between lam={a.lam:.10g} and {b.lam:.10g} not located: "
-                             f"{exc}")
-                s, (state, iterations) = sigma_b, (b, b_iterations)
-                data = {"located": False, "note": f"bracketed, not located: {exc}"}
+            bracket_reached = getattr(exc, "bracket", None)
+            why = _plain(exc)
+            if bracket_reached is None:
+                s = s1
+                state, iterations = phi_it(s1)
+                lam_lo = phi(s0).lam
+                notes.append(f"{kind} between lam={lam_lo:.10g} and {state.lam:.10g} not "
+                             f"located: {why}")
+                data = {"located": False, **data_fn(state),
+                        "lam_bracket": abs(state.lam - lam_lo),
+                        "note": f"between {lam_lo:.10g} and {state.lam:.10g}, not located: "
+                                f"{why}"}
             else:  # the closest bracket the corrector reached: its nearer end
-                s, width = bracket
+                s, width = bracket_reached
                 state, iterations = phi_it(s)
                 notes.append(f"{kind} at lam={state.lam:.10g} bracketed to {width:.2g} in lam, "
-                             f"not to lam_tol: {exc}")
+                             f"not to lam_tol: {why}")
                 data = {"located": False, "lam_bracket": width, **data_fn(state),
                         "note": f"bracketed to {width:.2g} in lam, not located to "
-                                f"{cfg.lam_tol:g}: {exc}"}
+                                f"{cfg.lam_tol:g}: {why}"}
+        special = kind if special_of is None else special_of(data)
         point = _point(cfg, state, ds=s, iterations=iterations, status="located",
-                       special=kind, **data)
+                       special=special, **data)
         point.data["time_s"] = time.perf_counter() - t0  # with the point's monitors
         events.append(_Event(s, point, stop))
 
@@ -199,12 +213,18 @@ def _events(cfg: _Settings, a: State, b: State, b_iterations: int, d: np.ndarray
         locate(sp_.FOLD, sp_.fold_test, lambda st: sp_.fold_data(st, a, b, sigma_b))
     if cfg.branch_points and sp_.branch_point_crossed(a, b):
         locate(sp_.BRANCH_POINT, sp_.branch_point_test, sp_.branch_point_data)
-    for ref in sp_.stability_crossings(a, b):
-        locate(sp_.STABILITY, sp_.stability_test(ref),
-               lambda st, ref=ref: sp_.stability_data(st, ref))
+    try:
+        crossings = sp_.multiplier_crossings(phi, 0.0, sigma_b, a, b)
+    except SingularMatrix:
+        crossings = sp_.multiplier_crossings(phi, 0.0, sigma_b, a, b, sp_.MAX_REFINE_DEPTH)
+    for detected, s0, s1 in crossings:
+        locate(sp_.CROSSING_SPECIAL[detected], sp_.MULTIPLIER_TESTS[detected],
+               lambda st, k=detected: sp_.multiplier_data(st, k), bracket=(s0, s1),
+               special_of=lambda data: sp_.CROSSING_SPECIAL[data["kind"]])
     for name in sp_.bound_crossings(a, b):
-        locate(sp_.BOUND, sp_.bound_test(name), lambda st, name=name: {"margin": name},
-               stop="bound")
+        locate(sp_.BOUND, sp_.bound_test(name),
+               lambda st, name=name: {"kind": name, "margin": name}, stop="bound")
+    events[:] = _merged(events, cfg.lam_tol)
 
     # targets and range ends, on each monotone piece of the step (folds split it)
     folds = sorted(((e.sigma, e.point) for e in events
@@ -222,13 +242,67 @@ def _events(cfg: _Settings, a: State, b: State, b_iterations: int, d: np.ndarray
                 continue
             s, state, iterations, t_land = landed
             target = value if value in cfg.targets else None
-            extra = {"note": f"branch leaves lam_range at {value:.10g}"} if is_end else {}
+            extra = ({"kind": sp_.KIND_RANGE, "note": f"branch leaves lam_range at {value:.10g}"}
+                     if is_end else {})
             t1 = time.perf_counter()
             point = _point(cfg, state, ds=s, iterations=iterations, status="target",
                            target=target, special=sp_.END if is_end else None, **extra)
             point.data["time_s"] = t_land + time.perf_counter() - t1
             events.append(_Event(s, point, "range" if is_end else None))
     return sorted(events, key=lambda e: e.sigma)
+
+
+#: two located points of one special point closer than this (times ``max(1, |lam|)``) in
+#: lam are one: a multiplier's crossing is located to ``lam_tol`` by a different test
+#: function than the fold or branch point it is part of
+MERGE_TOL = 1e-6
+
+
+def _merged(events: list[_Event], lam_tol: float) -> list[_Event]:
+    """The events without duplicates: a ``+1`` crossing at a fold or a bordered-determinant
+    branch point is that point (which records the multiplier), and two points of one
+    special and kind at the same lam are one."""
+    def same(e, f):
+        tol = max(MERGE_TOL, 10 * lam_tol) * max(1.0, abs(e.point.lam))
+        return abs(e.point.lam - f.point.lam) <= tol
+
+    kept: list[_Event] = []
+    for e in events:
+        p = e.point
+        if p.data.get("kind") == sp_.KIND_PLUS and p.data.get("multiplier") is not None:
+            host = next((f for f in kept if f.point.special in (sp_.FOLD, sp_.BRANCH_POINT)
+                         and f.point.data.get("kind") != sp_.KIND_PLUS and same(e, f)), None)
+            if host is not None:
+                host.point.data["multiplier"] = p.data["multiplier"]
+                if host.point.special == sp_.FOLD:
+                    host.point.data["kind"] = sp_.KIND_PLUS
+                continue
+        if any(f.point.special == p.special and f.point.data.get("kind") == p.data.get("kind")
+               and same(e, f) for f in kept):
+            continue
+        kept.append(e)
+    return kept
+
+
+def _repeats(points: list[Point], point: Point, lam_tol: float) -> bool:
+    """``point`` is the special point the branch's last special point already is (a
+    crossing located at the end of one step is not found again by the next: its counts
+    changed in the first)."""
+    last = next((p for p in reversed(points) if p.special is not None), None)
+    if last is None or point.special is None or point.special in (sp_.END, sp_.FAILED):
+        return False
+    tol = max(MERGE_TOL, 10 * lam_tol) * max(1.0, abs(point.lam))
+    return (last.special == point.special and last.data.get("kind") == point.data.get("kind")
+            and abs(last.lam - point.lam) <= tol and np.allclose(last.u, point.u, atol=1e-6))
+
+
+def _plain(exc: Exception) -> str:
+    """The reason of a failed location in the package's words (scipy's messages say
+    nothing to a user)."""
+    if isinstance(exc, ValueError) and "different signs" in str(exc):
+        return ("its test function has the same sign at both ends of the bracket (two "
+                "crossings of one kind there, or one that leaves and comes back)")
+    return str(exc)
 
 
 def _land(cfg: _Settings, a: State, d, value, k0, k1, phi, notes):
@@ -343,7 +417,8 @@ def continuation(problem: Problem, u0: np.ndarray, lam0: float, *,
         n = np.asarray(u0).size
         add(Point(u=np.asarray(u0, dtype=float), lam=float(lam0), tangent=np.zeros(n + 1), ds=0.0,
                   iterations=iterations, status="failed", special=sp_.FAILED,
-                  data={"note": f"start point not converged ({status})"}))
+                  data={"kind": sp_.KIND_CORRECTOR,
+                        "note": f"start point not converged ({status})"}))
         branch.stop_reasons.append("failed")
         return branch
     point = _point(cfg, state, ds=0.0, iterations=iterations, status=status,
@@ -359,13 +434,15 @@ def continuation(problem: Problem, u0: np.ndarray, lam0: float, *,
         step = _step(cfg, state, d, ds)
         if isinstance(step, str):
             add(_point(cfg, state, ds=0.0, iterations=0, status="failed", special=sp_.FAILED,
-                       note=step + "; this is the last converged point"))
+                       kind=sp_.KIND_CORRECTOR, note=step + "; this is the last converged point"))
             branch.stop_reasons.append("failed")
             break
         new, iterations, tested, ds_used, status = step
         stop = None
         events = _events(cfg, state, new, iterations, d, branch.notes)
         for event in events:
+            if _repeats(branch.points, event.point, cfg.lam_tol):
+                continue
             add(event.point)
             if event.stop:
                 stop = event.stop

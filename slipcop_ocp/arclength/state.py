@@ -6,7 +6,7 @@ chord steps: the tangent and the sign of the bordered determinant (folds, branch
 and its admissibility margins (bounds). The
 problem's multipliers (stability) are asked for only when first read: a gait's multipliers
 cost more than its correction, and the points a fold, branch point, bound or target is
-located through never need them (only the points of the branch and a stability location
+located through never need them (only the points of the branch and a crossing's location
 do).
 """
 
@@ -71,7 +71,7 @@ class State:
 
     @property
     def nontrivial(self) -> np.ndarray | None:
-        # read many times (every test of a stability location): removed once
+        # read many times (every test of a crossing's location): removed once
         if self._nontrivial is None and self.multipliers is not None:
             self._nontrivial = remove_trivial(self.multipliers, self.trivial)
         return self._nontrivial

@@ -22,6 +22,12 @@ class StepControl:
     max_turn_deg : float
         A step whose tangent turns by more than this is rejected like a failed one
         (unless already at ``ds_min``), so one step does not jump over a sharp turn.
+    max_multiplier_move : float
+        A step on which a multiplier moves farther than this in the complex plane is
+        rejected like a failed one (unless already at ``ds_min``): the special-point
+        counts compare the multipliers at the ends of a step, and a multiplier that moves
+        little cannot cross the unit circle and come back unseen, except close to it
+        (where the step is refined, :func:`~.special.multiplier_crossings`).
     """
 
     ds_min: float = 1e-6
@@ -31,6 +37,7 @@ class StepControl:
     easy: int = 3
     hard: int = 6
     max_turn_deg: float = 30.0
+    max_multiplier_move: float = 0.2
 
     def __post_init__(self):
         if not 0 < self.ds_min <= self.ds_max:
@@ -57,3 +64,8 @@ class StepControl:
         """Whether the tangent turned by more than ``max_turn_deg`` on a step above ``ds_min``."""
         cos = float(t_old @ t_new)
         return ds > self.ds_min * (1 + 1e-12) and cos < math.cos(math.radians(self.max_turn_deg))
+
+    def moved_too_far(self, move: float, ds: float) -> bool:
+        """Whether a multiplier moved by more than ``max_multiplier_move`` on a step above
+        ``ds_min``."""
+        return ds > self.ds_min * (1 + 1e-12) and move > self.max_multiplier_move

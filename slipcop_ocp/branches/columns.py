@@ -18,6 +18,7 @@ a version-1 row's cells (docs/outputs.md).
 
 from __future__ import annotations
 
+from ..arclength.special import upgrade_special
 from ..leg_asymmetry import LEG_METRICS
 
 SCHEMA_VERSION = 2
@@ -76,9 +77,15 @@ def table_version(fieldnames) -> int:
 
 
 def upgrade_row(row: dict) -> dict:
-    """A version-1 row (cells as text, as :class:`csv.DictReader` reads them) with its
-    durations renamed (:data:`LEGACY_DURATIONS`) and ``n_segments`` counted from the
-    non-empty ones (empty if none); a version-2 row as it is."""
+    """A row as today's schema names it: a version-1 row (cells as text, as
+    :class:`csv.DictReader` reads them) with its durations renamed
+    (:data:`LEGACY_DURATIONS`) and ``n_segments`` counted from the non-empty ones (empty
+    if none); a special point written before issue 18 (``stability`` and its kind) by its
+    name today (:func:`~slipcop_ocp.arclength.special.upgrade_special`)."""
+    if row.get("special") and "kind" in row:
+        special, _ = upgrade_special(row["special"], row["kind"])
+        if special != row["special"]:
+            row = {**row, "special": special}
     if N_SEGMENTS in row or not set(row) & set(LEGACY_DURATIONS):
         return row
     out = {}

@@ -27,16 +27,16 @@ APEX_OFFSET_FLOOR = 1e-3
 COP_SPEED_SPAN = 0.02
 
 #: marker, colour and legend text of each kind of marked row: the special points (a
-#: stability change by the way its multiplier leaves the unit circle), the start and the
-#: landed targets
+#: branch point by how it is found: a multiplier through +1, or two branches crossing),
+#: the start and the landed targets
 SPECIAL_MARKERS = {
     "start": ("*", "black", "start (cold solve)"),
     "target": ("^", "tab:green", "landed target"),
     "fold": ("o", "tab:red", "fold"),
-    "stability +1": ("s", "tab:purple", "stability change (+1)"),
-    "stability -1": ("v", "tab:purple", "period doubling (-1)"),
-    "stability complex": ("p", "tab:purple", "stability change (complex pair)"),
-    "branch_point": ("D", "tab:orange", "branch point"),
+    "branch_point +1": ("s", "tab:purple", "branch point (+1)"),
+    "period_doubling": ("v", "tab:purple", "period doubling (-1)"),
+    "neimark_sacker": ("p", "tab:purple", "Neimark-Sacker (complex pair)"),
+    "branch_point": ("D", "tab:orange", "branch point (branches cross)"),
     "bound": ("X", "black", "bound"),
     "failed": ("x", "tab:red", "failed"),
     "end": ("|", "gray", "end of range"),
@@ -50,9 +50,8 @@ def marker_kind(row, switched: bool = False) -> str | None:
 
     ``switched``: the row is of a switched or period-2 branch, whose ``start`` rows are
     the first points of its halves next to the switch point, not a cold solve."""
-    if row["special"] == "stability":
-        kind = f"stability {row['kind']}"
-        return kind if kind in SPECIAL_MARKERS else "stability +1"
+    if row["special"] == "branch_point" and str(row["kind"]) == "+1":
+        return "branch_point +1"
     if row["special"]:
         return row["special"]
     if row["status"] == "start" and not switched:

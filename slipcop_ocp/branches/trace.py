@@ -21,6 +21,7 @@ from collections.abc import Callable
 
 from .. import arclength
 from .. import cycle as cyc
+from ..arclength.special import BRANCH_POINT, KIND_CROSSING
 from ..config import Config, ConfigError, from_dict, to_dict, with_legs
 from ..result import GaitResult
 from ..shooting import ShootingSolver
@@ -310,6 +311,10 @@ def _fill(result, problem, branch, label, row):
         result.gaits.append(gait)
 
 
+def _crossing(row) -> bool:
+    return row["special"] == BRANCH_POINT and row["kind"] == KIND_CROSSING
+
+
 def switch_branch(result: BranchResult, index: int | None = None,
                   ds: float = 0.01) -> BranchResult:
     """The other branch through a branch point of a traced branch, both ways from it.
@@ -319,7 +324,10 @@ def switch_branch(result: BranchResult, index: int | None = None,
     result : BranchResult
         A branch from :func:`trace` (a gait or a stride branch).
     index : int, optional
-        Row of the branch point; default: the first ``branch_point`` row.
+        Row of the branch point; default: the first ``branch_point`` row where two
+        branches of the traced system cross (kind ``crossing``; a ``+1`` branch point of a
+        symmetric half step is switched onto the full step,
+        :func:`slipcop_ocp.symmetry_breaking.asymmetric_branch`).
     ds : float
         Distance of the first point of each half from the branch point
         (:func:`slipcop_ocp.arclength.switch`).
@@ -335,10 +343,9 @@ def switch_branch(result: BranchResult, index: int | None = None,
     t0 = time.perf_counter()
     out = type(result)(parameter=result.parameter, start=result.start, config=result.config)
     if index is None:
-        index = next((i for i, r in enumerate(result.rows) if r["special"] == "branch_point"),
-                     None)
-    if index is None or result.rows[index]["special"] != "branch_point":
-        out.notes.append("no branch point to switch at")
+        index = next((i for i, r in enumerate(result.rows) if _crossing(r)), None)
+    if index is None or not _crossing(result.rows[index]):
+        out.notes.append("no branch point where two branches cross to switch at")
         return out
     at = f"{result.parameter}={result.rows[index]['parameter_value']:.10g}"
     options = dict(result.options)

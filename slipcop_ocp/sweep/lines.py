@@ -27,7 +27,8 @@ reused by all the entry's branches, and by every later entry of the same structu
    at a bound (the evidence in ``note``), ``failed`` when one ended because the corrector
    did not converge (or another solver failure).
 
-Special points of the branches (fold, stability, branch_point, bound, failed) are
+Special points of the branches (fold, branch_point, period_doubling, neimark_sacker,
+bound, failed) are
 ``specials.csv`` rows; with ``families`` the entry then traces the SLIP_COP family at
 each grid point (:mod:`.families`).
 """
@@ -61,10 +62,10 @@ MAX_POINTS = 400  # per direction of a branch: far more than a line needs (~30)
 # First and largest arclength step of a line's branch. `continue` starts at 0.01 with
 # DS_MAX 0.1; a sweep line spans the whole speed range, and these halve its steps while
 # every special point of the paper sweep's lines is still found (larger steps start to
-# step over pairs of stability changes).
+# step over pairs of multiplier crossings).
 DS0 = 0.05
 LINE_DS_MAX = 0.3
-SPECIALS = ("fold", "stability", "branch_point", "bound", "failed")
+SPECIALS = ("fold", "branch_point", "period_doubling", "neimark_sacker", "bound", "failed")
 #: reasons a branch ends that say there is no gait further on (on this branch)
 NO_GAIT_ENDS = ("fold", "bound")
 
