@@ -64,3 +64,22 @@ def test_a_row_that_is_no_period_doubling_is_refused():
     res = trace(cfg, "apex.speed", 0.33, 0.34, max_points=3)
     with pytest.raises(NotOffered, match="not a period doubling"):
         period_two_branch(res, 1)
+
+
+@pytest.mark.slow
+def test_the_second_period_two_branch_stops_where_its_strides_stop_walking(slip_speed_branch):
+    """The period-2 branch of the second period doubling (apex speed 0.3083, inside an
+    unstable stretch) comes back from its fold towards strides whose last single stance
+    passes an apex before its end: the ``early_apex`` margin (the collocation polynomial's
+    vertical speed) ends it there, and every row before is a walking stride by the
+    event-driven re-simulation (an independent integration with its own apex event)."""
+    from slipcop_ocp.period_doubling import period_doublings, period_two_branch
+
+    pds = period_doublings(slip_speed_branch)
+    assert len(pds) == 2
+    p2 = period_two_branch(slip_speed_branch, pds[1])
+    (bound,) = p2.specials("bound")
+    assert bound["margin"] == "early_apex"
+    assert bound in (p2.rows[0], p2.rows[-1])  # an end of the branch
+    for row, gait in zip(p2.rows, p2.gaits):
+        assert gait.converged, (row["parameter_value"], gait.failure)

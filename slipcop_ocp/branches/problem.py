@@ -63,6 +63,14 @@ SCALAR_BOUNDS = {
 }
 
 
+def early_apex_margin(yd: np.ndarray) -> float:
+    """``>= 0`` while the COM rises to the apex that ends its phase: the smallest vertical
+    speed from the first rising point on (the phase may start falling after a lift-off),
+    or the largest if it never rises (a minimum, not an apex)."""
+    rising = np.flatnonzero(yd > 0)
+    return float(yd[rising[0]:].min() if rising.size else yd.max())
+
+
 def point_key(u, lam) -> tuple:
     """The key of a corrected point in a problem's caches."""
     return np.asarray(u, float).tobytes(), float(lam)
@@ -205,6 +213,8 @@ class BranchProblem(ParameterMap):
         out.append(("leg_over_length", float(np.min(tr.ubg[over] - g[over]))))
         if early.size:
             out.append(("early_touchdown", float(np.min(g[early] - tr.lbg[early]))))
+        if view.apex_phase_yd:
+            out.append(("early_apex", early_apex_margin(view.apex_phase_vertical_speed(w))))
         return [(name, float(m)) for name, m in out]
 
     _key = staticmethod(point_key)

@@ -48,6 +48,29 @@ def branch_system(solver) -> SparseSystem:
     return _BRANCH_SYSTEMS[solver]
 
 
+#: where the collocation polynomial of an interval is read, in its normalised time: fine
+#: enough that a dip of the vertical speed between collocation points is seen
+DENSE_TAU = np.linspace(0.0, 1.0, 41)
+
+
+def _phase_vertical_speed(tr, ip: int) -> tuple[np.ndarray, np.ndarray]:
+    """``(starts (n,), points (n, degree))``: the positions in ``w`` of the vertical speed
+    at the start and the collocation points of every interval of phase ``ip > 0`` (its
+    first interval starts at the previous phase's end)."""
+    colloc, layout = tr.colloc, tr.layout
+    phase, prev = colloc.phases[ip], colloc.phases[ip - 1]
+
+    def ends(ph):  # the interval ends of a phase
+        m = ph.index("yd")
+        if colloc.end_is_collocated:
+            return layout.indices(f"{ph.name}.colloc")[:, -1, m]
+        return layout.indices(f"{ph.name}.ends")[:, m]
+
+    points = layout.indices(f"{phase.name}.colloc")[..., phase.index("yd")]
+    starts = np.concatenate([ends(prev)[-1:], ends(phase)[:-1]])
+    return starts, points
+
+
 def _rows(names, part: str) -> np.ndarray:
     return np.flatnonzero(np.char.find(names, part) >= 0)
 
@@ -72,6 +95,12 @@ class BranchSystem:
         Inequality rows: a stance leg's length at most 1 inside its phase (not at its
         lift-off, where the event row makes it 1), the swing foot above the ground before
         its touchdown.
+    apex_phase_yd : tuple of (ndarray, ndarray) of int
+        Per phase that ends at an apex: the positions in ``w`` of the vertical speed at
+        every interval's start ``(n,)`` and collocation points ``(n, degree)``. The COM
+        must rise to that apex, not pass an apex inside the phase (the re-simulation's
+        apex event would end the phase there: no walking step); between the points the
+        vertical speed is the interval's polynomial (:meth:`apex_phase_vertical_speed`).
     """
 
     def __init__(self, solver):
@@ -93,6 +122,20 @@ class BranchSystem:
         self.parameter_names = PARAMETERS
         self.over_length_rows = over
         self.early_touchdown_rows = _rows(names, ".above_td")
+        self.apex_phase_yd = tuple(
+            _phase_vertical_speed(tr, ip) for ip, seg in enumerate(tr.cycle.segments)
+            if seg.end.kind == "apex" and ip > 0)
+        self._dense = tr.colloc.scheme.basis(DENSE_TAU)
+
+    def apex_phase_vertical_speed(self, w) -> np.ndarray:
+        """The vertical speed of every phase that ends at an apex, in time order, on
+        :data:`DENSE_TAU` of each interval (the collocation polynomial), its end left out;
+        empty if no phase ends at an apex."""
+        out = []
+        for starts, points in self.apex_phase_yd:
+            values = np.column_stack([w[starts], w[points]]) @ self._dense.T  # (n, m)
+            out.append(values.ravel()[:-1])
+        return np.concatenate(out) if out else np.zeros(0)
 
     @property
     def pattern(self) -> tuple[np.ndarray, np.ndarray]:
