@@ -331,7 +331,7 @@ def _land(cfg: _Settings, a: State, d, value, k0, k1, phi, notes):
             s = sp_.locate(phi, lambda st: st.lam - value, s0, s1, 1e-3 * cfg.lam_tol)
             landed = solve_from(phi(s).u)
     except (sp_.LocationFailed, SingularMatrix, ValueError) as exc:
-        notes.append(f"lam={value:.10g} crossed but not landed on: {exc}")
+        notes.append(f"lam={value:.10g} crossed but not landed on: {_plain(exc)}")
         return None
     if landed is None:
         notes.append(f"lam={value:.10g} crossed but not landed on: Newton at fixed lam failed")

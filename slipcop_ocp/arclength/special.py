@@ -294,8 +294,11 @@ def matched(a: State, b: State) -> list[tuple[complex, complex]]:
 
 
 def multiplier_move(a: State, b: State) -> float:
-    """How far a multiplier moved from ``a`` to ``b`` (the largest matched distance)."""
-    return max((abs(mb - ma) for ma, mb in matched(a, b)), default=0.0)
+    """How far a multiplier moved from ``a`` to ``b``, relative to its size: the largest
+    matched distance over ``max(1, |mu|)`` (a multiplier of modulus 14 moving by 1 is no
+    nearer to crossing the unit circle than one of modulus 1 moving by 0.07)."""
+    return max((abs(mb - ma) / max(1.0, min(abs(ma), abs(mb))) for ma, mb in matched(a, b)),
+               default=0.0)
 
 
 def near_miss(a: State, b: State) -> bool:

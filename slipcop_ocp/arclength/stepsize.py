@@ -23,7 +23,8 @@ class StepControl:
         A step whose tangent turns by more than this is rejected like a failed one
         (unless already at ``ds_min``), so one step does not jump over a sharp turn.
     max_multiplier_move : float
-        A step on which a multiplier moves farther than this in the complex plane is
+        A step on which a multiplier moves farther than this in the complex plane
+        (relative to ``max(1, |mu|)``, :func:`~.special.multiplier_move`) is
         rejected like a failed one (unless already at ``ds_min``): the special-point
         counts compare the multipliers at the ends of a step, and a multiplier that moves
         little cannot cross the unit circle and come back unseen, except close to it
