@@ -9,7 +9,8 @@ StrideBranchProblem`, equal legs with the unequal-legs rows, regular there for S
 SLIP_COP mu = 0) has a simple branch point: a pitchfork whose two halves (``a > 0``,
 ``a < 0``) are images of each other under the exchange of the legs.
 
-:func:`period_two_branch`:
+:func:`period_two_branch` (by :func:`slipcop_ocp.lifted_switch.lifted_branch`, the one
+procedure of :mod:`slipcop_ocp.symmetry_breaking` too):
 
 1. doubles the step gait of the regular row next to the period doubling into a stride and
    corrects it (Newton on the stride system);
@@ -25,43 +26,14 @@ SLIP_COP mu = 1 is not offered: its stride rows are singular at every equal-legs
 
 from __future__ import annotations
 
-import json
-import time
-
-import numpy as np
-
 from . import cycle as cyc
 from .branches import (
-    LAM_TOL,
     STRIDE_CONTINUATION_PARAMETERS,
     BranchResult,
     GaitBranchProblem,
     StrideBranchProblem,
-    branch_row,
-    follow,
-    switch_branch,
 )
-from .cold_start import repeated_step_guess
-from .config import to_dict
-from .solver import GaitSolver, transcription_structure
-
-DOUBLED_SPAN = 1.5  # the doubled branch is followed this many neighbour gaps past the PD
-DOUBLED_POINTS = 20
-_SOLVERS: dict = {}  # one stride solver per structure and solver options, built once
-
-
-def _stride_solver(config) -> GaitSolver:
-    """The stride's solver with the unequal-legs rows (``xd_row``) for ``config``'s
-    structure."""
-    key = (transcription_structure(config, cyc.steps(2), xd_row=True),
-           json.dumps(to_dict(config)["solver"], sort_keys=True))
-    if key not in _SOLVERS:
-        _SOLVERS[key] = GaitSolver(config, cyc.steps(2), xd_row=True)
-    return _SOLVERS[key]
-
-
-class NotOffered(ValueError):
-    """The branch or its row has no period-2 switch (the message says why)."""
+from .lifted_switch import NotOffered, cached_solver, lifted_branch
 
 
 def period_doublings(result: BranchResult) -> list[int]:
@@ -105,51 +77,14 @@ def period_two_branch(result: BranchResult, index: int, *,
         ``index`` is not a period doubling, or the branch or model has no stride branch.
     """
     _check(result, index)
-    t0 = time.perf_counter()
-    step_problem = result.problem
-    lam_pd = float(result.rows[index]["parameter_value"])
-    regular = [j for j, r in enumerate(result.rows) if not r["special"]
-               and result.gaits[j].converged and r["parameter_value"] != lam_pd]
-    if not regular:
-        raise NotOffered("no regular converged row next to the period doubling")
-    j = min(regular, key=lambda k: (abs(k - index), k > index))
-    lam_j = float(result.rows[j]["parameter_value"])
-    cfg_j = step_problem.config_at(lam_j)
-    solver = _stride_solver(cfg_j)
-    guess, _ = repeated_step_guess(solver, cfg_j, step=result.gaits[j])
-    doubled = solver.solve(cfg_j, warm_start={"x": guess})
-    out = BranchResult(parameter=result.parameter, start=doubled, config=cfg_j)
-    if not doubled.converged:
-        out.notes.append(f"the doubled step at {result.parameter}={lam_j:.10g} did not "
-                         f"correct: {doubled.failure}")
-        return out
-    problem = StrideBranchProblem(cfg_j, result.parameter, solver,
-                                  height_fraction=step_problem.height_fraction)
-    u0 = problem.adopt(doubled)
-    gap = abs(lam_pd - lam_j)
-    far = lam_pd + np.sign(lam_pd - lam_j) * DOUBLED_SPAN * gap
-    lo, hi = sorted((lam_j, far))
-    options = {k: v for k, v in result.options.items()
-               if k not in ("lam_range", "ds", "targets", "max_points", "progress")}
-    segment = BranchResult(parameter=result.parameter, start=doubled, config=cfg_j)
-    follow(problem, u0, lam_j, "up" if lam_pd > lam_j else "down",
-           {**options, "lam_range": (lo, hi), "ds": 0.5 * gap, "max_points": DOUBLED_POINTS,
-            "lam_tol": LAM_TOL}, segment, result.parameter, branch_row)
-    points = [i for i, r in enumerate(segment.rows) if r["special"] == "branch_point"]
-    if not points:
-        out.notes += segment.notes + [f"no branch point on the doubled stride branch over "
-                                      f"[{lo:.10g}, {hi:.10g}]"]
-        return out
-    bp = min(points, key=lambda i: abs(segment.rows[i]["parameter_value"] - lam_pd))
-    lam_bp = float(segment.rows[bp]["parameter_value"])
-    segment.options = {**segment.options, "lam_range": result.options["lam_range"],
-                       "max_points": max_points}
-    period2 = switch_branch(segment, bp)
-    period2.notes.insert(0, f"period doubling of the step branch at {result.parameter}="
-                            f"{lam_pd:.10g}; branch point of the doubled stride branch at "
-                            f"{lam_bp:.10g} (difference {abs(lam_bp - lam_pd):.2g})")
-    period2.wall_time_s = time.perf_counter() - t0
-    return period2
+
+    def doubled(config):
+        solver = cached_solver(config, cyc.steps(2), xd_row=True)
+        return StrideBranchProblem(config, result.parameter, solver,
+                                   height_fraction=result.problem.height_fraction)
+
+    return lifted_branch(result, index, doubled, point="period doubling of the step branch",
+                         lifted="doubled stride", max_points=max_points)
 
 
 __all__ = ["NotOffered", "period_doublings", "period_two_branch"]

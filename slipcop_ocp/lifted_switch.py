@@ -1,0 +1,134 @@
+"""Switching through a lifted cycle: the branch that leaves a special point of a symmetric
+branch, found as a simple branch point of a larger cycle.
+
+A symmetric gait of equal legs is a gait of larger cycles too: completed to a full step
+(``cycle.steps(1)``, apex offset 0) or doubled into a stride (``cycle.steps(2)``). Where a
+multiplier of the symmetric branch reaches +1 without a fold (:mod:`slipcop_ocp.
+symmetry_breaking`) or -1 (:mod:`slipcop_ocp.period_doubling`), the lifted branch of the
+same gaits meets another branch of the larger cycle at a simple branch point (the sign of
+its bordered determinant changes), and :func:`~slipcop_ocp.branches.switch_branch` takes
+it there. :func:`lifted_branch` is that one procedure for both:
+
+1. lift the gait of the regular row next to the special point onto the larger cycle
+   (:func:`~slipcop_ocp.cold_start.repeated_step_guess`: the half step completed and
+   repeated) and correct it there (Newton on the lifted system);
+2. follow the lifted branch in the parent's parameter across the special point (to
+   :data:`LIFTED_SPAN` neighbour gaps past it), where the engine finds its
+   ``branch_point``: a detection independent of the parent's multiplier;
+3. switch there onto the other branch, followed both ways over the parent's range.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from . import cycle as cyc
+from .branches import LAM_TOL, BranchProblem, BranchResult, branch_row, follow, switch_branch
+from .cold_start import repeated_step_guess
+from .config import Config, to_dict
+from .solver import GaitSolver, transcription_structure
+
+LIFTED_SPAN = 1.5  # the lifted branch is followed this many neighbour gaps past the point
+LIFTED_POINTS = 20
+_SOLVERS: dict = {}  # one solver per structure and solver options, built once
+
+
+class NotOffered(ValueError):
+    """The branch or its row has no switch onto a branch of a larger cycle (the message
+    says why)."""
+
+
+def cached_solver(config: Config, cycle: cyc.Cycle | None = None,
+                  xd_row: bool = False) -> GaitSolver:
+    """The collocation solver of ``config``'s structure on ``cycle`` (default: the
+    config's), built on first use and kept: every switch of a structure shares it."""
+    key = (transcription_structure(config, cycle, xd_row=xd_row),
+           json.dumps(to_dict(config)["solver"], sort_keys=True))
+    if key not in _SOLVERS:
+        _SOLVERS[key] = GaitSolver(config, cycle, xd_row=xd_row)
+    return _SOLVERS[key]
+
+
+def regular_neighbour(result: BranchResult, index: int) -> int:
+    """The regular converged row nearest to row ``index`` (the one before it on a tie)."""
+    lam = result.rows[index]["parameter_value"]
+    regular = [j for j, r in enumerate(result.rows) if not r["special"]
+               and result.gaits[j].converged and r["parameter_value"] != lam]
+    if not regular:
+        raise NotOffered(f"no regular converged row next to row {index}")
+    return min(regular, key=lambda k: (abs(k - index), k > index))
+
+
+def lifted_branch(result: BranchResult, index: int, lift: Callable[[Config], BranchProblem],
+                  *, point: str, lifted: str, max_points: int = 100) -> BranchResult:
+    """The branch of the larger cycle that leaves the special row ``index`` of
+    ``result`` (the module docstring), followed both ways over ``result``'s range.
+
+    Parameters
+    ----------
+    result : BranchResult
+        The symmetric branch (a step branch traced by collocation).
+    index : int
+        Its special row (checked by the caller).
+    lift : callable
+        ``lift(config) -> problem``: the branch problem of the larger cycle with
+        ``result``'s parameter, for ``result``'s branch config.
+    point, lifted : str
+        What the special point and the lifted branch are called in the notes.
+    max_points : int
+        Points per half of the switched branch.
+
+    Returns
+    -------
+    BranchResult
+        The switched branch (the first row of ``status`` ``switch`` the branch point);
+        ``notes`` give the lifted branch's branch point and its distance in the parameter
+        from the special point. ``ok`` False with the reason in ``notes`` if the lifted
+        gait did not correct or no branch point was found.
+    """
+    t0 = time.perf_counter()
+    lam_special = float(result.rows[index]["parameter_value"])
+    j = regular_neighbour(result, index)
+    lam_j = float(result.rows[j]["parameter_value"])
+    problem = lift(result.config)
+    cfg_j = problem.config_at(lam_j)
+    guess, _ = repeated_step_guess(problem.solver, cfg_j, step=result.gaits[j])
+    start = problem.solver.solve(cfg_j, warm_start={"x": guess})
+    out = BranchResult(parameter=result.parameter, start=start, config=cfg_j)
+    if not start.converged:
+        out.notes.append(f"the {lifted} gait at {result.parameter}={lam_j:.10g} did not "
+                         f"correct: {start.failure}")
+        return out
+    u0 = problem.adopt(start)
+    gap = abs(lam_special - lam_j)
+    far = lam_special + np.sign(lam_special - lam_j) * LIFTED_SPAN * gap
+    lo, hi = sorted((lam_j, far))
+    options = {k: v for k, v in result.options.items()
+               if k not in ("lam_range", "ds", "targets", "max_points", "progress")}
+    segment = BranchResult(parameter=result.parameter, start=start, config=cfg_j)
+    follow(problem, u0, lam_j, "up" if lam_special > lam_j else "down",
+           {**options, "lam_range": (lo, hi), "ds": 0.5 * gap, "max_points": LIFTED_POINTS,
+            "lam_tol": LAM_TOL}, segment, result.parameter, branch_row)
+    points = [i for i, r in enumerate(segment.rows) if r["special"] == "branch_point"]
+    if not points:
+        out.notes += segment.notes + [f"no branch point on the {lifted} branch over "
+                                      f"[{lo:.10g}, {hi:.10g}]"]
+        return out
+    bp = min(points, key=lambda i: abs(segment.rows[i]["parameter_value"] - lam_special))
+    lam_bp = float(segment.rows[bp]["parameter_value"])
+    segment.options = {**segment.options, "lam_range": result.options["lam_range"],
+                       "max_points": max_points}
+    switched = switch_branch(segment, bp)
+    switched.notes.insert(0, f"{point} at {result.parameter}={lam_special:.10g}; branch "
+                             f"point of the {lifted} branch at {lam_bp:.10g} (difference "
+                             f"{abs(lam_bp - lam_special):.2g})")
+    switched.wall_time_s = time.perf_counter() - t0
+    return switched
+
+
+__all__ = ["LIFTED_POINTS", "LIFTED_SPAN", "NotOffered", "cached_solver", "lifted_branch",
+           "regular_neighbour"]
