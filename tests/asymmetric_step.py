@@ -11,7 +11,9 @@ out again below; no module of the package is used. SLIP conserves energy, so ``x
 returns to ``xd0`` at the next apex without being imposed (checked in the tests).
 
 :func:`gait_result_of` wraps the gait as the package's one-step result (its builder and
-trajectory class only), as a shooting method would hand it to the judge.
+trajectory class only), as a shooting method would hand it to the judge;
+:func:`periodic_gait` finds the period-1 gait at other conditions (``fsolve`` on the same
+step).
 """
 
 import functools
@@ -20,6 +22,7 @@ import math
 import numpy as np
 from conftest import TABLE1
 from scipy.integrate import solve_ivp
+from scipy.optimize import fsolve
 
 from slipcop_ocp import load_config
 from slipcop_ocp.cycle import steps
@@ -49,10 +52,11 @@ def _terminal(fun, direction):
     return fun
 
 
-def step(k, a, xd0=APEX_SPEED, y0=APEX_HEIGHT):
+def step(k, a, xd0=APEX_SPEED, y0=APEX_HEIGHT, theta0_deg=THETA0_DEG):
     """``(end state, f_l, durations, [(t, states (n, 4), feet)] per phase)`` of the SLIP
-    step from the apex ``(x, xd, y, yd) = (a, xd0, y0, 0)`` over the stance foot at 0."""
-    s, c = math.sin(math.radians(THETA0_DEG)), math.cos(math.radians(THETA0_DEG))
+    step from the apex ``(x, xd, y, yd) = (a, xd0, y0, 0)`` over the stance foot at 0,
+    the left leg touching down at ``theta0_deg``."""
+    s, c = math.sin(math.radians(theta0_deg)), math.cos(math.radians(theta0_deg))
     z, t0, feet = [a, xd0, y0, 0.0], 0.0, [0.0]
     ends = [_terminal(lambda t, z, *p: z[2] - s, -1),  # left touchdown y = sin theta0
             _terminal(lambda t, z, *p: math.hypot(z[0], z[2]) - 1, 1),  # right lift-off
@@ -88,6 +92,22 @@ def asymmetric_gait():
         p = p - np.linalg.solve(J, r)
     assert np.max(np.abs(residual(p))) < 1e-12
     return float(p[0]), float(p[1])
+
+
+def periodicity(k, a, xd0, y0, theta0_deg) -> np.ndarray:
+    """``(x - f_l - a, y - y0, xd - xd0)`` at the apex after the step from ``(k, a)``."""
+    z, f_l, _, _ = step(k, a, xd0, y0, theta0_deg)
+    return np.array([z[0] - f_l - a, z[2] - y0, z[1] - xd0])
+
+
+def periodic_gait(k0, a0, xd0, y0, theta0_deg) -> tuple:
+    """``(k, a)`` of the period-1 gait at ``(xd0, y0, theta0_deg)`` that ``fsolve`` finds
+    from ``(k0, a0)``, closing ``x - f_l = a`` and ``y = y0`` (``xd`` follows by energy;
+    :func:`periodicity` checks it)."""
+    sol, _, ier, msg = fsolve(lambda v: periodicity(v[0], v[1], xd0, y0, theta0_deg)[:2],
+                              [k0, a0], xtol=1e-13, full_output=True)
+    assert ier == 1, msg
+    return float(sol[0]), float(sol[1])
 
 
 def gait_result_of(k=None, a=None):
