@@ -113,10 +113,15 @@ def lifted_branch(result: BranchResult, index: int, lift: Callable[[Config], Bra
     follow(problem, u0, lam_j, "up" if lam_special > lam_j else "down",
            {**options, "lam_range": (lo, hi), "ds": 0.5 * gap, "max_points": LIFTED_POINTS,
             "lam_tol": LAM_TOL}, segment, result.parameter, branch_row)
-    points = [i for i, r in enumerate(segment.rows) if r["special"] == "branch_point"]
+    # a change of the bordered determinant's sign; the lifted branch's own multiplier
+    # passes +1 there too (a branch point of kind +1 by the multipliers), but only the
+    # determinant says that another branch of the larger cycle crosses
+    points = [i for i, r in enumerate(segment.rows)
+              if r["special"] == "branch_point" and str(r["kind"]) != "+1"]
     if not points:
         out.notes += segment.notes + [f"no branch point on the {lifted} branch over "
-                                      f"[{lo:.10g}, {hi:.10g}]"]
+                                      f"[{lo:.10g}, {hi:.10g}] (its bordered determinant "
+                                      f"keeps its sign)"]
         return out
     bp = min(points, key=lambda i: abs(segment.rows[i]["parameter_value"] - lam_special))
     lam_bp = float(segment.rows[bp]["parameter_value"])

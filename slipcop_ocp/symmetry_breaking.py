@@ -116,8 +116,13 @@ def asymmetric_branch(result: BranchResult, index: int, *,
                                  cached_solver(step_config),
                                  height_fraction=result.problem.height_fraction)
 
-    return lifted_branch(result, index, full_step, point="+1 point of the half-step branch",
-                         lifted="full-step", max_points=max_points)
+    out = lifted_branch(result, index, full_step, point="+1 point of the half-step branch",
+                        lifted="full-step", max_points=max_points)
+    if not out.ok:
+        out.notes.append("no branch of asymmetric period-1 gaits crosses the symmetric ones "
+                         "there: the crossing multiplier's mode is symmetric (docs/"
+                         "continue.md, 'Symmetry breaking')")
+    return out
 
 
 __all__ = ["NotOffered", "PLUS_ONE", "asymmetric_branch", "full_step_config",

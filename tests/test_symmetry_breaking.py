@@ -13,6 +13,7 @@ integration to be no gait: the two halves are not images of each other.
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from asymmetric_step import periodic_gait, periodicity
 from conftest import TABLE1
@@ -44,10 +45,12 @@ def speed_switch():
     return steps, index, asymmetric_branch(steps, index)
 
 
-def test_the_switch_returns_verified_asymmetric_gaits_on_both_halves(speed_switch):
-    steps, index, asym = speed_switch
+def assert_switched(steps, index, asym) -> list:
+    """The switch at row ``index`` of the half-step branch ``steps``: its branch point
+    where the +1 point is, both halves verified gaits (but a ``bound`` row, where a half
+    leaves the walking domain), one with a > 0 and one with a < 0. Returns the halves'
+    rows."""
     lam_plus_one = float(steps.rows[index]["parameter_value"])
-    assert lam_plus_one == pytest.approx(0.362939, abs=1e-6)  # issue 18's value
     assert asym.ok, asym.notes
     (head,) = [i for i, r in enumerate(asym.rows) if r["status"] == "switch"]
     assert abs(asym.rows[head]["parameter_value"] - lam_plus_one) < SAME_POINT_TOL
@@ -58,6 +61,8 @@ def test_the_switch_returns_verified_asymmetric_gaits_on_both_halves(speed_switc
     for half, gaits in zip(halves, (asym.gaits[:head], asym.gaits[head + 1:])):
         assert len(half) >= 3
         for r, g in zip(half, gaits):
+            if r["special"] == "bound":  # on the edge of the walking domain: the end
+                continue
             assert r["gait_status"] == "converged", r["note"]
             assert g.converged and g.verification["passed"] and g.period == "step"
         offsets.append([r["apex_offset"] for r in half])
@@ -65,24 +70,38 @@ def test_the_switch_returns_verified_asymmetric_gaits_on_both_halves(speed_switc
     (low, high) = sorted(offsets, key=min)
     assert max(low) < 0 < min(high)
     assert min(low) < -1e-3 and max(high) > 1e-3
+    return halves
+
+
+def assert_reference(row, parameter):
+    """The gait of a switched row is a gait of the independent integration (fsolve from
+    it rounded), and its mirror image (the same k, the offset reversed) is not."""
+    conditions = {"apex.speed": 0.335, "apex.height": HEIGHT,
+                  "touchdown_angle_deg": THETA0_DEG, **row.get("conditions", {}),
+                  parameter: row["parameter_value"]}
+    at = (conditions["apex.speed"], conditions["apex.height"],
+          conditions["touchdown_angle_deg"])
+    k, a = periodic_gait(round(row["stiffness"], 1), round(row["apex_offset"], 3), *at)
+    assert abs(a) > 1e-3
+    assert row["stiffness"] == pytest.approx(k, abs=REFERENCE_TOL)
+    assert row["apex_offset"] == pytest.approx(a, abs=REFERENCE_TOL)
+    assert max(abs(periodicity(k, -a, *at))) > NO_GAIT
+
+
+def test_the_switch_returns_verified_asymmetric_gaits_on_both_halves(speed_switch):
+    steps, index, asym = speed_switch
+    assert float(steps.rows[index]["parameter_value"]) == pytest.approx(0.362939, abs=1e-6)
+    assert_switched(steps, index, asym)
     # the ends of both halves are the range's ends (the asymmetric gaits exist on both
-    # sides of the +1 point: one side below its speed, the other above)
+    # sides of the +1 point: one half below its speed, the other above)
     ends = sorted(r["parameter_value"] for r in asym.rows if r["special"] == "end")
     assert ends == [0.3625, 0.3635]
 
 
 def test_one_gait_of_each_half_is_a_gait_of_an_independent_integration(speed_switch):
     _, _, asym = speed_switch
-    for r in (r for r in asym.rows if r["special"] == "end"):
-        xd0 = r["parameter_value"]
-        # fsolve from the package's gait rounded to three digits
-        k, a = periodic_gait(round(r["stiffness"], 1), round(r["apex_offset"], 3), xd0,
-                             HEIGHT, THETA0_DEG)
-        assert abs(a) > 1e-3
-        assert r["stiffness"] == pytest.approx(k, abs=REFERENCE_TOL)
-        assert r["apex_offset"] == pytest.approx(a, abs=REFERENCE_TOL)
-        # its mirror image (the same k, the offset reversed) is not a gait
-        assert max(abs(periodicity(k, -a, xd0, HEIGHT, THETA0_DEG))) > NO_GAIT
+    for row in (r for r in asym.rows if r["special"] == "end"):
+        assert_reference(row, "apex.speed")
 
 
 def test_a_row_that_is_no_plus_one_point_is_refused(speed_switch):
@@ -94,3 +113,110 @@ def test_a_row_that_is_no_plus_one_point_is_refused(speed_switch):
     # the switched branch is a full step: no half step to switch from
     with pytest.raises(NotOffered, match="symmetric half step"):
         asymmetric_branch(asym, 0)
+
+
+# -- the fuller study (slow) ----------------------------------------------------------
+
+def _switched(config, sets, parameter, lo, hi):
+    cfg = load_config(TABLE1[config], sets)
+    steps = trace(cfg, parameter, lo, hi, direction="both", max_points=100)
+    (index,) = symmetry_breakings(steps)
+    return steps, index, asymmetric_branch(steps, index)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("parameter, sets, lo, hi", [
+    ("touchdown_angle_deg", ["apex.speed=0.365", "touchdown_angle_deg=77.35"], 77.0, 77.7),
+    ("apex.height", ["apex.speed=0.3635", "apex.height=0.99", "stiffness.guess=36.2"],
+     0.988, 0.992),
+])
+def test_the_switch_in_the_angle_and_the_height(parameter, sets, lo, hi):
+    """Branches in the touchdown angle and the apex height through the surface of +1
+    points (near apex speed 0.363): the same switch, checked the same way."""
+    steps, index, asym = _switched("slip", sets, parameter, lo, hi)
+    fixed = dict(s.split("=") for s in sets if not s.startswith(("stiffness", parameter)))
+    for half in assert_switched(steps, index, asym):
+        row = dict(half[0] if half[0]["special"] == "end" else half[-1])
+        row["conditions"] = {key: float(value) for key, value in fixed.items()}
+        assert_reference(row, parameter)
+
+
+@pytest.mark.slow
+def test_slipcop_mu0_is_slip_in_the_frame_of_its_cops():
+    """SLIP_COP mu = 0 with a fixed apex COP speed b: the COPs move at b throughout, and
+    in their frame the model is SLIP at apex speed v - b (Galilean invariance, exact for
+    the collocation too): its +1 point and its asymmetric gaits are SLIP's, shifted by b."""
+    b = load_config(TABLE1["slipcop_mu0"]).cop.apex_speed
+    slip = _switched("slip", ["apex.speed=0.363"], "apex.speed", 0.3625, 0.3635)
+    cop = _switched("slipcop_mu0", [f"apex.speed={0.363 + b!r}"], "apex.speed", 0.3625 + b,
+                    0.3635 + b)
+    assert_switched(*cop)
+    (s_steps, s_index, s_asym), (c_steps, c_index, c_asym) = slip, cop
+    assert (c_steps.rows[c_index]["parameter_value"] - b
+            == pytest.approx(s_steps.rows[s_index]["parameter_value"], abs=1e-8))
+    s_ends = sorted((r for r in s_asym.rows if r["special"] == "end"),
+                    key=lambda r: r["parameter_value"])
+    c_ends = sorted((r for r in c_asym.rows if r["special"] == "end"),
+                    key=lambda r: r["parameter_value"])
+    assert len(s_ends) == len(c_ends) == 2
+    for s_row, c_row in zip(s_ends, c_ends):
+        assert c_row["parameter_value"] - b == pytest.approx(s_row["parameter_value"],
+                                                             abs=1e-12)
+        assert c_row["stiffness"] == pytest.approx(s_row["stiffness"], abs=1e-8)
+        assert c_row["apex_offset"] == pytest.approx(s_row["apex_offset"], abs=1e-8)
+
+
+@pytest.mark.slow
+def test_the_table1_speed_branch_has_one_symmetry_breaking_and_refuses_the_others():
+    """The speed branch through Table 1 over [0.30, 0.40]: one +1 branch point (its fold,
+    Neimark-Sacker point and period doubling are no symmetry breaking and are refused);
+    the half of the asymmetric branch above 0.3629 is the one tests/test_cycle.py checks
+    at 0.366 (it reaches past it), each of its gaits re-simulated."""
+    steps = trace(load_config(TABLE1["slip"]), "apex.speed", 0.30, 0.40, direction="both")
+    (index,) = symmetry_breakings(steps)
+    for i, r in enumerate(steps.rows):
+        if r["special"] in ("fold", "period_doubling", "neimark_sacker"):
+            with pytest.raises(NotOffered, match="not a \\+1 branch point"):
+                asymmetric_branch(steps, i)
+    assert {"fold", "period_doubling"} <= {r["special"] for r in steps.rows}
+    asym = asymmetric_branch(steps, index)
+    halves = assert_switched(steps, index, asym)
+    upper = max(halves, key=lambda h: max(r["parameter_value"] for r in h))
+    assert max(r["parameter_value"] for r in upper) > 0.366
+    assert all(r["apex_offset"] < 0 for r in upper)
+
+
+@pytest.mark.slow
+def test_a_plus_one_point_whose_mode_is_symmetric_has_no_asymmetric_branch():
+    """On the touchdown-angle branch through Table 1 a multiplier passes +1 at 77.416 deg
+    with a symmetric mode (at the crossing it meets the trivial multiplier of the energy):
+    the full step is regular there, no asymmetric branch crosses, and the switch says so
+    (ok False). The independent integration agrees: the Jacobian of its periodicity in
+    (k, a) keeps its sign and size across the point."""
+    steps = trace(load_config(TABLE1["slip"], ["touchdown_angle_deg=77.4"]),
+                  "touchdown_angle_deg", 77.0, 78.0, direction="both")
+    (index,) = symmetry_breakings(steps)
+    asym = asymmetric_branch(steps, index)
+    assert not asym.ok
+    assert any("no branch point on the full-step branch" in n for n in asym.notes)
+    h = 1e-6
+    dets = []
+    for row in (steps.rows[index - 1], steps.rows[index + 1]):
+        at = (0.335, HEIGHT, row["parameter_value"])
+        k, a = periodic_gait(row["stiffness"], 0.0, *at)
+        J = np.column_stack([(periodicity(k + h * e[0], a + h * e[1], *at)[:2]
+                              - periodicity(k - h * e[0], a - h * e[1], *at)[:2]) / (2 * h)
+                             for e in np.eye(2)])
+        dets.append(np.linalg.det(J))
+    assert dets[0] * dets[1] > 0 and min(map(abs, dets)) > 0.1 * max(map(abs, dets))
+
+
+@pytest.mark.slow
+def test_shooting_branches_and_slipcop_mu1_are_refused():
+    shot = trace(load_config(TABLE1["slip"]), "apex.speed", 0.33, 0.34, max_points=3,
+                 method="shooting")
+    with pytest.raises(NotOffered, match="traced by collocation"):
+        asymmetric_branch(shot, 1)
+    mu1 = trace(load_config(TABLE1["slipcop_mu1"]), "apex.speed", 0.33, 0.34, max_points=3)
+    with pytest.raises(NotOffered, match="mu = 1"):
+        asymmetric_branch(mu1, 1)
