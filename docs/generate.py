@@ -22,6 +22,9 @@ never typed in:
   (import and build times of a single solve against serialised functions);
 - ``docs/asymmetry.json``: written by ``python -m slipcop_ocp.asymmetry_study
   configs/asymmetry.yaml --out DIR`` (``DIR/asymmetry.json``, copied here with its figure);
+- ``benchmarks/symmetry_breaking.json``: written by ``python
+  benchmarks/symmetry_breaking.py`` (the +1 points of the SLIP branches through Table 1
+  and the asymmetric branch switched onto there);
 - ``benchmarks/grid_limit.json``: written by ``python benchmarks/grid_limit.py`` (the
   solve at fine grids behind the grid cap; the cap itself is read from
   ``slipcop_ocp/config.py``, ``MAX_COLLOCATION_POINTS``).
@@ -82,6 +85,7 @@ FRACTIONS = "benchmarks/cop_fraction_study.json"
 ASYMMETRY = "docs/asymmetry.json"
 GRID_LIMIT = "benchmarks/grid_limit.json"
 BUILD_LEVERS = "benchmarks/build_levers.json"
+SYMMETRY = "benchmarks/symmetry_breaking.json"
 CLASSES = ("very slow", "slow", "normal", "fast", "very fast")
 TABLE1_KEYS = {"SLIP": "slip", "SLIP_COP, mu = 0": "slip_cop_mu0",
                "SLIP_COP, mu = 1": "slip_cop_mu1"}
@@ -91,6 +95,7 @@ TABLE1_KEYS = {"SLIP": "slip", "SLIP_COP, mu = 0": "slip_cop_mu0",
 #: docstring): results file -> (producer script, its input files besides the code).
 FINGERPRINTED = {
     FRACTIONS: ("benchmarks/cop_fractions.py", ("configs/paper_sweep.yaml",)),
+    SYMMETRY: ("benchmarks/symmetry_breaking.py", ("configs/table1_slip.yaml",)),
 }
 PACKAGE = "slipcop_ocp"
 
@@ -840,6 +845,50 @@ def block_engine_counts(src: Sources) -> str:
             "`python benchmarks/run.py`): " + "; ".join(parts) + ".\n")
 
 
+def _ends(half) -> str:
+    """How a half of a switched branch ends, and its folds."""
+    parts = []
+    for special, kind, margin, lam in half["specials"]:
+        what = {"bound": f"bound ({margin})", "end": "range end"}.get(special,
+                                                                     special or kind)
+        parts.append(f"{what} at {lam:.5f}")
+    return "; ".join(parts) or "-"
+
+
+def block_symmetry_breaking(src: Sources) -> str:
+    """The +1 points of the SLIP branches through Table 1 and the switches there
+    (benchmarks/symmetry_breaking.json)."""
+    b = src.load(SYMMETRY)["branches"]
+    speed, angle = b["apex.speed"], b["touchdown_angle_deg"]
+    lines = []
+    for sw in speed["switches"]:
+        lo, hi = speed["range"]
+        lines.append(
+            f"On the SLIP speed branch through Table 1 (apex speed {lo:g}-{hi:g}, "
+            f"{speed['points']} points) a real multiplier passes +1 without a fold at apex "
+            f"speed {sw['parameter_value']:.7f} (k = {sw['stiffness']:.4f}); the full "
+            f"step's bordered determinant changes sign at {sw['branch_point']:.7f} "
+            f"(difference {sw['difference']:.1e}). The asymmetric branch switched onto "
+            f"there ({sw['wall_time_s']:.1f} s, both halves):\n")
+        rows = [(("a < 0" if h["apex_offset"][1] <= 0 else "a > 0"),
+                 "{:.5f} - {:.5f}".format(*h["parameter"]),
+                 "{:+.4f} .. {:+.4f}".format(*h["apex_offset"]),
+                 "{:.2f} - {:.2f}".format(*h["stiffness"]),
+                 f"{h['stable']} of {h['points']}", f"{h['verified']} of {h['points']}",
+                 _ends(h)) for h in sw["halves"]]
+        lines.append(_table(("half", "apex speed", "apex offset a", "k", "stable rows",
+                             "re-simulated rows", "specials"), rows))
+    for sw in angle["switches"]:
+        lines.append(
+            f"\nOn the touchdown-angle branch through Table 1 ({angle['range'][0]:g}-"
+            f"{angle['range'][1]:g} deg) a multiplier passes +1 at "
+            f"{sw['parameter_value']:.5f} deg (k = {sw['stiffness']:.4f}); "
+            + ("the switch there found an asymmetric branch.\n" if sw["ok"] else
+               "the full step's determinant keeps its sign across it: no asymmetric "
+               "branch (`ok` False, the notes say so).\n"))
+    return "\n".join(lines) + ("" if lines[-1].endswith("\n") else "\n")
+
+
 BLOCKS = {
     "solve-output": block_solve_output,
     "table1": block_table1,
@@ -868,6 +917,7 @@ BLOCKS = {
     "time-sweep": block_time_sweep,
     "grid-limit": block_grid_limit,
     "build-levers": block_build_levers,
+    "symmetry-breaking": block_symmetry_breaking,
 }
 
 
