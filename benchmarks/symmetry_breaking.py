@@ -38,6 +38,10 @@ RESULTS = "benchmarks/symmetry_breaking.json"
 CONFIG = "configs/table1_slip.yaml"
 BRANCHES = (("apex.speed", (0.30, 0.40), []),
             ("touchdown_angle_deg", (77.0, 78.0), ["touchdown_angle_deg=77.4"]))
+# per half; past apex speed 0.373 the a < 0 half's largest multiplier grows fast (to 14
+# at 0.3753) and the step control, which bounds how far a multiplier moves in one step,
+# takes ever shorter steps: 400 points reach only 0.3757, so the half stops at the limit
+MAX_POINTS = 100
 
 
 def _generate():
@@ -60,13 +64,14 @@ def _half(rows) -> dict:
             "apex_offset": span("apex_offset"), "stiffness": span("stiffness"),
             "stable": sum(bool(r["stable"]) for r in rows),
             "verified": sum(r["gait_status"] == "converged" for r in rows),
+            "stopped": rows[-1]["special"] or "max_points",
             "specials": [[r["special"], r["kind"] or "", r["margin"] or "",
                           float(r["parameter_value"])] for r in rows if r["special"]]}
 
 
 def _switch(steps, index) -> dict:
     t0 = time.perf_counter()
-    asym = asymmetric_branch(steps, index)
+    asym = asymmetric_branch(steps, index, max_points=MAX_POINTS)
     row = steps.rows[index]
     out = {"row": index, "parameter_value": float(row["parameter_value"]),
            "stiffness": float(row["stiffness"]), "ok": asym.ok, "notes": asym.notes,

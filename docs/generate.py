@@ -852,6 +852,8 @@ def _ends(half) -> str:
         what = {"bound": f"bound ({margin})", "end": "range end"}.get(special,
                                                                      special or kind)
         parts.append(f"{what} at {lam:.5f}")
+    if half["stopped"] == "max_points":
+        parts.append("point limit")
     return "; ".join(parts) or "-"
 
 

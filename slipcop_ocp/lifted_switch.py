@@ -27,6 +27,7 @@ from collections.abc import Callable
 import numpy as np
 
 from . import cycle as cyc
+from .arclength.special import BRANCH_POINT, KIND_CROSSING
 from .branches import LAM_TOL, BranchProblem, BranchResult, branch_row, follow, switch_branch
 from .cold_start import repeated_step_guess
 from .config import Config, to_dict
@@ -114,10 +115,10 @@ def lifted_branch(result: BranchResult, index: int, lift: Callable[[Config], Bra
            {**options, "lam_range": (lo, hi), "ds": 0.5 * gap, "max_points": LIFTED_POINTS,
             "lam_tol": LAM_TOL}, segment, result.parameter, branch_row)
     # a change of the bordered determinant's sign; the lifted branch's own multiplier
-    # passes +1 there too (a branch point of kind +1 by the multipliers), but only the
-    # determinant says that another branch of the larger cycle crosses
+    # may pass +1 there too (a branch point of kind +1), but only the determinant says
+    # that another branch of the larger cycle crosses
     points = [i for i, r in enumerate(segment.rows)
-              if r["special"] == "branch_point" and str(r["kind"]) != "+1"]
+              if r["special"] == BRANCH_POINT and r["kind"] == KIND_CROSSING]
     if not points:
         out.notes += segment.notes + [f"no branch point on the {lifted} branch over "
                                       f"[{lo:.10g}, {hi:.10g}] (its bordered determinant "

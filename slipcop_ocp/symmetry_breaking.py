@@ -30,11 +30,12 @@ speed: docs/formulation.md), in every step-branch parameter.
 
 from __future__ import annotations
 
+from .arclength.special import BRANCH_POINT, KIND_PLUS
 from .branches import BranchResult, GaitBranchProblem
 from .config import Config, ConfigError, from_dict, to_dict
 from .lifted_switch import NotOffered, cached_solver, lifted_branch
 
-PLUS_ONE = ("branch_point", "+1")  # (special, kind) of a +1 point without a fold
+PLUS_ONE = (BRANCH_POINT, KIND_PLUS)  # (special, kind) of a +1 point without a fold
 
 
 def symmetry_breakings(result: BranchResult) -> list[int]:
