@@ -868,10 +868,10 @@ def block_symmetry_breaking(src: Sources) -> str:
         lines.append(
             f"On the SLIP speed branch through Table 1 (apex speed {lo:g}-{hi:g}, "
             f"{speed['points']} points) a real multiplier passes +1 without a fold at apex "
-            f"speed {sw['parameter_value']:.7f} (k = {sw['stiffness']:.4f}); the full "
-            f"step's bordered determinant changes sign at {sw['branch_point']:.7f} "
+            f"speed {sw['parameter_value']:.9f} (k = {sw['stiffness']:.4f}); the full "
+            f"step's bordered determinant changes sign at {sw['branch_point']:.9f} "
             f"(difference {sw['difference']:.1e}). The asymmetric branch switched onto "
-            f"there ({sw['wall_time_s']:.1f} s, both halves):\n")
+            f"there, both halves:\n")
         rows = [(("a < 0" if h["apex_offset"][1] <= 0 else "a > 0"),
                  "{:.5f} - {:.5f}".format(*h["parameter"]),
                  "{:+.4f} .. {:+.4f}".format(*h["apex_offset"]),

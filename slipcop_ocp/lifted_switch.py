@@ -15,7 +15,9 @@ it there. :func:`lifted_branch` is that one procedure for both:
 2. follow the lifted branch in the parent's parameter across the special point (to
    :data:`LIFTED_SPAN` neighbour gaps past it), where the engine finds its
    ``branch_point``: a detection independent of the parent's multiplier;
-3. switch there onto the other branch, followed both ways over the parent's range.
+3. locate that sign change again on the parent's gaits, lifted (:func:`_relocate`: the
+   engine's corrector may land on the crossing branch next to the point);
+4. switch there onto the other branch, followed both ways over the parent's range.
 """
 
 from __future__ import annotations
@@ -23,10 +25,13 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 
 from . import cycle as cyc
+from .arclength.linalg import SingularMatrix, det_sign, factorize
+from .arclength.protocol import jacobian_csc
 from .arclength.special import BRANCH_POINT, KIND_CROSSING
 from .branches import LAM_TOL, BranchProblem, BranchResult, branch_row, follow, switch_branch
 from .cold_start import repeated_step_guess
@@ -62,6 +67,77 @@ def regular_neighbour(result: BranchResult, index: int) -> int:
     if not regular:
         raise NotOffered(f"no regular converged row next to row {index}")
     return min(regular, key=lambda k: (abs(k - index), k > index))
+
+
+def _lifted_point(result: BranchResult, rows: tuple, problem, lam: float):
+    """``u`` of the lifted problem at the parent's gait at ``lam`` (corrected by the
+    parent's solver from the line through its rows ``rows``, then lifted as the start
+    is), or None if the parent's gait fails there."""
+    parent = result.problem
+    a, b = (result.branch.points[i] for i in rows)
+    u = a.u + (b.u - a.u) * (lam - a.lam) / (b.lam - a.lam)
+    gait = parent.solver.solve(parent.config_at(lam), warm_start={"x": parent.w(u, lam)})
+    if not gait.converged:
+        return None
+    w, _ = repeated_step_guess(problem.solver, problem.config_at(lam), step=gait)
+    return None if w is None else problem.u_of(w)
+
+
+def _determinant_sign(problem, u, lam) -> int:
+    """The sign of ``det G_u`` of the lifted system (0 where it is singular): along a
+    branch that does not turn it is the bordered determinant's sign (times that of
+    ``t_lam``, which keeps its sign)."""
+    try:
+        return det_sign(factorize(jacobian_csc(problem, u, lam)[0]))
+    except SingularMatrix:
+        return 0
+
+
+def _relocate(result: BranchResult, rows: tuple, problem, segment: BranchResult,
+              bp: int) -> None:
+    """Locate the branch point ``bp`` of the lifted ``segment`` again on the parent's
+    gaits, lifted (:func:`_lifted_point`), by bisection of the sign of the lifted
+    Jacobian's determinant between the regular points on either side to :data:`LAM_TOL`,
+    and put it in ``segment`` (its point, row and gait).
+
+    The engine locates the sign change along its corrector's path, and near a crossing of
+    two branches that are almost tangent (the lifted gaits and those crossing them differ
+    in a few unknowns of hundreds) the corrector can land on the other branch, where the
+    sign differs: the change is then found at that jump, off the point (measured: 1e-4 deg
+    on a touchdown-angle branch). The parent's system is regular there, so its gaits
+    lifted stay on the lifted branch of symmetric gaits. Left as it is if a lifted gait
+    fails or the sign does not change between those points."""
+    points = segment.branch.points
+    regular = [i for i, r in enumerate(segment.rows) if not r["special"]]
+    before = max((i for i in regular if i < bp), default=None)
+    after = min((i for i in regular if i > bp), default=None)
+    if before is None or after is None:
+        return
+    lo, hi = points[before].lam, points[after].lam
+    s_lo = _determinant_sign(problem, points[before].u, lo)
+    if s_lo == _determinant_sign(problem, points[after].u, hi) or s_lo == 0:
+        return
+    while abs(hi - lo) > LAM_TOL:
+        mid = 0.5 * (lo + hi)
+        u_mid = _lifted_point(result, rows, problem, mid)
+        if u_mid is None:
+            return
+        s_mid = _determinant_sign(problem, u_mid, mid)
+        if s_mid == 0:
+            lo = hi = mid
+        elif s_mid == s_lo:
+            lo = mid
+        else:
+            hi = mid
+    lam_star = 0.5 * (lo + hi)
+    u_star = _lifted_point(result, rows, problem, lam_star)
+    if u_star is None:
+        return
+    point = replace(points[bp], u=u_star, lam=lam_star,
+                    data={**points[bp].data, "relocated_from": points[bp].lam})
+    points[bp] = point
+    segment.gaits[bp] = problem.gait(u_star, lam_star)
+    segment.rows[bp] = branch_row(problem, bp, point, segment.gaits[bp])
 
 
 def lifted_branch(result: BranchResult, index: int, lift: Callable[[Config], BranchProblem],
@@ -125,6 +201,7 @@ def lifted_branch(result: BranchResult, index: int, lift: Callable[[Config], Bra
                                       f"keeps its sign)"]
         return out
     bp = min(points, key=lambda i: abs(segment.rows[i]["parameter_value"] - lam_special))
+    _relocate(result, (j, index), problem, segment, bp)
     lam_bp = float(segment.rows[bp]["parameter_value"])
     segment.options = {**segment.options, "lam_range": result.options["lam_range"],
                        "max_points": max_points}

@@ -23,11 +23,11 @@ from slipcop_ocp.branches import trace
 from slipcop_ocp.symmetry_breaking import NotOffered, asymmetric_branch, symmetry_breakings
 
 HEIGHT, THETA0_DEG = 0.986, 76.33  # the Table 1 SLIP config's
-# the two detections, each located to LAM_TOL = 1e-9 in the speed on its own system; their
-# collocations differ (the full step's intervals against the half step's, completed) by
-# the discretisation error, and the engine locates the full step's determinant change
-# on a corrector path that may land on the crossing branch next to it (measured: 1.4e-8)
-SAME_POINT_TOL = 1e-6
+# the two detections, each located to LAM_TOL = 1e-9 in the parameter on its own system
+# (the half step's multiplier by Brent, the full step's determinant by bisection along
+# the half step's gaits completed); both collocations share the mesh of the half step and
+# its mirror image (measured: 2.4e-10 in the speed, 1.3e-9 deg in the angle)
+SAME_POINT_TOL = 1e-8
 # the reference integrates at rtol 1e-12; the collocation's discretisation error in k and
 # a at the default transcription is below 1e-9 (tests/test_cycle.py measures ~1e-11)
 REFERENCE_TOL = 1e-6
