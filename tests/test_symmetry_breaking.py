@@ -167,6 +167,23 @@ def test_slipcop_mu0_is_slip_in_the_frame_of_its_cops():
 
 
 @pytest.mark.slow
+def test_slipcop_mu0_in_its_apex_cop_speed():
+    """The same identity in the fourth parameter: at apex speed v the SLIP_COP mu = 0 gaits
+    in the apex COP speed b are SLIP's at v - b, so the +1 point lies at b = v - (SLIP's +1
+    speed); the switch there gives both halves."""
+    v = 0.468
+    slip = trace(load_config(TABLE1["slip"], ["apex.speed=0.363"]), "apex.speed", 0.3625,
+                 0.3635, direction="both", max_points=20)
+    (s_index,) = symmetry_breakings(slip)
+    cop = _switched("slipcop_mu0", [f"apex.speed={v}", "cop.apex_speed=0.105"],
+                    "cop.apex_speed", 0.1, 0.11)
+    assert_switched(*cop)
+    steps, index, _ = cop
+    assert steps.rows[index]["parameter_value"] == pytest.approx(
+        v - slip.rows[s_index]["parameter_value"], abs=1e-8)
+
+
+@pytest.mark.slow
 def test_the_table1_speed_branch_has_one_symmetry_breaking_and_refuses_the_others():
     """The speed branch through Table 1 over [0.30, 0.40]: one +1 branch point (its fold,
     Neimark-Sacker point and period doubling are no symmetry breaking and are refused);
