@@ -3,11 +3,12 @@ branch, found as a simple branch point of a larger cycle.
 
 A symmetric gait of equal legs is a gait of larger cycles too: completed to a full step
 (``cycle.steps(1)``, apex offset 0) or doubled into a stride (``cycle.steps(2)``). Where a
-multiplier of the symmetric branch reaches +1 without a fold (:mod:`slipcop_ocp.
-symmetry_breaking`) or -1 (:mod:`slipcop_ocp.period_doubling`), the lifted branch of the
-same gaits meets another branch of the larger cycle at a simple branch point (the sign of
-its bordered determinant changes), and :func:`~slipcop_ocp.branches.switch_branch` takes
-it there. :func:`lifted_branch` is that one procedure for both:
+multiplier of the symmetric branch reaches -1 (:mod:`slipcop_ocp.period_doubling`), or +1
+without a fold with a mode that moves the apex offset (:mod:`slipcop_ocp.
+symmetry_breaking`), the lifted branch of the same gaits meets another branch of the
+larger cycle at a simple branch point (the sign of its bordered determinant changes), and
+:func:`~slipcop_ocp.branches.switch_branch` takes it there. :func:`lifted_branch` is that
+one procedure for both:
 
 1. lift the gait of the regular row next to the special point onto the larger cycle
    (:func:`~slipcop_ocp.cold_start.repeated_step_guess`: the half step completed and

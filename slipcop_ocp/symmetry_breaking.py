@@ -1,17 +1,21 @@
 """Symmetry breaking at +1: the asymmetric period-1 branch of equal legs.
 
-A gait of the symmetric half step (``gait.cycle: symmetric_step``) has its apex above
-the stance foot (apex offset ``a = x - f = 0``). Where a real multiplier of its step map
-passes +1 and the branch does not turn (a ``branch_point`` of kind ``+1``), gaits of equal
-legs whose apex is not above the stance foot (``a != 0``, period one step, unequal single
-stances) leave the symmetric branch. The half step cannot see them: it imposes ``a = 0``.
-The full step with the apex offset free (``cycle.steps(1)``, ``gait.cycle: step``) has
-both families: its symmetric gaits form a branch too, and there the +1 point is a simple
-branch point (its bordered determinant changes sign), where the asymmetric branch
-crosses it. The two halves of that branch, one on either side of the crossing, have
-apex offsets of opposite sign; they are not mirror images of each other (the step with a
-fixed touchdown angle is not time-reversible once the lift-off angle differs from it),
-and one side is stable where the symmetric gaits are not (an exchange of stability).
+A gait of the symmetric half step (``gait.cycle: symmetric_step``) has its apex above the
+stance foot (apex offset ``a = x - f = 0``). Where a real multiplier of its step map
+passes +1 and the branch does not turn (a ``branch_point`` of kind ``+1``) with a mode
+that moves the apex offset, gaits of equal legs whose apex is not above the stance foot
+(``a != 0``, period one step, unequal single stances) leave the symmetric branch. The half
+step cannot see them: it imposes ``a = 0``. The full step with the apex offset free
+(``cycle.steps(1)``, ``gait.cycle: step``) has both families: its symmetric gaits form a
+branch too, and there the +1 point is a simple branch point (its bordered determinant
+changes sign), where the asymmetric branch crosses it. Where the mode is symmetric (at the
+crossing it meets the trivial multiplier of the energy: the symmetric gaits at fixed
+stiffness turn in energy) the full step stays regular and no asymmetric branch leaves; the
+switch then says so (``ok`` False). The two halves of the asymmetric branch, one on either
+side of the crossing, have apex offsets of opposite sign; they are not mirror images of
+each other (the step with a fixed touchdown angle is not time-reversible once the lift-off
+angle differs from it), and one side is stable where the symmetric gaits are not (an
+exchange of stability).
 
 :func:`asymmetric_branch` (by :func:`slipcop_ocp.lifted_switch.lifted_branch`, as
 :func:`slipcop_ocp.period_doubling.period_two_branch`):
