@@ -87,7 +87,7 @@ class ParameterMap:
             raise ConfigError(config.source, "--parameter", what, " | ".join(allowed))
         if height_fraction is not None and parameter != "apex.speed":
             raise ValueError("height_fraction needs the parameter apex.speed")
-        self.config, self.parameter = config, parameter
+        self.config, self.parameter, self.allowed = config, parameter, allowed
         self.height_fraction = height_fraction
         self._values = None  # (lam, values(lam)): a corrector step asks twice per lam
 

@@ -113,8 +113,14 @@ class BranchProblem(ParameterMap):
     # -- the vectors at lam, by name ------------------------------------------------
     def parameters(self, lam: float) -> tuple[np.ndarray, np.ndarray]:
         """``p(lam)`` of the square system and ``dp/dlam``."""
+        return self.parameter_vector(self.values(lam))
+
+    def parameter_vector(self, values: dict) -> tuple[np.ndarray, np.ndarray]:
+        """``p`` and its derivative from ``{name: (value, derivative)}`` (a
+        :meth:`ParameterMap.values`; names it does not give keep the base config's value,
+        derivative 0): the one filling of ``p`` by name, for one parameter or two."""
         p, dp = self._p0.copy(), np.zeros(len(self._p0))
-        for name, (value, d) in self.values(lam).items():
+        for name, (value, d) in values.items():
             i = self._p_names.get(name)
             if i is not None:
                 p[i], dp[i] = value, d
@@ -122,8 +128,12 @@ class BranchProblem(ParameterMap):
 
     def fixed(self, lam: float) -> tuple[np.ndarray, np.ndarray]:
         """The fixed scalars ``c(lam)`` (``w[fixed_index]``) and ``dc/dlam``."""
+        return self.fixed_vector(self.values(lam) if self.system.fixed_names else {})
+
+    def fixed_vector(self, values: dict) -> tuple[np.ndarray, np.ndarray]:
+        """The fixed scalars ``c`` and their derivative from ``{name: (value,
+        derivative)}`` (every fixed name must be in it)."""
         names = self.system.fixed_names
-        values = self.values(lam) if names else {}
         c = np.array([values[name][0] for name in names], float)
         return c, np.array([values[name][1] for name in names], float)
 

@@ -1,0 +1,321 @@
+"""Curves of folds in two parameters: :func:`boundary` (``slipcop-ocp boundary``).
+
+A curve starts at a fold of a one-parameter branch: the first fold of the branch of the
+config's gait in the first key (:func:`first_fold`: the branch is traced, as by
+``slipcop-ocp continue``, until a fold is located), or a ``fold`` row of a ``continue``
+run (:func:`from_run`). From there the curve of folds is followed in the second key over
+a given range, both ways, by the arclength engine on the minimally extended system
+(:class:`~slipcop_ocp.codim2.fold.FoldCurveProblem`). Each point of the curve is a row of
+``curve.csv`` (:data:`CURVE_COLUMNS`): both parameters, the gait's unknowns (stiffness,
+COP speeds, phase durations), the test function ``g``, the smallest singular value of
+``Ju`` (absolute and relative to the largest), the base branch's tangent in the first key
+(0 at a fold), the Floquet multipliers and the judge's verdict of the re-simulated gait.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .. import arclength
+from .. import cycle as cyc
+from ..arclength.state import remove_trivial
+from ..branches import GaitBranchProblem, StrideBranchProblem, trace
+from ..branches.columns import durations_row
+from ..config import Config, ConfigError, from_dict
+from ..result import ResultFileError, load_result
+from ..solver import GaitSolver
+from .fold import FoldCurveProblem
+
+#: the special points whose curves can be followed
+KINDS = ("fold",)
+#: where the first fold is searched for by default (config units of the first key)
+SEARCH_RANGES = {"apex.speed": (0.01, 3.0), "apex.height": (0.3, 1.5),
+                 "touchdown_angle_deg": (30.0, 89.9), "cop.apex_speed": (-2.0, 2.0),
+                 "legs.left.stiffness_scale": (0.2, 5.0)}
+SEED_MAX_POINTS = 200  # points of the one-parameter branch traced to its first fold
+CURVE_DS = 0.01  # first arclength step along the curve, in (u, lam1, lam2)
+CURVE_DS_MAX = 0.2
+LAM_TOL = 1e-10  # location tolerance of the curve's special points, in the second key
+CURVE_COLUMNS = ("index", "first", "first_value", "second", "second_value", "status",
+                 "special", "margin", "stiffness", "cop_speed_apex", "cop_speed_touchdown",
+                 "n_segments", "g", "sigma_min", "sigma_min_relative", "tangent_first",
+                 "residual_norm", "max_floquet_modulus",
+                 "multipliers", "gait_status", "periodicity_residual", "iterations", "ds",
+                 "note")
+
+
+class BoundaryFailed(RuntimeError):
+    """No curve: the start gait failed, or its branch has no fold in the search range."""
+
+
+class _FoldReached(Exception):
+    def __init__(self, point):
+        super().__init__("fold reached")
+        self.point = point
+
+
+@dataclass
+class BoundaryResult:
+    """A curve of special points in two keys (``curve.csv`` as ``rows``).
+
+    Attributes
+    ----------
+    kind, first, second : the special point's kind and the two keys.
+    seed : dict
+        The fold the curve starts at (``first_value``, ``second_value``, ``stiffness``).
+    branch : arclength.Branch
+        The engine's curve (points ``(u, lam1)`` in ``lam2``).
+    problem : FoldCurveProblem
+    rows : list of dict
+        One per point of the curve, in order along it (:data:`CURVE_COLUMNS`).
+    notes : list of str
+    seed_time_s, curve_time_s, rows_time_s, wall_time_s : float
+        Tracing to the first fold, following the curve, judging its points, all.
+    """
+
+    kind: str
+    first: str
+    second: str
+    seed: dict
+    branch: arclength.Branch
+    problem: FoldCurveProblem
+    rows: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
+    seed_time_s: float = 0.0
+    curve_time_s: float = 0.0
+    rows_time_s: float = 0.0
+    wall_time_s: float = 0.0
+
+    def column(self, name: str) -> np.ndarray:
+        return np.array([float(r[name]) for r in self.rows])
+
+    def write_csv(self, path) -> Path:
+        path = Path(path)
+        with open(path, "w", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=self.columns)
+            writer.writeheader()
+            for row in self.rows:
+                writer.writerow({k: "" if row.get(k) is None else row.get(k)
+                                 for k in self.columns})
+        return path
+
+    @property
+    def columns(self) -> tuple:
+        n = max((r["n_segments"] for r in self.rows), default=3)
+        head = CURVE_COLUMNS[:CURVE_COLUMNS.index("n_segments") + 1]
+        return head + tuple(f"t_{i}" for i in range(1, n + 1)) + CURVE_COLUMNS[len(head):]
+
+
+def branch_problem(config: Config, parameter: str):
+    """The one-parameter branch problem of ``config``'s cycle (a step, or a stride for
+    unequal legs), as ``slipcop-ocp continue`` builds it.
+
+    Raises
+    ------
+    ConfigError
+        A SLIP_COP selection that is not a square system for this parameter
+        (``cop.selection``): ``continue`` would switch it to ``fixed_apex_speed`` at the
+        start gait, a curve of folds needs that in the config itself.
+    """
+    sel = config.cop.selection
+    if config.model == "slip_cop" and not (
+            sel == "fixed_apex_speed" or (sel == "apex_speed_fraction"
+                                          and parameter != "cop.apex_speed")):
+        raise ConfigError(config.source, "cop.selection", f"{sel!r} is not a square system "
+                          f"for a curve in {parameter}", "fixed_apex_speed, or "
+                          "apex_speed_fraction for a parameter other than cop.apex_speed")
+    if config.stride:
+        return StrideBranchProblem(config, parameter, GaitSolver(config, cyc.steps(2)))
+    return GaitBranchProblem(config, parameter, GaitSolver(config))
+
+
+def first_fold(problem, direction: str = "up", search: tuple[float, float] | None = None):
+    """The first fold of the branch of ``problem`` (:func:`branch_problem`) from its
+    config's gait: an :class:`arclength.Point` of it, located. The branch is traced by
+    :func:`slipcop_ocp.branches.trace` (``direction``, over ``search``, default
+    :data:`SEARCH_RANGES`) and stopped at its first fold.
+
+    Raises
+    ------
+    BoundaryFailed
+        The start gait failed, or no fold before the branch ended.
+    """
+    parameter = problem.parameter
+    lo, hi = search or SEARCH_RANGES[parameter]
+
+    def stop(point):
+        if point.special == "fold":
+            raise _FoldReached(point)
+
+    try:
+        result = trace(problem.config, parameter, lo, hi, direction=direction,
+                       max_points=SEED_MAX_POINTS, solver=problem.solver, progress=stop)
+    except _FoldReached as reached:
+        return reached.point
+    if not result.ok:
+        raise BoundaryFailed(f"the start gait failed: {result.start.failure}")
+    raise BoundaryFailed(f"the branch in {parameter} ({direction} from "
+                         f"{problem.value():.10g}) has no fold in [{lo:g}, {hi:g}]: it "
+                         f"ended ({result.branch.stop_reason}) after {len(result.rows)} "
+                         "points")
+
+
+def from_run(directory, row: int) -> tuple[Config, str, str, tuple[float, float], float]:
+    """The seed of a curve from a ``continue`` run's fold row.
+
+    Returns ``(config, first key, direction, search range, fold value)``: the config of
+    the gait of the row before the fold (the row after it for row 0), its stiffness as
+    the guess, and the direction towards the fold; the search range is the branch's.
+
+    Raises
+    ------
+    ConfigError
+        No ``branch.csv`` in ``directory`` (``--from``), ``row`` not a ``fold`` row
+        (``--row``), or its neighbour's gait unreadable.
+    """
+    table = Path(directory) / "branch.csv"
+    if not table.is_file():
+        raise ConfigError(directory, "--from", "has no branch.csv",
+                          "the --out folder of a slipcop-ocp continue run")
+    with open(table, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    folds = [i for i, r in enumerate(rows) if r.get("special") == "fold"]
+    if row not in folds:
+        what = (f"row {row} is a {rows[row]['special'] or 'regular'} row" if 0 <= row < len(rows)
+                else f"row {row} does not exist ({len(rows)} rows)")
+        raise ConfigError(table, "--row", what, "a fold row: " + (
+            ", ".join(map(str, folds)) if folds else "(the branch has none)"))
+    near = row - 1 if row > 0 else row + 1
+    path = Path(directory) / "gaits" / f"{near:04d}"
+    try:
+        gait = load_result(path)
+    except ResultFileError as exc:
+        raise ConfigError(path, "--from", f"the gait of row {near} cannot be read: "
+                          f"{exc.problem}", "a complete continue run") from None
+    raw = gait.config
+    raw["stiffness"]["guess"] = float(gait.stiffness)
+    config = from_dict(raw, source=path / "solution.json")
+    values = [float(r["parameter_value"]) for r in rows]
+    fold = values[row]
+    direction = "up" if fold > values[near] else "down"
+    return config, rows[row]["parameter"], direction, (min(values), max(values)), fold
+
+
+def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
+             kind: str = "fold", direction: str = "up", search=None,
+             max_points: int = 200, ds: float = CURVE_DS, ds_max: float = CURVE_DS_MAX,
+             progress=None) -> BoundaryResult:
+    """Follow the curve of folds of ``config``'s branch in ``first`` through ``second``.
+
+    Parameters
+    ----------
+    config : Config
+    first, second : str
+        The branch's key (the fold's parameter) and the curve's (its range ``[lo, hi]``).
+    lo, hi : float
+        The curve is followed both ways from the seed until ``second`` leaves [lo, hi]
+        (or a bound becomes active, or ``max_points`` per direction).
+    kind : ``"fold"``
+    direction, search : the first fold: direction and range of ``first`` to search
+        (:func:`first_fold`).
+    ds, ds_max : the arclength steps along the curve.
+    progress : callable, optional
+        Called with every point of the curve.
+
+    Returns
+    -------
+    BoundaryResult
+
+    Raises
+    ------
+    ConfigError
+        Unknown kind, keys or direction, ``lo >= hi``, the config's value of ``second``
+        outside [lo, hi].
+    BoundaryFailed
+        No fold to start from.
+    """
+    t0 = time.perf_counter()
+    source = config.source
+    if kind not in KINDS:
+        raise ConfigError(source, "--kind", f"unknown kind {kind!r}", " | ".join(KINDS))
+    if direction not in ("up", "down"):
+        raise ConfigError(source, "--direction", f"unknown direction {direction!r}",
+                          "up | down")
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise ConfigError(source, "--range", f"LO={lo:g} must be below HI={hi:g}", "LO < HI")
+    problem = branch_problem(config, first)
+    # the keys and the start value are checked before anything is solved
+    pair_check = FoldCurveProblem.pair_of(problem, second)
+    lam2 = pair_check.value()
+    if not lo <= lam2 <= hi:
+        raise ConfigError(source, "--range", f"the start value {second}={lam2:.10g} lies "
+                          f"outside [{lo:g}, {hi:g}]", "a range containing the start value")
+    fold = first_fold(problem, direction, search)
+    t_seed = time.perf_counter() - t0
+    curve = FoldCurveProblem(problem, second, fold.u, fold.lam)
+    x0 = np.append(fold.u, fold.lam)
+    seed = {"first_value": fold.lam, "second_value": lam2,
+            "stiffness": problem.stiffness(fold.u)}
+    halves = []
+    for sign in (-1, +1):
+        curve.reset()
+
+        def step(point):
+            curve.update(point.u, point.lam)
+            if progress is not None:
+                progress(point)
+
+        halves.append(arclength.continuation(
+            curve, x0, lam2, lam_range=(lo, hi), direction=sign, ds=ds, ds_max=ds_max,
+            max_points=max_points, lam_tol=LAM_TOL, branch_points=False, progress=step))
+    branch = arclength.Branch.join(*halves)
+    t_curve = time.perf_counter() - t0 - t_seed
+    result = BoundaryResult(kind=kind, first=first, second=second, seed=seed, branch=branch,
+                            problem=curve, notes=list(branch.notes),
+                            seed_time_s=t_seed, curve_time_s=t_curve)
+    result.rows = [curve_row(curve, i, point) for i, point in enumerate(branch.points)]
+    result.rows_time_s = time.perf_counter() - t0 - t_seed - t_curve
+    result.wall_time_s = time.perf_counter() - t0
+    return result
+
+
+def curve_row(curve: FoldCurveProblem, i: int, point) -> dict:
+    """The row of a point of a fold curve (:data:`CURVE_COLUMNS`)."""
+    x, lam2 = np.asarray(point.u, float), float(point.lam)
+    u, lam1 = x[:-1], float(x[-1])
+    base = curve.slice(lam2)
+    gait = base.gait(u, lam1)
+    fold = curve.fold_data(x, lam2)
+    mu = (np.array([complex(re, im) for re, im in gait.floquet_multipliers])
+          if gait.floquet_multipliers is not None else None)
+    nontrivial = None if mu is None else remove_trivial(mu, curve.trivial_multipliers)
+    ver = gait.verification or {}
+    note = point.data.get("note", "")
+    if not gait.converged:
+        note = (note + "; " if note else "") + f"gait not verified: {gait.failure}"
+    durations = durations_row(gait.phase_durations)
+    return {
+        "index": i, "first": curve.base.parameter, "first_value": lam1,
+        "second": curve.parameter, "second_value": lam2, "status": point.status,
+        "special": point.special or "", "margin": point.data.get("margin", ""),
+        "stiffness": curve.base.stiffness(u), "cop_speed_apex": gait.cop_speed_apex,
+        "cop_speed_touchdown": gait.cop_speed_touchdown, **durations,
+        "g": fold["g"], "sigma_min": fold["sigma_min"],
+        "sigma_min_relative": fold["sigma_min"] / fold["sigma_max"],
+        "tangent_first": fold["tangent_lam1"], "residual_norm": fold["residual_norm"],
+        "max_floquet_modulus": ("" if nontrivial is None or nontrivial.size == 0
+                                else float(np.max(np.abs(nontrivial)))),
+        "multipliers": "" if mu is None else " ".join(f"{m:.10g}" for m in mu),
+        "gait_status": gait.status,
+        "periodicity_residual": ver.get("periodicity_residual", ""),
+        "iterations": point.iterations, "ds": point.ds, "note": note}
+
+
+__all__ = ["BoundaryFailed", "BoundaryResult", "CURVE_COLUMNS", "KINDS", "SEARCH_RANGES",
+           "boundary", "branch_problem", "curve_row", "first_fold", "from_run"]
