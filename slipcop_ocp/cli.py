@@ -382,6 +382,113 @@ def cmd_continue(args) -> int:
     return EXIT_OK
 
 
+def _add_boundary_args(p):
+    p.add_argument("config", nargs="?", help="YAML config file or shipped config name: the "
+                   "curve starts at the first fold of its gait's branch in P1 (or --from)")
+    p.add_argument("--from", dest="from_dir", metavar="DIR",
+                   help="start at a fold row of the continue run in DIR instead")
+    p.add_argument("--row", type=int, metavar="N", help="with --from: the fold row")
+    p.add_argument("--kind", default="fold", help="the special point followed: fold "
+                   "(the default and, for now, the only kind)")
+    p.add_argument("--parameters", nargs="+", required=True, metavar="KEY",
+                   help="P1 P2: the branch's key (whose fold is followed) and the curve's; "
+                        "with --from only P2 (P1 is the run's parameter)")
+    p.add_argument("--range", required=True, nargs=2, type=float, metavar=("LO2", "HI2"),
+                   help="the curve is followed both ways until P2 leaves [LO2, HI2]")
+    p.add_argument("--direction", default="up",
+                   help="up | down: the direction of P1 in which the first fold is searched "
+                        "(default: up; --from: towards the fold row)")
+    p.add_argument("--search", nargs=2, type=float, metavar=("LO1", "HI1"),
+                   help="the range of P1 searched for the first fold (default: wide)")
+    p.add_argument("--max-points", type=int, default=200, metavar="N",
+                   help="at most N points per direction of the curve (default: 200)")
+    p.add_argument("--set", dest="overrides", action="append", default=[],
+                   metavar="KEY=VALUE", help="override a config key (with CONFIG)")
+    p.add_argument("--out", help="output folder (default: runs/<config name>/boundary)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace curve.csv and curve.png in an existing --out")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _boundary_seed(args):
+    """``(config, P1, P2, direction, search, fold value or None)`` of the boundary
+    arguments, refused with the option named before anything is solved."""
+    from .codim2.boundary import from_run
+
+    keys = args.parameters
+    if (args.config is None) == (args.from_dir is None):
+        raise ConfigError("boundary", "<config> / --from", "give exactly one of CONFIG and "
+                          "--from DIR", "CONFIG --parameters P1 P2, or --from DIR --row N "
+                          "--parameters P2")
+    if args.from_dir is None:
+        if len(keys) != 2 or args.row is not None:
+            raise ConfigError(args.config, "--parameters" if len(keys) != 2 else "--row",
+                              f"got {' '.join(keys)}" if len(keys) != 2 else
+                              "--row needs --from", "P1 P2 (two keys) with CONFIG")
+        return (load_config(args.config, args.overrides), keys[0], keys[1], args.direction,
+                tuple(args.search) if args.search else None, None)
+    if args.row is None:
+        raise ConfigError(args.from_dir, "--row", "missing", "the row of a fold of the run")
+    if args.overrides:
+        raise ConfigError(args.from_dir, "--set", "not with --from (the run's gait is the "
+                          "start)", "CONFIG --set KEY=VALUE")
+    config, first, direction, search, fold = from_run(args.from_dir, args.row)
+    if len(keys) == 2 and keys[0] != first or len(keys) > 2:
+        raise ConfigError(args.from_dir, "--parameters", f"got {' '.join(keys)}; the run "
+                          f"is a branch in {first}", f"P2 (or {first} P2)")
+    search = tuple(args.search) if args.search else search
+    return config, first, keys[-1], direction, search, fold
+
+
+def cmd_boundary(args) -> int:
+    from .codim2.boundary import BoundaryFailed, boundary
+
+    config, first, second, direction, search, fold = _boundary_seed(args)
+    if args.out:
+        out = Path(args.out)
+    elif args.from_dir:
+        out = Path(args.from_dir) / f"boundary-{args.row:04d}"
+    else:
+        out = output_dir(args, config) / "boundary"
+    if out.exists() and any(out.iterdir()) and not args.overwrite:
+        raise ConfigError(str(out), "--out", "exists and is not empty; pass --overwrite to "
+                          "replace its curve", "a new or empty folder")
+    if out.exists() and not out.is_dir():
+        raise ConfigError(str(out), "--out", "exists and is not a folder", "a folder")
+    if args.max_points < 1:
+        raise ConfigError(config.source, "--max-points", f"got {args.max_points}",
+                          "an integer >= 1")
+    lo, hi = args.range
+    bar = RangeBar(lo, hi, "both", second, disable=args.no_progress)
+    try:
+        result = boundary(config, first, second, lo, hi, kind=args.kind,
+                          direction=direction, search=search, max_points=args.max_points,
+                          progress=lambda point: bar.update(point.lam, point.special))
+    except BoundaryFailed as exc:
+        print(f"slipcop-ocp: no curve: {exc}", file=sys.stderr)
+        return EXIT_FAILED
+    finally:
+        bar.close()
+    for note in result.notes:
+        print(f"note: {note}")
+    seed = result.seed
+    if fold is not None and abs(seed["first_value"] - fold) > 1e-6:
+        print(f"note: the fold found ({first}={seed['first_value']:.10g}) is not the row's "
+              f"({fold:.10g})")
+    writable_dir(out)
+    table = result.save(out)
+    write_provenance(out)
+    verified = sum(r["gait_status"] == "converged" for r in result.rows)
+    values = result.column("second_value")
+    print(f"curve of {result.kind}s of the {first} branch in {second}: {len(result.rows)} "
+          f"points over {second} {values.min():.6g}..{values.max():.6g} (seed {first}="
+          f"{seed['first_value']:.10g}, {second}={seed['second_value']:.10g}, "
+          f"k={seed['stiffness']:.6g}); {verified} verified; ends: "
+          f"{', '.join(result.branch.stop_reasons)}")
+    print(f"wrote {table}, {out / 'curve.png'} and {out / 'provenance.json'}")
+    return EXIT_OK
+
+
 def _add_configs_args(p):
     p.add_argument("--copy", nargs=2, metavar=("NAME", "DIR"),
                    help="copy the shipped config NAME into folder DIR (to edit it)")
@@ -459,6 +566,8 @@ COMMANDS = {
     "continue": (cmd_continue, "follow a branch of gaits in one parameter by pseudo-arclength "
                  "continuation, through folds (slipcop-ocp help continue)",
                  _add_continue_args),
+    "boundary": (cmd_boundary, "follow a curve of folds (the boundary where gaits exist) in "
+                 "two parameters (slipcop-ocp help regions)", _add_boundary_args),
     "report": (cmd_report, "gait metrics against experiment and the paper's figures "
                "for a sweep folder (slipcop-ocp help metrics)", _add_report_args),
     "configs": (cmd_configs, "list the shipped configs, or copy one to edit it",

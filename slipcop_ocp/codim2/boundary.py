@@ -30,6 +30,7 @@ from ..branches.columns import durations_row
 from ..config import Config, ConfigError, from_dict
 from ..result import ResultFileError, load_result
 from ..solver import GaitSolver
+from .figure import curve_figure
 from .fold import FoldCurveProblem
 
 #: the special points whose curves can be followed
@@ -91,6 +92,16 @@ class BoundaryResult:
     curve_time_s: float = 0.0
     rows_time_s: float = 0.0
     wall_time_s: float = 0.0
+
+    def save(self, directory) -> Path:
+        """``curve.csv`` and ``curve.png`` in ``directory`` (created); the table's path."""
+        directory = Path(directory)
+        directory.mkdir(parents=True, exist_ok=True)
+        table = self.write_csv(directory / "curve.csv")
+        figure = curve_figure(self)
+        figure.savefig(directory / "curve.png", dpi=120)
+        figure.clf()
+        return table
 
     def column(self, name: str) -> np.ndarray:
         return np.array([float(r[name]) for r in self.rows])
