@@ -410,40 +410,12 @@ def _add_boundary_args(p):
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-def _boundary_seed(args):
-    """``(config, P1, P2, direction, search, fold value or None)`` of the boundary
-    arguments, refused with the option named before anything is solved."""
-    from .codim2.boundary import from_run
-
-    keys = args.parameters
-    if (args.config is None) == (args.from_dir is None):
-        raise ConfigError("boundary", "<config> / --from", "give exactly one of CONFIG and "
-                          "--from DIR", "CONFIG --parameters P1 P2, or --from DIR --row N "
-                          "--parameters P2")
-    if args.from_dir is None:
-        if len(keys) != 2 or args.row is not None:
-            raise ConfigError(args.config, "--parameters" if len(keys) != 2 else "--row",
-                              f"got {' '.join(keys)}" if len(keys) != 2 else
-                              "--row needs --from", "P1 P2 (two keys) with CONFIG")
-        return (load_config(args.config, args.overrides), keys[0], keys[1], args.direction,
-                tuple(args.search) if args.search else None, None)
-    if args.row is None:
-        raise ConfigError(args.from_dir, "--row", "missing", "the row of a fold of the run")
-    if args.overrides:
-        raise ConfigError(args.from_dir, "--set", "not with --from (the run's gait is the "
-                          "start)", "CONFIG --set KEY=VALUE")
-    config, first, direction, search, fold = from_run(args.from_dir, args.row)
-    if len(keys) == 2 and keys[0] != first or len(keys) > 2:
-        raise ConfigError(args.from_dir, "--parameters", f"got {' '.join(keys)}; the run "
-                          f"is a branch in {first}", f"P2 (or {first} P2)")
-    search = tuple(args.search) if args.search else search
-    return config, first, keys[-1], direction, search, fold
-
-
 def cmd_boundary(args) -> int:
-    from .codim2.boundary import BoundaryFailed, boundary
+    from .codim2.boundary import BoundaryFailed, boundary, seed_of
 
-    config, first, second, direction, search, fold = _boundary_seed(args)
+    config, first, second, direction, search, fold = seed_of(
+        args.config, args.overrides, args.from_dir, args.row, args.parameters,
+        args.direction, args.search)
     if args.out:
         out = Path(args.out)
     elif args.from_dir:

@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 from scipy.integrate import solve_ivp
+from scipy.optimize import fsolve
 
 
 def _rhs(t, s, k, mu, legs):
@@ -72,3 +73,55 @@ def resimulate(gait, **tolerances):
                                mu=gait.mu or 0.0, fd_apex=gait.cop_speed_apex,
                                fd_touchdown=gait.cop_speed_touchdown, **tolerances)
     return error, durations
+
+
+def full_step(k, a, xd0, y0, theta):
+    """SLIP from an apex (x = a ahead of the stance foot at 0, speed ``xd0``, height
+    ``y0``) to the next apex, scipy only: ``(x - f_l, xd, y)`` there (``f_l`` the new
+    stance foot). ``a = 0`` and ``x - f_l = 0`` there: a symmetric gait."""
+    s, c = math.sin(theta), math.cos(theta)
+
+    def leg(x, y, f):
+        L = math.hypot(x - f, y)
+        F = k * (1 - L)
+        return F * (x - f) / L, F * y / L
+
+    def single(t, z, f):
+        fx, fy = leg(z[0], z[2], f)
+        return [z[1], fx, z[3], fy - 1]
+
+    def double(t, z, f1, f2):
+        ax, ay = (sum(v) for v in zip(leg(z[0], z[2], f1), leg(z[0], z[2], f2)))
+        return [z[1], ax, z[3], ay - 1]
+
+    def touchdown(t, z, f):
+        return z[2] - s
+
+    def liftoff(t, z, f1, f2):
+        return math.hypot(z[0] - f1, z[2]) - 1
+
+    def apex(t, z, f):
+        return z[3]
+
+    for ev, d in ((touchdown, -1), (liftoff, 1), (apex, -1)):
+        ev.terminal, ev.direction = True, d
+    opts = dict(rtol=1e-12, atol=1e-12)
+    r = solve_ivp(single, (0, 5), [a, xd0, y0, 0.0], args=(0.0,), events=touchdown, **opts)
+    z = r.y_events[0][0]
+    f_l = z[0] + c
+    r = solve_ivp(double, (0, 5), z, args=(0.0, f_l), events=liftoff, **opts)
+    r = solve_ivp(single, (0, 5), r.y_events[0][0], args=(f_l,), events=apex, **opts)
+    z = r.y_events[0][0]
+    return z[0] - f_l, z[1], z[2]
+
+
+def full_step_gait(k0, a0, xd0, y0, theta):
+    """The gait ``(k, a)`` (stiffness, apex offset) of :func:`full_step` from ``(k0, a0)``
+    by ``fsolve``: the next apex ``a`` ahead of the new foot at the height ``y0``."""
+    def residual(v):
+        xf, _, y = full_step(v[0], v[1], xd0, y0, theta)
+        return [xf - v[1], y - y0]
+
+    sol, _, ier, msg = fsolve(residual, [k0, a0], xtol=1e-13, full_output=True)
+    assert ier == 1, msg
+    return sol

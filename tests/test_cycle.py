@@ -1,18 +1,15 @@
 """The gait cycle as data, and the full step with the apex offset free (issue 17).
 
-The full step's gaits are checked against an independent event-driven integration written
-here (scipy ``solve_ivp`` with its own event functions and resets, and ``fsolve`` on the
-apex offset and height): none of the package's simulation, collocation or verification
-code is used for the reference.
+The full step's gaits are checked against an independent event-driven integration
+(``reference_step.full_step``: scipy ``solve_ivp`` with its own event functions and resets,
+and ``fsolve`` on the apex offset and height): none of the package's simulation,
+collocation or verification code is used for the reference.
 """
-
-import math
 
 import numpy as np
 import pytest
 from conftest import csv_rows, run_cli
-from scipy.integrate import solve_ivp
-from scipy.optimize import fsolve
+from reference_step import full_step, full_step_gait
 
 from slipcop_ocp import cycle as cyc
 from slipcop_ocp.config import ConfigError, load_config
@@ -51,55 +48,6 @@ def test_steps_have_two_segments_per_step_and_one_apex():
         cyc.steps_of_period("2_steps")
 
 
-def _reference_step(k, a, xd0, y0, theta):
-    """Apex (x = a above the stance foot at 0) to the next apex, scipy only: returns
-    ``(x - f_l, xd, y)`` there."""
-    s, c = math.sin(theta), math.cos(theta)
-
-    def leg(x, y, f):
-        L = math.hypot(x - f, y)
-        F = k * (1 - L)
-        return F * (x - f) / L, F * y / L
-
-    def single(t, z, f):
-        fx, fy = leg(z[0], z[2], f)
-        return [z[1], fx, z[3], fy - 1]
-
-    def double(t, z, f1, f2):
-        ax, ay = (sum(v) for v in zip(leg(z[0], z[2], f1), leg(z[0], z[2], f2)))
-        return [z[1], ax, z[3], ay - 1]
-
-    def touchdown(t, z, f):
-        return z[2] - s
-
-    def liftoff(t, z, f1, f2):
-        return math.hypot(z[0] - f1, z[2]) - 1
-
-    def apex(t, z, f):
-        return z[3]
-
-    for ev, d in ((touchdown, -1), (liftoff, 1), (apex, -1)):
-        ev.terminal, ev.direction = True, d
-    opts = dict(rtol=1e-12, atol=1e-12)
-    r = solve_ivp(single, (0, 5), [a, xd0, y0, 0.0], args=(0.0,), events=touchdown, **opts)
-    z = r.y_events[0][0]
-    f_l = z[0] + c
-    r = solve_ivp(double, (0, 5), z, args=(0.0, f_l), events=liftoff, **opts)
-    r = solve_ivp(single, (0, 5), r.y_events[0][0], args=(f_l,), events=apex, **opts)
-    z = r.y_events[0][0]
-    return z[0] - f_l, z[1], z[2]
-
-
-def _reference_gait(k0, a0, xd0, y0, theta):
-    def residual(v):
-        xf, _, y = _reference_step(v[0], v[1], xd0, y0, theta)
-        return [xf - v[1], y - y0]
-
-    sol, _, ier, msg = fsolve(residual, [k0, a0], xtol=1e-13, full_output=True)
-    assert ier == 1, msg
-    return sol
-
-
 @pytest.fixture(scope="module")
 def full_step_gaits(tmp_path_factory):
     """The asymmetric gait through the command line (saved, loaded, re-verified), the
@@ -122,7 +70,7 @@ def test_full_step_from_an_offset_finds_the_asymmetric_gait(full_step_gaits):
     assert g.status == "converged", g.failure
     assert g.period == "step" and abs(g.apex_offset) > 0.01
     assert g.verification["passed"] and verify(g)["passed"]  # as saved, re-verified
-    k, a = _reference_gait(g.stiffness, g.apex_offset, base.apex.speed, base.apex.height,
+    k, a = full_step_gait(g.stiffness, g.apex_offset, base.apex.speed, base.apex.height,
                            base.touchdown_angle_rad)
     assert abs(a) > 0.01
     assert g.stiffness == pytest.approx(k, abs=REFERENCE_TOL)
@@ -130,7 +78,7 @@ def test_full_step_from_an_offset_finds_the_asymmetric_gait(full_step_gaits):
     # an asymmetric gait: single stance 1 and 2 differ, the apex speed returns
     T = g.phase_durations
     assert abs(T[0] - T[2]) > 0.01
-    assert abs(_reference_step(k, a, base.apex.speed, base.apex.height,
+    assert abs(full_step(k, a, base.apex.speed, base.apex.height,
                                base.touchdown_angle_rad)[1] - base.apex.speed) < 1e-9
 
 
@@ -157,7 +105,7 @@ def test_full_step_from_zero_offset_is_the_symmetric_gait(full_step_gaits):
     half = GaitSolver(load_config(SLIP, CONDITIONS))
     symmetric = half.solve(load_config(SLIP, CONDITIONS))
     assert g.stiffness == pytest.approx(symmetric.stiffness, abs=REFERENCE_TOL)
-    k, a = _reference_gait(g.stiffness, 0.0, base.apex.speed, base.apex.height,
+    k, a = full_step_gait(g.stiffness, 0.0, base.apex.speed, base.apex.height,
                            base.touchdown_angle_rad)
     assert g.stiffness == pytest.approx(k, abs=REFERENCE_TOL) and abs(a) < 1e-9
 

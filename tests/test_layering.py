@@ -57,7 +57,7 @@ LAYER_ORDER = (
     # finding gaits of any cycle: collocation and shooting
     ("solve", ("solver", "shooting")),
     # branches of gaits: the generic continuation engine and the gait problems on it
-    ("branches", ("arclength", "branches", "period_doubling")),
+    ("branches", ("arclength", "branches", "period_doubling", "codim2")),
     # figures and text of results
     ("plotting", ("gait_figure", "paper_figures", "gait_text")),
     # studies: sweeps, the paper's claims and checks, the report, comparisons

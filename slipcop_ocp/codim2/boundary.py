@@ -27,11 +27,13 @@ from .. import cycle as cyc
 from ..arclength.state import remove_trivial
 from ..branches import GaitBranchProblem, StrideBranchProblem, trace
 from ..branches.columns import durations_row
-from ..config import Config, ConfigError, from_dict
+from ..branches.parameters import CONTINUATION_PARAMETERS, STRIDE_CONTINUATION_PARAMETERS
+from ..config import Config, ConfigError, from_dict, load_config
 from ..result import ResultFileError, load_result
-from ..solver import GaitSolver
+from ..solver import GaitSolver, transcription_structure
 from .figure import curve_figure
 from .fold import FoldCurveProblem
+from .pair import ParameterPair
 
 #: the special points whose curves can be followed
 KINDS = ("fold",)
@@ -123,9 +125,10 @@ class BoundaryResult:
         return head + tuple(f"t_{i}" for i in range(1, n + 1)) + CURVE_COLUMNS[len(head):]
 
 
-def branch_problem(config: Config, parameter: str):
+def branch_problem(config: Config, parameter: str, solver: GaitSolver | None = None):
     """The one-parameter branch problem of ``config``'s cycle (a step, or a stride for
-    unequal legs), as ``slipcop-ocp continue`` builds it.
+    unequal legs), as ``slipcop-ocp continue`` builds it; ``solver`` is reused when its
+    structure fits.
 
     Raises
     ------
@@ -141,9 +144,12 @@ def branch_problem(config: Config, parameter: str):
         raise ConfigError(config.source, "cop.selection", f"{sel!r} is not a square system "
                           f"for a curve in {parameter}", "fixed_apex_speed, or "
                           "apex_speed_fraction for a parameter other than cop.apex_speed")
+    cycle = cyc.steps(2) if config.stride else None
+    if solver is None or solver.structure != transcription_structure(config, cycle):
+        solver = GaitSolver(config, cycle)
     if config.stride:
-        return StrideBranchProblem(config, parameter, GaitSolver(config, cyc.steps(2)))
-    return GaitBranchProblem(config, parameter, GaitSolver(config))
+        return StrideBranchProblem(config, parameter, solver)
+    return GaitBranchProblem(config, parameter, solver)
 
 
 def first_fold(problem, direction: str = "up", search: tuple[float, float] | None = None):
@@ -218,10 +224,39 @@ def from_run(directory, row: int) -> tuple[Config, str, str, tuple[float, float]
     return config, rows[row]["parameter"], direction, (min(values), max(values)), fold
 
 
+def seed_of(config_path, overrides, from_dir, row, keys, direction, search):
+    """``(config, P1, P2, direction, search, fold value or None)`` of the arguments of
+    ``slipcop-ocp boundary``: ``CONFIG --parameters P1 P2`` or ``--from DIR --row N
+    --parameters [P1] P2`` (:func:`from_run`), refused with the option named
+    (:class:`~slipcop_ocp.config.ConfigError`) before anything is solved."""
+    search = tuple(search) if search else None
+    if (config_path is None) == (from_dir is None):
+        raise ConfigError("boundary", "<config> / --from", "give exactly one of CONFIG and "
+                          "--from DIR", "CONFIG --parameters P1 P2, or --from DIR --row N "
+                          "--parameters P2")
+    if from_dir is None:
+        if len(keys) != 2:
+            raise ConfigError(config_path, "--parameters", f"got {' '.join(keys)}",
+                              "P1 P2 (two keys) with CONFIG")
+        if row is not None:
+            raise ConfigError(config_path, "--row", "needs --from", "--from DIR --row N")
+        return load_config(config_path, overrides), keys[0], keys[1], direction, search, None
+    if row is None:
+        raise ConfigError(from_dir, "--row", "missing", "the row of a fold of the run")
+    if overrides:
+        raise ConfigError(from_dir, "--set", "not with --from (the run's gait is the start)",
+                          "CONFIG --set KEY=VALUE")
+    config, first, direction, run_search, fold = from_run(from_dir, row)
+    if len(keys) > 2 or len(keys) == 2 and keys[0] != first:
+        raise ConfigError(from_dir, "--parameters", f"got {' '.join(keys)}; the run is a "
+                          f"branch in {first}", f"P2 (or {first} P2)")
+    return config, first, keys[-1], direction, search or run_search, fold
+
+
 def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
              kind: str = "fold", direction: str = "up", search=None,
              max_points: int = 200, ds: float = CURVE_DS, ds_max: float = CURVE_DS_MAX,
-             progress=None) -> BoundaryResult:
+             progress=None, solver: GaitSolver | None = None) -> BoundaryResult:
     """Follow the curve of folds of ``config``'s branch in ``first`` through ``second``.
 
     Parameters
@@ -238,6 +273,8 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
     ds, ds_max : the arclength steps along the curve.
     progress : callable, optional
         Called with every point of the curve.
+    solver : GaitSolver, optional
+        Reused when its structure fits the config's.
 
     Returns
     -------
@@ -260,13 +297,13 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
                           "up | down")
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise ConfigError(source, "--range", f"LO={lo:g} must be below HI={hi:g}", "LO < HI")
-    problem = branch_problem(config, first)
-    # the keys and the start value are checked before anything is solved
-    pair_check = FoldCurveProblem.pair_of(problem, second)
-    lam2 = pair_check.value()
+    # the keys and the start value are checked before anything is built or solved
+    allowed = STRIDE_CONTINUATION_PARAMETERS if config.stride else CONTINUATION_PARAMETERS
+    lam2 = ParameterPair(config, first, second, allowed).value()
     if not lo <= lam2 <= hi:
         raise ConfigError(source, "--range", f"the start value {second}={lam2:.10g} lies "
                           f"outside [{lo:g}, {hi:g}]", "a range containing the start value")
+    problem = branch_problem(config, first, solver)
     fold = first_fold(problem, direction, search)
     t_seed = time.perf_counter() - t0
     curve = FoldCurveProblem(problem, second, fold.u, fold.lam)
@@ -329,4 +366,4 @@ def curve_row(curve: FoldCurveProblem, i: int, point) -> dict:
 
 
 __all__ = ["BoundaryFailed", "BoundaryResult", "CURVE_COLUMNS", "KINDS", "SEARCH_RANGES",
-           "boundary", "branch_problem", "curve_row", "first_fold", "from_run"]
+           "boundary", "branch_problem", "curve_row", "first_fold", "from_run", "seed_of"]

@@ -40,7 +40,13 @@ import casadi as ca
 import numpy as np
 import scipy.sparse as sp
 
-from ..arclength.linalg import BorderedPattern, factorize, smallest_singular_value, solve
+from ..arclength.linalg import (
+    BorderedPattern,
+    SingularMatrix,
+    factorize,
+    smallest_singular_value,
+    solve,
+)
 from ..branches.problem import BranchProblem
 from ..newton import DenseOutputs, SparseSystem
 from .pair import ParameterPair
@@ -82,12 +88,32 @@ def fold_functions(solver) -> tuple[SparseSystem, DenseOutputs]:
     return _FOLD_FUNCTIONS[solver]
 
 
-def null_vectors(Ju: sp.spmatrix) -> tuple[np.ndarray, np.ndarray, float, float]:
-    """Unit right and left singular vectors of the smallest singular value of ``Ju``,
-    that value and the largest (dense SVD: the square gait systems have a few hundred
-    unknowns)."""
-    U, s, Vt = np.linalg.svd(np.asarray(sp.csc_matrix(Ju).todense()))
-    return Vt[-1].copy(), U[:, -1].copy(), float(s[-1]), float(s[0])
+def null_vectors(Ju: sp.spmatrix, iterations: int = 50,
+                 rtol: float = 1e-12) -> tuple[np.ndarray, np.ndarray]:
+    """Unit right and left singular vectors of the smallest singular value of ``Ju``, by
+    inverse iteration on ``Ju^T Ju`` and ``Ju Ju^T`` with one sparse LU (a dense SVD of a
+    gait system costs a second on a loaded machine with a multithreaded BLAS); a dense
+    SVD only if ``Ju`` is exactly singular."""
+    Ju = sp.csc_matrix(Ju)
+    try:
+        lu = factorize(Ju)
+    except SingularMatrix:
+        U, _, Vt = np.linalg.svd(Ju.toarray())
+        return Vt[-1].copy(), U[:, -1].copy()
+    rng = np.random.default_rng(0)
+    out = []
+    for first, second in (("T", "N"), ("N", "T")):  # (J^T J)^-1 and (J J^T)^-1
+        v = rng.standard_normal(Ju.shape[0])
+        v /= np.linalg.norm(v)
+        for _ in range(iterations):
+            w = lu.solve(lu.solve(v, trans=first), trans=second)
+            w /= np.linalg.norm(w)
+            done = np.linalg.norm(w - np.sign(w @ v) * v) <= rtol
+            v = w
+            if done:
+                break
+        out.append(v)
+    return out[0], out[1]
 
 
 class FoldCurveProblem:
@@ -124,7 +150,7 @@ class FoldCurveProblem:
         self._slices: dict[float, BranchProblem] = {}
         self.evaluations = 0
         _, J, _ = base.linearize(np.asarray(u, float), lam1)
-        right, left, _, _ = null_vectors(self._matrix(J))
+        right, left = null_vectors(self._matrix(J))
         self._borders = (left, right)
         self.reset()
 

@@ -1,0 +1,226 @@
+"""Curves of folds in two parameters (issue 19): the extended system and ``boundary``.
+
+The SLIP symmetric branch of Table 1 (theta0 = 76.33 deg) folds in apex speed at
+0.36988542698 (k = 41.98) at apex height 0.986 (``tests/test_continue.py``); the curve of
+folds in (apex speed, apex height) must pass through it, and every point of it must be a
+fold: the symmetric system's Jacobian singular there, the one-parameter branch at that
+height turning there, and an independent integration (``reference_step.full_step``,
+scipy only) finding two symmetric gaits just below the fold speed and none just above.
+"""
+
+import math
+
+import numpy as np
+import pytest
+from conftest import csv_rows, run_cli
+from reference_step import full_step
+from scipy.optimize import fsolve, minimize_scalar
+
+from slipcop_ocp.branches import GaitBranchProblem, trace
+from slipcop_ocp.branches.parameters import ParameterMap
+from slipcop_ocp.cli import main
+from slipcop_ocp.codim2 import FoldCurveProblem, ParameterPair
+from slipcop_ocp.codim2.boundary import boundary
+from slipcop_ocp.config import ConfigError, load_config
+
+SLIP = "configs/table1_slip.yaml"
+THETA = math.radians(76.33)
+# the fold of the Table 1 branch in apex speed at apex height 0.986 (issue 19; the
+# branch of tests/test_continue.py)
+FOLD_SPEED, FOLD_HEIGHT, FOLD_K = 0.36988542698, 0.986, 41.98
+# the curve points are located by Newton to ~1e-13 in the speed; the one-parameter fold
+# to LAM_TOL = 1e-9 (bracketing), 1e-7 leaves room for both
+FOLD_AGREEMENT = 1e-7
+# sigma_min / sigma_max of Ju at a regular gait of this system is ~1e-3 (measured: at
+# speed 0.335, 2e-3); at a fold it is at the rounding level
+SINGULAR = 1e-8
+# speed offset of the independent check: the reference's residual of the symmetric gait
+# has a minimum of about -dv in k (measured: -9.9e-5 at dv = 1e-4), far above its
+# integration error (rtol 1e-12)
+DV = 1e-4
+
+
+def symmetric_residual(k, speed, height):
+    """``x - f_l`` at the next apex from an apex above the foot: 0 for a symmetric gait
+    (the independent integration)."""
+    return full_step(k, 0.0, speed, height, THETA)[0]
+
+
+def independent_gaits(speed, height, k_fold):
+    """The symmetric gaits near ``k_fold`` at ``speed`` by the independent integration:
+    ``(sorted stiffnesses, min over k of the residual)``."""
+    f = lambda k: symmetric_residual(float(np.ravel(k)[0]), speed, height)  # noqa: E731
+    m = minimize_scalar(f, bounds=(k_fold - 1.5, k_fold + 1.5), method="bounded",
+                        options={"xatol": 1e-3})  # its sign is what counts
+    if m.fun > 0:
+        return [], m.fun
+    roots = []
+    for k0 in (m.x - 0.7, m.x + 0.7):
+        k, _, ier, msg = fsolve(f, [k0], xtol=1e-10, full_output=True)
+        assert ier == 1, msg
+        roots.append(float(k[0]))
+    return sorted(roots), m.fun
+
+
+def assert_fold_confirmed(speed, height, k):
+    """Two symmetric gaits just below ``speed``, either side of ``k``, none just above."""
+    below, _ = independent_gaits(speed - DV, height, k)
+    assert len(below) == 2 and below[0] < k < below[1] and below[1] - below[0] > 0.1, below
+    above, r_min = independent_gaits(speed + DV, height, k)
+    assert above == [] and r_min > 0.1 * DV, (above, r_min)
+
+
+@pytest.fixture(scope="module")
+def narrow_curve(tmp_path_factory):
+    """The curve through the fold at height 0.986 over [0.9855, 0.9865], by the command."""
+    out = tmp_path_factory.mktemp("boundary") / "curve"
+    proc = run_cli("boundary", SLIP, "--parameters", "apex.speed", "apex.height",
+                   "--range", "0.9855", "0.9865", "--out", out, "--no-progress")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    return out, csv_rows(out / "curve.csv")
+
+
+def test_boundary_command_writes_a_curve_of_verified_folds(narrow_curve):
+    out, rows = narrow_curve
+    assert (out / "curve.png").stat().st_size > 10_000 and (out / "provenance.json").exists()
+    heights = np.array([float(r["second_value"]) for r in rows])
+    assert heights.min() == 0.9855 and heights.max() == 0.9865  # both ends landed on
+    assert [r["special"] for r in rows if r["special"]] == ["end", "end"]
+    for r in rows:
+        assert r["first"] == "apex.speed" and r["second"] == "apex.height"
+        assert r["gait_status"] == "converged", r
+        assert abs(float(r["g"])) < 1e-10 and float(r["sigma_min_relative"]) < SINGULAR, r
+        assert abs(float(r["tangent_first"])) < SINGULAR, r  # the base branch turns
+    # through the known fold: at the seed height the curve's speed and stiffness
+    (seed,) = [r for r in rows if float(r["second_value"]) == FOLD_HEIGHT]
+    assert abs(float(seed["first_value"]) - FOLD_SPEED) < 1e-10
+    assert abs(float(seed["stiffness"]) - FOLD_K) < 0.01
+
+
+def test_a_curve_point_is_a_fold_of_the_independent_integration(narrow_curve):
+    _, rows = narrow_curve
+    r = max(rows, key=lambda r: float(r["second_value"]))  # the far end, height 0.9865
+    assert_fold_confirmed(float(r["first_value"]), float(r["second_value"]),
+                          float(r["stiffness"]))
+
+
+def test_the_extended_jacobian_is_the_derivative_of_the_extended_system(table1_solvers):
+    """At a regular gait (the system and its AD Jacobian hold anywhere, not only at a
+    fold): central differences of ``(G, g)`` in ``(u, lam1)`` and ``lam2`` against the
+    Jacobian built from CasADi's second derivatives."""
+    cfg = load_config(SLIP)
+    solver = table1_solvers["slip"]
+    start = solver.solve(cfg)
+    base = GaitBranchProblem(cfg, "apex.speed", solver)
+    u = base.u_of(start.warm_start["x"])
+    curve = FoldCurveProblem(base, "apex.height", u, cfg.apex.speed)
+    x, lam2 = np.append(u, cfg.apex.speed), cfg.apex.height
+    J, F_lam = curve.jacobian(x, lam2)
+    d = np.random.default_rng(3).standard_normal(x.size)
+    h = 1e-6  # central differences: error ~h^2 |F'''| ~ 1e-10 here, rounding ~1e-10
+    fd = (curve.residual(x + h * d, lam2) - curve.residual(x - h * d, lam2)) / (2 * h)
+    scale = np.abs(J @ d).max()
+    assert np.abs(fd - J @ d).max() < 1e-7 * scale
+    assert abs(fd[-1] - (J @ d)[-1]) < 1e-6 * max(abs(fd[-1]), 1e-3)  # the g row itself
+    # lam2 = apex height enters the last row only through the closure: test the angle too
+    for key in ("apex.height", "touchdown_angle_deg"):
+        c = FoldCurveProblem(base, key, u, cfg.apex.speed)
+        l2 = c.value()
+        _, F2 = c.jacobian(x, l2)
+        fd2 = (c.residual(x, l2 + h) - c.residual(x, l2 - h)) / (2 * h)
+        assert np.abs(fd2 - F2).max() < 1e-7 * max(np.abs(F2).max(), 1.0), key
+    regular = curve.fold_data(x, lam2)  # a regular gait: Ju far from singular
+    assert regular["sigma_min"] / regular["sigma_max"] > 1e-4
+
+
+def test_the_parameter_pair_moves_both_keys_like_one_key_maps():
+    cfg = load_config(SLIP)
+    pair = ParameterPair(cfg, "apex.speed", "touchdown_angle_deg")
+    first, second = pair.values(0.36, 75.0)
+    ref = ParameterMap(pair.config_at(0.36, 75.0), "apex.speed").values(0.36)
+    for name, (value, _) in ref.items():
+        assert first[name][0] == value == second[name][0], name
+    assert first["apex_speed"][1] == 1.0 and second["apex_speed"][1] == 0.0
+    assert first["touchdown_angle_rad"][1] == 0.0
+    assert second["touchdown_angle_rad"][1] == pytest.approx(math.pi / 180)
+    with pytest.raises(ConfigError, match="--parameters"):
+        ParameterPair(cfg, "apex.speed", "apex.speed")
+    with pytest.raises(ConfigError, match="--parameters"):
+        ParameterPair(cfg, "apex.speed", "apex.width")
+
+
+@pytest.mark.parametrize("argv, key", [
+    (["--parameters", "apex.speed", "apex.speed", "--range", "0.98", "0.99"], "--parameters"),
+    (["--parameters", "apex.speed", "apex.bogus", "--range", "0.98", "0.99"], "--parameters"),
+    (["--parameters", "apex.speed", "--range", "0.98", "0.99"], "--parameters"),
+    (["--parameters", "apex.speed", "apex.height", "--range", "0.99", "0.98"], "--range"),
+    (["--parameters", "apex.speed", "apex.height", "--range", "0.99", "0.995"], "--range"),
+    (["--parameters", "apex.speed", "apex.height", "--range", "0.98", "0.99",
+      "--kind", "hopf"], "--kind"),
+    (["--parameters", "apex.speed", "apex.height", "--range", "0.98", "0.99",
+      "--direction", "left"], "--direction"),
+], ids=["same-key", "unknown-key", "one-key", "range-order", "start-outside", "kind",
+        "direction"])
+def test_bad_boundary_input_exits_2_naming_the_key(tmp_path, capsys, argv, key):
+    out = tmp_path / "out"
+    assert main(["boundary", SLIP, *argv, "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert f"key '{key}'" in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_bad_boundary_sources_exit_2(tmp_path, capsys):
+    out = tmp_path / "out"
+    cases = [(["boundary", SLIP, "--from", str(tmp_path), "--row", "3", "--parameters",
+               "apex.height"], "<config> / --from"),
+             (["boundary", "--from", str(tmp_path), "--row", "3", "--parameters",
+               "apex.height"], "--from"),
+             (["boundary", "--from", str(tmp_path), "--parameters", "apex.height"], "--row")]
+    for argv, key in cases:
+        assert main([*argv, "--range", "0.98", "0.99", "--out", str(out)]) == 2, argv
+        assert f"key '{key}'" in capsys.readouterr().err
+    (tmp_path / "branch.csv").write_text("index,parameter,parameter_value,special\n"
+                                         "0,apex.speed,0.335,\n1,apex.speed,0.36,fold\n")
+    assert main(["boundary", "--from", str(tmp_path), "--row", "0", "--parameters",
+                 "apex.height", "--range", "0.98", "0.99", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "key '--row'" in err and "a fold row: 1" in err
+    held = tmp_path / "held"
+    held.mkdir()
+    (held / "curve.csv").write_text("x\n")
+    assert main(["boundary", SLIP, "--parameters", "apex.speed", "apex.height", "--range",
+                 "0.98", "0.99", "--out", str(held)]) == 2
+    assert "key '--out'" in capsys.readouterr().err
+    assert (held / "curve.csv").read_text() == "x\n" and not out.exists()
+
+
+@pytest.fixture(scope="module")
+def wide_curve():
+    return boundary(load_config(SLIP), "apex.speed", "apex.height", 0.975, 0.995)
+
+
+@pytest.mark.slow
+def test_every_point_of_the_wide_curve_is_a_singular_fold(wide_curve):
+    assert wide_curve.branch.stop_reasons == ["range", "range"]
+    assert len(wide_curve.rows) > 10
+    for r in wide_curve.rows:
+        assert r["gait_status"] == "converged", r
+        assert r["sigma_min_relative"] < SINGULAR and abs(r["tangent_first"]) < SINGULAR, r
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("where", [0.0, 0.3, 0.6, 1.0], ids=lambda f: f"fraction-{f}")
+def test_wide_curve_points_are_folds_of_the_branch_and_of_the_integration(wide_curve, where):
+    """At a point of the curve: the branch in apex speed at that fixed height (traced
+    from the config's gait at that height) folds at the curve's speed to 1e-7, and the
+    independent integration finds two gaits just below that speed and none above."""
+    rows = wide_curve.rows
+    r = rows[round(where * (len(rows) - 1))]
+    height, speed, k = r["second_value"], r["first_value"], r["stiffness"]
+    cfg = load_config(SLIP, [f"apex.height={height!r}"])
+    branch = trace(cfg, "apex.speed", 0.3, 0.45, max_points=60)
+    folds = branch.specials("fold")
+    assert folds, branch.notes
+    assert abs(folds[0]["parameter_value"] - speed) < FOLD_AGREEMENT
+    assert abs(folds[0]["stiffness"] - k) < 1e-5
+    assert_fold_confirmed(speed, height, k)
