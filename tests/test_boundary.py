@@ -224,3 +224,21 @@ def test_wide_curve_points_are_folds_of_the_branch_and_of_the_integration(wide_c
     assert abs(folds[0]["parameter_value"] - speed) < FOLD_AGREEMENT
     assert abs(folds[0]["stiffness"] - k) < 1e-5
     assert_fold_confirmed(speed, height, k)
+
+
+@pytest.mark.slow
+def test_boundary_from_a_continue_runs_fold_row(tmp_path):
+    """``--from DIR --row N``: the curve starts at the run's fold (its neighbour's gait as
+    the start) and passes through it."""
+    run = tmp_path / "branch"
+    proc = run_cli("continue", SLIP, "--parameter", "apex.speed", "--range", "0.33", "0.40",
+                   "--out", run, "--no-progress")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    (fold,) = [r for r in csv_rows(run / "branch.csv") if r["special"] == "fold"]
+    proc = run_cli("boundary", "--from", run, "--row", fold["index"], "--parameters",
+                   "apex.height", "--range", "0.9855", "0.9865", "--no-progress")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    rows = csv_rows(run / f"boundary-{int(fold['index']):04d}" / "curve.csv")
+    (seed,) = [r for r in rows if float(r["second_value"]) == FOLD_HEIGHT]
+    assert abs(float(seed["first_value"]) - float(fold["parameter_value"])) < FOLD_AGREEMENT
+    assert "not the row's" not in proc.stdout

@@ -183,12 +183,12 @@ def first_fold(problem, direction: str = "up", search: tuple[float, float] | Non
                          "points")
 
 
-def from_run(directory, row: int) -> tuple[Config, str, str, tuple[float, float], float]:
+def from_run(directory, row: int) -> tuple[Config, str, str, float]:
     """The seed of a curve from a ``continue`` run's fold row.
 
-    Returns ``(config, first key, direction, search range, fold value)``: the config of
-    the gait of the row before the fold (the row after it for row 0), its stiffness as
-    the guess, and the direction towards the fold; the search range is the branch's.
+    Returns ``(config, first key, direction, fold value)``: the config of the gait of
+    the row before the fold (the row after it for row 0), its stiffness as the guess, and
+    the direction towards the fold.
 
     Raises
     ------
@@ -218,10 +218,8 @@ def from_run(directory, row: int) -> tuple[Config, str, str, tuple[float, float]
     raw = gait.config
     raw["stiffness"]["guess"] = float(gait.stiffness)
     config = from_dict(raw, source=path / "solution.json")
-    values = [float(r["parameter_value"]) for r in rows]
-    fold = values[row]
-    direction = "up" if fold > values[near] else "down"
-    return config, rows[row]["parameter"], direction, (min(values), max(values)), fold
+    fold, before = float(rows[row]["parameter_value"]), float(rows[near]["parameter_value"])
+    return config, rows[row]["parameter"], "up" if fold > before else "down", fold
 
 
 def seed_of(config_path, overrides, from_dir, row, keys, direction, search):
@@ -246,11 +244,11 @@ def seed_of(config_path, overrides, from_dir, row, keys, direction, search):
     if overrides:
         raise ConfigError(from_dir, "--set", "not with --from (the run's gait is the start)",
                           "CONFIG --set KEY=VALUE")
-    config, first, direction, run_search, fold = from_run(from_dir, row)
+    config, first, direction, fold = from_run(from_dir, row)
     if len(keys) > 2 or len(keys) == 2 and keys[0] != first:
         raise ConfigError(from_dir, "--parameters", f"got {' '.join(keys)}; the run is a "
                           f"branch in {first}", f"P2 (or {first} P2)")
-    return config, first, keys[-1], direction, search or run_search, fold
+    return config, first, keys[-1], direction, search, fold
 
 
 def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
