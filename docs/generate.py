@@ -24,7 +24,9 @@ never typed in:
   configs/asymmetry.yaml --out DIR`` (``DIR/asymmetry.json``, copied here with its figure);
 - ``benchmarks/grid_limit.json``: written by ``python benchmarks/grid_limit.py`` (the
   solve at fine grids behind the grid cap; the cap itself is read from
-  ``slipcop_ocp/config.py``, ``MAX_COLLOCATION_POINTS``).
+  ``slipcop_ocp/config.py``, ``MAX_COLLOCATION_POINTS``);
+- ``benchmarks/boundary.json``: written by ``python benchmarks/boundary.py`` (the SLIP
+  curve of folds in apex speed and height against a grid of one-parameter runs).
 
 So after re-running a source (a new engine, a new machine) one command brings the docs in
 line: ``python docs/generate.py``. The paper sweep's wall time is taken from the benchmark
@@ -82,6 +84,7 @@ FRACTIONS = "benchmarks/cop_fraction_study.json"
 ASYMMETRY = "docs/asymmetry.json"
 GRID_LIMIT = "benchmarks/grid_limit.json"
 BUILD_LEVERS = "benchmarks/build_levers.json"
+BOUNDARY = "benchmarks/boundary.json"
 CLASSES = ("very slow", "slow", "normal", "fast", "very fast")
 TABLE1_KEYS = {"SLIP": "slip", "SLIP_COP, mu = 0": "slip_cop_mu0",
                "SLIP_COP, mu = 1": "slip_cop_mu1"}
@@ -91,6 +94,7 @@ TABLE1_KEYS = {"SLIP": "slip", "SLIP_COP, mu = 0": "slip_cop_mu0",
 #: docstring): results file -> (producer script, its input files besides the code).
 FINGERPRINTED = {
     FRACTIONS: ("benchmarks/cop_fractions.py", ("configs/paper_sweep.yaml",)),
+    BOUNDARY: ("benchmarks/boundary.py", ("configs/table1_slip.yaml",)),
 }
 PACKAGE = "slipcop_ocp"
 
@@ -712,6 +716,66 @@ def block_grid_limit(src: Sources) -> str:
     return text
 
 
+def block_boundary_example(src: Sources) -> str:
+    """The SLIP curve of folds in (apex speed, apex height) (benchmarks/boundary.json)."""
+    d = src.load(BOUNDARY)
+    curve, seed = d["curve"], d["seed"]
+    step = max(1, len(curve) // 10)
+    picked = curve[::step] + ([curve[-1]] if (len(curve) - 1) % step else [])
+    rows = [(f"{r['second_value']:.6f}", f"{r['first_value']:.10f}", f"{r['stiffness']:.4f}",
+             _e(r["sigma_min_relative"]), _e(max(abs(r["tangent_first"]), 1e-300)),
+             "yes" if r["gait_status"] == "converged" else "no") for r in picked]
+    lo, hi = d["apex_height_range"]
+    speeds = [r["first_value"] for r in curve]
+    low = min(curve, key=lambda r: r["first_value"])
+    verified = sum(r["gait_status"] == "converged" for r in curve)
+    return (f"The curve from the fold at apex height {seed['second_value']:g} (apex speed "
+            f"{seed['first_value']:.11f}, k = {seed['stiffness']:.2f}), followed both ways "
+            f"over heights {lo:g}-{hi:g}: {d['curve_points']} points, {verified} of them "
+            f"verified gaits (`{d['command']}`, {d['date'][:10]}; every "
+            f"{'' if step == 1 else f'{step}th '}row):\n\n"
+            + _table(["apex height", "fold speed", "k", "sigma_min / sigma_max of Ju",
+                      "tangent_first", "verified"], rows)
+            + f"\n\nThe fold speed is lowest, {low['first_value']:.4f}, at apex height "
+            f"{low['second_value']:.4f} and rises to {max(speeds):.4f} at the ends of the "
+            "range.\n")
+
+
+def block_boundary_benchmark(src: Sources) -> str:
+    """Curve continuation against a grid of one-parameter runs (benchmarks/boundary.json)."""
+    d = src.load(BOUNDARY)
+    gt, ge = d["grid_trace"], d["grid_engine"]
+    return (f"Measured by `{d['command']}` ({d['date'][:10]}, {d['cpus']} cores, load "
+            f"{d['load_at_start']:.1f} at the start and {d['load_at_end']:.1f} at the end, one "
+            "process, one solver shared by both):\n\n"
+            + _table(["", "runs / points", "wall time s"], [
+                ("curve (`boundary`): seed branch to the fold", 1,
+                 f"{d['curve_seed_time_s']:.2f}"),
+                ("curve: following the curve", d["curve_points"],
+                 f"{d['curve_follow_time_s']:.2f}"),
+                ("curve: judging its points", d["curve_points"],
+                 f"{d['curve_judge_time_s']:.2f}"),
+                ("grid of `trace` runs to the first fold (judged, as `continue`)", gt["runs"],
+                 f"{gt['time_s']:.2f}"),
+                ("grid of the same branches without the stability monitor", ge["runs"],
+                 f"{ge['time_s']:.2f}")])
+            + f"\n\nRatio: {d['ratio']:.1f}x (the `trace` grid against the whole curve) and "
+            f"{d['ratio_engine']:.1f}x (the unmonitored grid against the curve without "
+            f"judging); the fold speeds of curve and grid differ by at most "
+            f"{_e(d['max_abs_difference'])}. A point of the curve costs "
+            f"{1e3 * d['curve_follow_time_s'] / d['curve_points']:.0f} ms to follow and "
+            f"{1e3 * d['curve_judge_time_s'] / d['curve_points']:.0f} ms to judge (the "
+            "re-simulation and Floquet multipliers behind `gait_status`); a grid line costs a "
+            f"cold solve and a branch to its fold, {1e3 * ge['time_s'] / ge['runs']:.0f} ms "
+            f"unmonitored and {1e3 * gt['time_s'] / gt['runs']:.0f} ms as `trace` runs it. "
+            + ("Both ratios meet" if min(d["ratio"], d["ratio_engine"]) >= 20 else
+               "The 20x target of issue 19 is met by " + ("neither ratio" if max(
+                   d["ratio"], d["ratio_engine"]) < 20 else "one ratio only"))
+            + (" the 20x target of issue 19.\n" if min(d["ratio"], d["ratio_engine"]) >= 20
+               else " at this resolution: the curve is bounded below by its seed branch "
+               "and the judging of its points.\n"))
+
+
 def block_shooting_time(src: Sources) -> str:
     """Shooting and collocation solve times at the Table 1 gaits (benchmarks)."""
     b = src.bench
@@ -868,6 +932,8 @@ BLOCKS = {
     "time-sweep": block_time_sweep,
     "grid-limit": block_grid_limit,
     "build-levers": block_build_levers,
+    "boundary-example": block_boundary_example,
+    "boundary-benchmark": block_boundary_benchmark,
 }
 
 

@@ -8,7 +8,9 @@ height turning there, and an independent integration (``reference_step.full_step
 scipy only) finding two symmetric gaits just below the fold speed and none just above.
 """
 
+import json
 import math
+from importlib import resources
 
 import numpy as np
 import pytest
@@ -22,6 +24,10 @@ from slipcop_ocp.cli import main
 from slipcop_ocp.codim2 import FoldCurveProblem, ParameterPair
 from slipcop_ocp.codim2.boundary import boundary
 from slipcop_ocp.config import ConfigError, load_config
+from slipcop_ocp.schema import typed_row, validate
+
+CURVE_ROW = json.loads(resources.files("slipcop_ocp").joinpath(
+    "schemas", "curve_row.schema.json").read_text())
 
 SLIP = "configs/table1_slip.yaml"
 THETA = math.radians(76.33)
@@ -83,6 +89,8 @@ def narrow_curve(tmp_path_factory):
 def test_boundary_command_writes_a_curve_of_verified_folds(narrow_curve):
     out, rows = narrow_curve
     assert (out / "curve.png").stat().st_size > 10_000 and (out / "provenance.json").exists()
+    for r in rows:  # the documented row schema (schemas/curve_row.schema.json)
+        assert validate(typed_row(r, CURVE_ROW), CURVE_ROW) == [], r["index"]
     heights = np.array([float(r["second_value"]) for r in rows])
     assert heights.min() == 0.9855 and heights.max() == 0.9865  # both ends landed on
     assert [r["special"] for r in rows if r["special"]] == ["end", "end"]

@@ -25,9 +25,14 @@ import numpy as np
 from .. import arclength
 from .. import cycle as cyc
 from ..arclength.state import remove_trivial
-from ..branches import GaitBranchProblem, StrideBranchProblem, trace
+from ..branches import GaitBranchProblem, StrideBranchProblem
 from ..branches.columns import durations_row
-from ..branches.parameters import CONTINUATION_PARAMETERS, STRIDE_CONTINUATION_PARAMETERS
+from ..branches.parameters import (
+    CONTINUATION_PARAMETERS,
+    DS_MAX,
+    STRIDE_CONTINUATION_PARAMETERS,
+)
+from ..branches.parameters import LAM_TOL as BRANCH_LAM_TOL
 from ..config import Config, ConfigError, from_dict, load_config
 from ..result import ResultFileError, load_result
 from ..solver import GaitSolver, transcription_structure
@@ -152,35 +157,55 @@ def branch_problem(config: Config, parameter: str, solver: GaitSolver | None = N
     return GaitBranchProblem(config, parameter, solver)
 
 
+class _Unmonitored:
+    """A branch problem without its ``monitor`` (the Floquet multipliers of the judged
+    gait at every point): a fold needs the tangent only, and judging every point of the
+    branch on the way to it would cost more than the branch itself."""
+
+    def __init__(self, problem):
+        self.problem = problem
+        self.jacobian_pattern = problem.jacobian_pattern
+        for name in ("residual", "jacobian", "linearize", "admissible", "fallback"):
+            setattr(self, name, getattr(problem, name))
+
+
 def first_fold(problem, direction: str = "up", search: tuple[float, float] | None = None):
     """The first fold of the branch of ``problem`` (:func:`branch_problem`) from its
-    config's gait: an :class:`arclength.Point` of it, located. The branch is traced by
-    :func:`slipcop_ocp.branches.trace` (``direction``, over ``search``, default
-    :data:`SEARCH_RANGES`) and stopped at its first fold.
+    config's cold-solved gait, in ``direction`` over ``search`` (default
+    :data:`SEARCH_RANGES`): an :class:`arclength.Point` of it, located to
+    :data:`~slipcop_ocp.branches.parameters.LAM_TOL`. The branch is that of ``slipcop-ocp
+    continue`` (the same problem, engine and steps) without the stability monitor.
 
     Raises
     ------
     BoundaryFailed
         The start gait failed, or no fold before the branch ended.
     """
-    parameter = problem.parameter
+    parameter, config = problem.parameter, problem.config
     lo, hi = search or SEARCH_RANGES[parameter]
+    lam0 = problem.value()
+    if not lo <= lam0 <= hi:
+        raise ConfigError(config.source, "--search", f"the start value {parameter}="
+                          f"{lam0:.10g} lies outside [{lo:g}, {hi:g}]",
+                          "a range containing the start value")
+    start = problem.solver.solve(config)
+    if not start.converged:
+        raise BoundaryFailed(f"the start gait failed: {start.failure}")
 
     def stop(point):
         if point.special == "fold":
             raise _FoldReached(point)
 
     try:
-        result = trace(problem.config, parameter, lo, hi, direction=direction,
-                       max_points=SEED_MAX_POINTS, solver=problem.solver, progress=stop)
+        branch = arclength.continuation(
+            _Unmonitored(problem), problem.adopt(start), lam0, lam_range=(lo, hi),
+            direction=+1 if direction == "up" else -1, ds=0.01, ds_max=DS_MAX[parameter],
+            max_points=SEED_MAX_POINTS, lam_tol=BRANCH_LAM_TOL, progress=stop)
     except _FoldReached as reached:
         return reached.point
-    if not result.ok:
-        raise BoundaryFailed(f"the start gait failed: {result.start.failure}")
-    raise BoundaryFailed(f"the branch in {parameter} ({direction} from "
-                         f"{problem.value():.10g}) has no fold in [{lo:g}, {hi:g}]: it "
-                         f"ended ({result.branch.stop_reason}) after {len(result.rows)} "
-                         "points")
+    raise BoundaryFailed(f"the branch in {parameter} ({direction} from {lam0:.10g}) has no "
+                         f"fold in [{lo:g}, {hi:g}]: it ended ({branch.stop_reason}) after "
+                         f"{len(branch.points)} points")
 
 
 def from_run(directory, row: int) -> tuple[Config, str, str, float]:
@@ -295,6 +320,9 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
                           "up | down")
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise ConfigError(source, "--range", f"LO={lo:g} must be below HI={hi:g}", "LO < HI")
+    if search is not None and not search[0] < search[1]:
+        raise ConfigError(source, "--search", f"LO1={search[0]:g} must be below "
+                          f"HI1={search[1]:g}", "LO1 < HI1")
     # the keys and the start value are checked before anything is built or solved
     allowed = STRIDE_CONTINUATION_PARAMETERS if config.stride else CONTINUATION_PARAMETERS
     lam2 = ParameterPair(config, first, second, allowed).value()

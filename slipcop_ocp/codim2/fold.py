@@ -152,6 +152,7 @@ class FoldCurveProblem:
         _, J, _ = base.linearize(np.asarray(u, float), lam1)
         right, left = null_vectors(self._matrix(J))
         self._borders = (left, right)
+        self._last = None  # (v, w) of the last linearisation
         self.reset()
 
     @staticmethod
@@ -215,6 +216,7 @@ class FoldCurveProblem:
         G, J, G1, G2 = self.system.evaluate_all(U, *args)
         ju = J * self._entry_scale
         v, w, g = self.bordered(ju)
+        self._last = (v, w)
         h_u, h_1, h_2 = (np.ravel(a) for a in self.second_derivatives(U, *args, w, scale * v))
         g_x = np.append(-scale * h_u, -float(h_1[0]))
         data = self._ju.matrix(ju, G1, g_x).data.copy()
@@ -233,12 +235,15 @@ class FoldCurveProblem:
         return self.slice(lam2).admissible(np.asarray(x[:-1], float), float(x[-1]))
 
     # -- along the curve -------------------------------------------------------------
-    def update(self, x, lam2) -> None:
-        """Renew ``b``, ``c`` from ``w``, ``v`` at an accepted point (oriented like the
-        old ones, so that ``g`` keeps its sign on either side of the curve)."""
-        x = np.asarray(x, float)
-        _, J, _ = self.slice(lam2).linearize(x[:-1], float(x[-1]))
-        v, w, _ = self.bordered(J)
+    def update(self, x=None, lam2=None) -> None:
+        """Renew ``b``, ``c`` at an accepted point from ``w``, ``v`` of the last
+        linearisation (the corrector's last iterate there: any vectors near the null
+        vectors keep the bordered matrix regular, and ``g = 0`` does not depend on them),
+        oriented like the old ones, so that ``g`` keeps its sign on either side of the
+        curve; ``x``, ``lam2`` (the point) only if nothing was linearised yet."""
+        if self._last is None:
+            self.linearize(x, lam2)
+        v, w = self._last
         self.c = v / np.linalg.norm(v) * np.sign(v @ self.c or 1.0)
         self.b = w / np.linalg.norm(w) * np.sign(w @ self.b or 1.0)
 
