@@ -726,26 +726,25 @@ def block_boundary_example(src: Sources) -> str:
              _e(r["sigma_min_relative"]), _e(max(abs(r["tangent_first"]), 1e-300)),
              "yes" if r["gait_status"] == "converged" else "no") for r in picked]
     lo, hi = d["apex_height_range"]
-    speeds = [r["first_value"] for r in curve]
     low = min(curve, key=lambda r: r["first_value"])
     verified = sum(r["gait_status"] == "converged" for r in curve)
     return (f"The curve from the fold at apex height {seed['second_value']:g} (apex speed "
             f"{seed['first_value']:.11f}, k = {seed['stiffness']:.2f}), followed both ways "
             f"over heights {lo:g}-{hi:g}: {d['curve_points']} points, {verified} of them "
-            f"verified gaits (`{d['command']}`, {d['date'][:10]}; every "
-            f"{'' if step == 1 else f'{step}th '}row):\n\n"
+            f"verified gaits (`{d['command'].strip()}`, {d['date'][:10]}; "
+            f"{'every row' if step == 1 else f'one row in {step}'}):\n\n"
             + _table(["apex height", "fold speed", "k", "sigma_min / sigma_max of Ju",
                       "tangent_first", "verified"], rows)
-            + f"\n\nThe fold speed is lowest, {low['first_value']:.4f}, at apex height "
-            f"{low['second_value']:.4f} and rises to {max(speeds):.4f} at the ends of the "
-            "range.\n")
+            + f"\n\nThe lowest fold speed of the curve's points is {low['first_value']:.4f}, "
+            f"at apex height {low['second_value']:.4f}; it is {curve[0]['first_value']:.4f} at height "
+            f"{lo:g} and {curve[-1]['first_value']:.4f} at {hi:g}.\n")
 
 
 def block_boundary_benchmark(src: Sources) -> str:
     """Curve continuation against a grid of one-parameter runs (benchmarks/boundary.json)."""
     d = src.load(BOUNDARY)
     gt, ge = d["grid_trace"], d["grid_engine"]
-    return (f"Measured by `{d['command']}` ({d['date'][:10]}, {d['cpus']} cores, load "
+    return (f"Measured by `{d['command'].strip()}` ({d['date'][:10]}, {d['cpus']} cores, load "
             f"{d['load_at_start']:.1f} at the start and {d['load_at_end']:.1f} at the end, one "
             "process, one solver shared by both):\n\n"
             + _table(["", "runs / points", "wall time s"], [
@@ -768,12 +767,21 @@ def block_boundary_benchmark(src: Sources) -> str:
             "re-simulation and Floquet multipliers behind `gait_status`); a grid line costs a "
             f"cold solve and a branch to its fold, {1e3 * ge['time_s'] / ge['runs']:.0f} ms "
             f"unmonitored and {1e3 * gt['time_s'] / gt['runs']:.0f} ms as `trace` runs it. "
-            + ("Both ratios meet" if min(d["ratio"], d["ratio_engine"]) >= 20 else
-               "The 20x target of issue 19 is met by " + ("neither ratio" if max(
-                   d["ratio"], d["ratio_engine"]) < 20 else "one ratio only"))
-            + (" the 20x target of issue 19.\n" if min(d["ratio"], d["ratio_engine"]) >= 20
-               else " at this resolution: the curve is bounded below by its seed branch "
-               "and the judging of its points.\n"))
+            + _boundary_verdict(d))
+
+
+def _boundary_verdict(d) -> str:
+    """Whether the curve meets issue 19's 20x, and what bounds the ratios: with many
+    heights they tend to a grid line's cost over a curve point's."""
+    gt, ge, n = d["grid_trace"], d["grid_engine"], d["curve_points"]
+    follow, judge = d["curve_follow_time_s"] / n, d["curve_judge_time_s"] / n
+    limits = (gt["time_s"] / gt["runs"] / (follow + judge), ge["time_s"] / ge["runs"] / follow)
+    met = [r >= 20 for r in (d["ratio"], d["ratio_engine"])]
+    head = ("Both ratios meet the 20x target of issue 19" if all(met) else
+            "The 20x target of issue 19 is met by " + ("one ratio only" if any(met) else
+                                                       "neither ratio"))
+    return (f"{head}; with more heights they tend to {limits[0]:.0f}x and {limits[1]:.0f}x "
+            "(a grid line's cost over a curve point's).\n")
 
 
 def block_shooting_time(src: Sources) -> str:

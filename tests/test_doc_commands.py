@@ -73,6 +73,11 @@ SLOW = {
         "--parameter apex.speed --range 0.365 0.367 --out runs/asymmetric_branch":
             "8 s; tests/test_cycle.py runs the same branch",
     },
+    "regions.md": {
+        "slipcop-ocp boundary configs/table1_slip.yaml --parameters apex.speed apex.height "
+        "--range 0.975 0.995 --out runs/slip_boundary":
+            "5-8 s; tests/test_boundary.py runs the command",
+    },
     "sweep.md": {
         "slipcop-ocp sweep configs/quick_sweep.yaml --out runs/quick "
         "--set sweep.walking_speed_points=5": "a sweep (about 1 minute on 2 cores)",
