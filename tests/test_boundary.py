@@ -52,26 +52,35 @@ def symmetric_residual(k, speed, height):
     return full_step(k, 0.0, speed, height, THETA)[0]
 
 
-def independent_gaits(speed, height, k_fold):
-    """The symmetric gaits near ``k_fold`` at ``speed`` by the independent integration:
-    ``(sorted stiffnesses, min over k of the residual)``."""
+def independent_gaits(speed, height, k_fold, locate=True):
+    """The symmetric gaits within 0.7 of ``k_fold`` at ``speed`` by the independent
+    integration: ``(stiffnesses, min over k of the residual)``. Two sign changes of the
+    residual on ``k_fold - 0.7, k_fold, k_fold + 0.7`` bracket two gaits (the
+    intermediate value theorem); ``locate``: each found by ``fsolve``. Without a sign
+    change, the minimum over the interval says whether the residual reaches zero."""
     f = lambda k: symmetric_residual(float(np.ravel(k)[0]), speed, height)  # noqa: E731
-    m = minimize_scalar(f, bounds=(k_fold - 1.5, k_fold + 1.5), method="bounded",
+    ks = (k_fold - 0.7, k_fold, k_fold + 0.7)
+    r = [f(k) for k in ks]
+    if r[0] > 0 > r[1] and r[2] > 0 > r[1]:
+        if not locate:
+            return [ks[:2], ks[1:]], r[1]
+        roots = []
+        for k0 in (ks[0], ks[2]):
+            k, _, ier, msg = fsolve(f, [k0], xtol=1e-10, full_output=True)
+            assert ier == 1, msg
+            roots.append(float(k[0]))
+        return sorted(roots), r[1]
+    m = minimize_scalar(f, bounds=(ks[0], ks[2]), method="bounded",
                         options={"xatol": 1e-3})  # its sign is what counts
-    if m.fun > 0:
-        return [], m.fun
-    roots = []
-    for k0 in (m.x - 0.7, m.x + 0.7):
-        k, _, ier, msg = fsolve(f, [k0], xtol=1e-10, full_output=True)
-        assert ier == 1, msg
-        roots.append(float(k[0]))
-    return sorted(roots), m.fun
+    return [], m.fun
 
 
-def assert_fold_confirmed(speed, height, k):
+def assert_fold_confirmed(speed, height, k, locate=True):
     """Two symmetric gaits just below ``speed``, either side of ``k``, none just above."""
-    below, _ = independent_gaits(speed - DV, height, k)
-    assert len(below) == 2 and below[0] < k < below[1] and below[1] - below[0] > 0.1, below
+    below, _ = independent_gaits(speed - DV, height, k, locate)
+    assert len(below) == 2, below
+    if locate:
+        assert below[0] < k < below[1] and below[1] - below[0] > 0.1, below
     above, r_min = independent_gaits(speed + DV, height, k)
     assert above == [] and r_min > 0.1 * DV, (above, r_min)
 
@@ -108,17 +117,18 @@ def test_boundary_command_writes_a_curve_of_verified_folds(narrow_curve):
 def test_a_curve_point_is_a_fold_of_the_independent_integration(narrow_curve):
     _, rows = narrow_curve
     r = max(rows, key=lambda r: float(r["second_value"]))  # the far end, height 0.9865
+    # the gaits below bracketed, not located (the slow tests locate them by fsolve)
     assert_fold_confirmed(float(r["first_value"]), float(r["second_value"]),
-                          float(r["stiffness"]))
+                          float(r["stiffness"]), locate=False)
 
 
-def test_the_extended_jacobian_is_the_derivative_of_the_extended_system(table1_solvers):
+def test_the_extended_jacobian_is_the_derivative_of_the_extended_system(table1_solvers,
+                                                                       table1_gaits):
     """At a regular gait (the system and its AD Jacobian hold anywhere, not only at a
     fold): central differences of ``(G, g)`` in ``(u, lam1)`` and ``lam2`` against the
     Jacobian built from CasADi's second derivatives."""
     cfg = load_config(SLIP)
-    solver = table1_solvers["slip"]
-    start = solver.solve(cfg)
+    solver, start = table1_solvers["slip"], table1_gaits["slip"]
     base = GaitBranchProblem(cfg, "apex.speed", solver)
     u = base.u_of(start.warm_start["x"])
     curve = FoldCurveProblem(base, "apex.height", u, cfg.apex.speed)
