@@ -736,8 +736,9 @@ def block_boundary_example(src: Sources) -> str:
             + _table(["apex height", "fold speed", "k", "sigma_min / sigma_max of Ju",
                       "tangent_first", "verified"], rows)
             + f"\n\nThe lowest fold speed of the curve's points is {low['first_value']:.4f}, "
-            f"at apex height {low['second_value']:.4f}; it is {curve[0]['first_value']:.4f} at height "
-            f"{lo:g} and {curve[-1]['first_value']:.4f} at {hi:g}.\n")
+            f"at apex height {low['second_value']:.4f}; it is "
+            f"{curve[0]['first_value']:.4f} at height {lo:g} and "
+            f"{curve[-1]['first_value']:.4f} at {hi:g}.\n")
 
 
 def block_boundary_benchmark(src: Sources) -> str:
