@@ -26,8 +26,8 @@ follow by the chain rule through the parameter pair
 with ``x`` as its unknowns and ``lam2`` as its parameter, through the ``linearize`` hook
 (one evaluation of ``G``, ``Ju``, ``G_lam1``, ``G_lam2``, one LU of the bordered matrix,
 one evaluation of the second derivatives). The engine then finds folds of the fold curve
-in ``lam2`` (cusps of the surface), its bounds (the base problem's admissibility margins)
-and the range's end. ``b`` and ``c`` are renewed at every accepted point
+in ``lam2`` (where it turns back in ``lam2``), its bounds (the base problem's
+admissibility margins) and the range's end. ``b`` and ``c`` are renewed at every accepted point
 (:meth:`FoldCurveProblem.update`, the engine's ``progress`` callback) from that point's
 ``w`` and ``v``, so the bordered matrix stays well conditioned along the curve.
 """
