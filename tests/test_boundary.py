@@ -260,3 +260,28 @@ def test_boundary_from_a_continue_runs_fold_row(tmp_path):
     (seed,) = [r for r in rows if float(r["second_value"]) == FOLD_HEIGHT]
     assert abs(float(seed["first_value"]) - float(fold["parameter_value"])) < FOLD_AGREEMENT
     assert "not the row's" not in proc.stdout
+
+
+@pytest.mark.slow
+def test_the_full_steps_asymmetric_branch_has_a_curve_of_folds(tmp_path):
+    """Another cycle: the full step with the apex offset free (issue 17). Its branch of
+    asymmetric gaits (from apex speed 0.366 down) folds; along the curve of those folds
+    the gaits keep a nonzero apex offset, Ju is singular, and at the curve's end the
+    full-step branch in apex speed at that height (traced by ``trace``, no extended
+    system) folds at the curve's speed to 1e-7."""
+    sets = ["gait.cycle=step", "gait.apex_offset_guess=-0.04", "apex.speed=0.366"]
+    out = tmp_path / "step"
+    proc = run_cli("boundary", SLIP, *[a for s in sets for a in ("--set", s)],
+                   "--parameters", "apex.speed", "apex.height", "--direction", "down",
+                   "--range", "0.9855", "0.9865", "--out", out, "--no-progress")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    rows = csv_rows(out / "curve.csv")
+    for r in rows:
+        assert r["gait_status"] == "converged" and abs(float(r["apex_offset"])) > 1e-2, r
+        assert float(r["sigma_min_relative"]) < SINGULAR, r
+    r = rows[-1]
+    cfg = load_config(SLIP, sets + [f"apex.height={float(r['second_value'])!r}"])
+    branch = trace(cfg, "apex.speed", 0.35, 0.37, direction="down", max_points=60)
+    folds = branch.specials("fold")
+    assert folds, branch.notes
+    assert abs(folds[0]["parameter_value"] - float(r["first_value"])) < FOLD_AGREEMENT

@@ -7,9 +7,10 @@ run (:func:`from_run`). From there the curve of folds is followed in the second 
 a given range, both ways, by the arclength engine on the minimally extended system
 (:class:`~slipcop_ocp.codim2.fold.FoldCurveProblem`). Each point of the curve is a row of
 ``curve.csv`` (:data:`CURVE_COLUMNS`): both parameters, the gait's unknowns (stiffness,
-COP speeds, phase durations), the test function ``g``, the smallest singular value of
-``Ju`` (absolute and relative to the largest), the base branch's tangent in the first key
-(0 at a fold), the Floquet multipliers and the judge's verdict of the re-simulated gait.
+COP speeds, the apex offset where it is free, phase durations), the test function ``g``,
+the smallest singular value of ``Ju`` (absolute and relative to the largest), the base
+branch's tangent in the first key (0 at a fold), the Floquet multipliers and the judge's
+verdict of the re-simulated gait.
 """
 
 from __future__ import annotations
@@ -52,10 +53,9 @@ CURVE_DS_MAX = 0.2
 LAM_TOL = 1e-10  # location tolerance of the curve's special points, in the second key
 CURVE_COLUMNS = ("index", "first", "first_value", "second", "second_value", "status",
                  "special", "margin", "stiffness", "cop_speed_apex", "cop_speed_touchdown",
-                 "n_segments", "g", "sigma_min", "sigma_min_relative", "tangent_first",
-                 "residual_norm", "max_floquet_modulus",
-                 "multipliers", "gait_status", "periodicity_residual", "iterations", "ds",
-                 "note")
+                 "apex_offset", "n_segments", "g", "sigma_min", "sigma_min_relative",
+                 "tangent_first", "residual_norm", "max_floquet_modulus", "multipliers",
+                 "gait_status", "periodicity_residual", "iterations", "ds", "note")
 
 
 class BoundaryFailed(RuntimeError):
@@ -379,7 +379,10 @@ def curve_row(curve: FoldCurveProblem, i: int, point) -> dict:
         "second": curve.parameter, "second_value": lam2, "status": point.status,
         "special": point.special or "", "margin": point.data.get("margin", ""),
         "stiffness": curve.base.stiffness(u), "cop_speed_apex": gait.cop_speed_apex,
-        "cop_speed_touchdown": gait.cop_speed_touchdown, **durations,
+        "cop_speed_touchdown": gait.cop_speed_touchdown,
+        # a free unknown of the full step and the stride; 0 by construction otherwise
+        "apex_offset": (gait.apex_offset if "apex_offset" in base.solver.unknown_scalars
+                        else None), **durations,
         "g": fold["g"], "sigma_min": fold["sigma_min"],
         "sigma_min_relative": fold["sigma_min"] / fold["sigma_max"],
         "tangent_first": fold["tangent_lam1"], "residual_norm": fold["residual_norm"],
