@@ -19,11 +19,12 @@ by both (built and used once, outside both timings):
   and ``grid_engine``, :func:`slipcop_ocp.codim2.boundary.first_fold` (the same branch
   without the stability monitor), against the curve without the judging of its points.
 
-Writes the times (the curve's in its parts: the seed branch, the curve, the judging of
-its points), their ratio, the fold speed of both at every height and their largest
-difference, the machine's load before and after, and the fingerprint of the code
-(``benchmarks/boundary.json``; docs/regions.md's worked example and timing are generated
-from it by ``python docs/generate.py``).
+The curve is timed three times (before, between and after the grids; the median is
+used: the machine's load moves). Writes the times (the curve's in its parts: the seed
+branch, the curve, the judging of its points), their ratio, the fold speed of both at
+every height and their largest difference, the machine's load before and after, and the
+fingerprint of the code (``benchmarks/boundary.json``; docs/regions.md's worked example
+and timing are generated from it by ``python docs/generate.py``).
 """
 
 from __future__ import annotations
@@ -68,11 +69,18 @@ def main():
     solver = GaitSolver(config)
     solver.solve(config)  # its first solve builds what it builds on first use: not timed
 
-    t0 = time.perf_counter()
-    curve = boundary(config, "apex.speed", "apex.height", lo, hi, solver=solver)
-    curve_s = time.perf_counter() - t0
-    print(f"curve: {len(curve.rows)} points in {curve_s:.2f} s (seed {curve.seed_time_s:.2f}, "
-          f"curve {curve.curve_time_s:.2f}, judging {curve.rows_time_s:.2f})", flush=True)
+    curves = []  # the curve, timed before, between and after the grids (the load moves)
+
+    def time_curve():
+        t0 = time.perf_counter()
+        curve = boundary(config, "apex.speed", "apex.height", lo, hi, solver=solver)
+        curves.append((time.perf_counter() - t0, curve))
+        print(f"curve: {len(curve.rows)} points in {curves[-1][0]:.2f} s (seed "
+              f"{curve.seed_time_s:.2f}, curve {curve.curve_time_s:.2f}, judging "
+              f"{curve.rows_time_s:.2f})", flush=True)
+        return curve
+
+    curve = time_curve()
 
     grids = {}
     for name, locate in (("grid_trace", fold_by_trace), ("grid_engine", fold_by_engine)):
@@ -93,6 +101,9 @@ def main():
                        "max_abs_difference": max(abs(g["difference"]) for g in grid),
                        "all_located": all(g["located"] for g in grid), "points": grid}
         print(f"{name}: {len(grid)} runs in {grids[name]['time_s']:.2f} s", flush=True)
+        time_curve()
+    # the median of the three curves' times (the same curve each time)
+    curve_s, curve = sorted(curves, key=lambda c: c[0])[1]
     engine_s = curve.seed_time_s + curve.curve_time_s
     trace_s, bare_s = grids["grid_trace"]["time_s"], grids["grid_engine"]["time_s"]
     data = {
@@ -103,6 +114,7 @@ def main():
         "load_at_end": os.getloadavg()[0], "library_versions": library_versions(),
         "git_commit": provenance()["git_commit"], "apex_height_range": [lo, hi],
         "curve_points": len(curve.rows), "curve_time_s": curve_s,
+        "curve_times_s": [c[0] for c in curves],
         "curve_seed_time_s": curve.seed_time_s, "curve_follow_time_s": curve.curve_time_s,
         "curve_judge_time_s": curve.rows_time_s,
         "ratio": trace_s / curve_s, "ratio_engine": bare_s / engine_s,

@@ -747,7 +747,9 @@ def block_boundary_benchmark(src: Sources) -> str:
     gt, ge = d["grid_trace"], d["grid_engine"]
     return (f"Measured by `{d['command'].strip()}` ({d['date'][:10]}, {d['cpus']} cores, load "
             f"{d['load_at_start']:.1f} at the start and {d['load_at_end']:.1f} at the end, one "
-            "process, one solver shared by both):\n\n"
+            "process, one solver shared by both; the curve's times are the median of "
+            f"{len(d['curve_times_s'])} runs, "
+            + ", ".join(f"{t:.2f}" for t in d["curve_times_s"]) + " s):\n\n"
             + _table(["", "runs / points", "wall time s"], [
                 ("curve (`boundary`): seed branch to the fold", 1,
                  f"{d['curve_seed_time_s']:.2f}"),
