@@ -53,24 +53,29 @@ def symmetric_residual(k, speed, height):
 
 
 def independent_gaits(speed, height, k_fold, locate=True):
-    """The symmetric gaits within 0.7 of ``k_fold`` at ``speed`` by the independent
-    integration: ``(stiffnesses, min over k of the residual)``. Two sign changes of the
-    residual on ``k_fold - 0.7, k_fold, k_fold + 0.7`` bracket two gaits (the
-    intermediate value theorem); ``locate``: each found by ``fsolve``. Without a sign
-    change, the minimum over the interval says whether the residual reaches zero."""
+    """The symmetric gaits near ``k_fold`` at ``speed`` by the independent integration:
+    ``(stiffnesses, residual at k_fold or its minimum)``. A negative residual at
+    ``k_fold`` and positive ones at ``k_fold -+ w`` (w = 0.7, 1.4 or 2.8: the gaits lie
+    further apart where k is larger) bracket two gaits (the intermediate value theorem);
+    ``locate``: each found by ``fsolve``. Without a negative residual at ``k_fold``, its
+    minimum over ``k_fold -+ 1.5`` says whether it reaches zero."""
     f = lambda k: symmetric_residual(float(np.ravel(k)[0]), speed, height)  # noqa: E731
-    ks = (k_fold - 0.7, k_fold, k_fold + 0.7)
-    r = [f(k) for k in ks]
-    if r[0] > 0 > r[1] and r[2] > 0 > r[1]:
+    r_mid = f(k_fold)
+    if r_mid < 0:
+        for w in (0.7, 1.4, 2.8):
+            if f(k_fold - w) > 0 and f(k_fold + w) > 0:
+                break
+        else:
+            return [], r_mid
         if not locate:
-            return [ks[:2], ks[1:]], r[1]
+            return [(k_fold - w, k_fold), (k_fold, k_fold + w)], r_mid
         roots = []
-        for k0 in (ks[0], ks[2]):
+        for k0 in (k_fold - w, k_fold + w):
             k, _, ier, msg = fsolve(f, [k0], xtol=1e-10, full_output=True)
             assert ier == 1, msg
             roots.append(float(k[0]))
-        return sorted(roots), r[1]
-    m = minimize_scalar(f, bounds=(ks[0], ks[2]), method="bounded",
+        return sorted(roots), r_mid
+    m = minimize_scalar(f, bounds=(k_fold - 1.5, k_fold + 1.5), method="bounded",
                         options={"xatol": 1e-3})  # its sign is what counts
     return [], m.fun
 
