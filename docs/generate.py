@@ -27,7 +27,9 @@ never typed in:
   and the asymmetric branch switched onto there);
 - ``benchmarks/grid_limit.json``: written by ``python benchmarks/grid_limit.py`` (the
   solve at fine grids behind the grid cap; the cap itself is read from
-  ``slipcop_ocp/config.py``, ``MAX_COLLOCATION_POINTS``).
+  ``slipcop_ocp/config.py``, ``MAX_COLLOCATION_POINTS``);
+- ``benchmarks/boundary.json``: written by ``python benchmarks/boundary.py`` (the SLIP
+  curve of folds in apex speed and height against a grid of one-parameter runs).
 
 So after re-running a source (a new engine, a new machine) one command brings the docs in
 line: ``python docs/generate.py``. The paper sweep's wall time is taken from the benchmark
@@ -86,6 +88,7 @@ ASYMMETRY = "docs/asymmetry.json"
 GRID_LIMIT = "benchmarks/grid_limit.json"
 BUILD_LEVERS = "benchmarks/build_levers.json"
 SYMMETRY = "benchmarks/symmetry_breaking.json"
+BOUNDARY = "benchmarks/boundary.json"
 CLASSES = ("very slow", "slow", "normal", "fast", "very fast")
 TABLE1_KEYS = {"SLIP": "slip", "SLIP_COP, mu = 0": "slip_cop_mu0",
                "SLIP_COP, mu = 1": "slip_cop_mu1"}
@@ -96,6 +99,7 @@ TABLE1_KEYS = {"SLIP": "slip", "SLIP_COP, mu = 0": "slip_cop_mu0",
 FINGERPRINTED = {
     FRACTIONS: ("benchmarks/cop_fractions.py", ("configs/paper_sweep.yaml",)),
     SYMMETRY: ("benchmarks/symmetry_breaking.py", ("configs/table1_slip.yaml",)),
+    BOUNDARY: ("benchmarks/boundary.py", ("configs/table1_slip.yaml",)),
 }
 PACKAGE = "slipcop_ocp"
 
@@ -717,6 +721,77 @@ def block_grid_limit(src: Sources) -> str:
     return text
 
 
+def block_boundary_example(src: Sources) -> str:
+    """The SLIP curve of folds in (apex speed, apex height) (benchmarks/boundary.json)."""
+    d = src.load(BOUNDARY)
+    curve, seed = d["curve"], d["seed"]
+    step = max(1, len(curve) // 10)
+    picked = curve[::step] + ([curve[-1]] if (len(curve) - 1) % step else [])
+    rows = [(f"{r['second_value']:.6f}", f"{r['first_value']:.10f}", f"{r['stiffness']:.4f}",
+             _e(r["sigma_min_relative"]), _e(max(abs(r["tangent_first"]), 1e-300)),
+             "yes" if r["gait_status"] == "converged" else "no") for r in picked]
+    lo, hi = d["apex_height_range"]
+    low = min(curve, key=lambda r: r["first_value"])
+    verified = sum(r["gait_status"] == "converged" for r in curve)
+    return (f"The curve from the fold at apex height {seed['second_value']:g} (apex speed "
+            f"{seed['first_value']:.11f}, k = {seed['stiffness']:.2f}), followed both ways "
+            f"over heights {lo:g}-{hi:g}: {d['curve_points']} points, {verified} of them "
+            f"verified gaits (`{d['command'].strip()}`, {d['date'][:10]}; "
+            f"{'every row' if step == 1 else f'one row in {step}'}):\n\n"
+            + _table(["apex height", "fold speed", "k", "sigma_min / sigma_max of Ju",
+                      "tangent_first", "verified"], rows)
+            + f"\n\nThe lowest fold speed of the curve's points is {low['first_value']:.4f}, "
+            f"at apex height {low['second_value']:.4f}; it is "
+            f"{curve[0]['first_value']:.4f} at height {lo:g} and "
+            f"{curve[-1]['first_value']:.4f} at {hi:g}.\n")
+
+
+def block_boundary_benchmark(src: Sources) -> str:
+    """Curve continuation against a grid of one-parameter runs (benchmarks/boundary.json)."""
+    d = src.load(BOUNDARY)
+    gt, ge = d["grid_trace"], d["grid_engine"]
+    return (f"Measured by `{d['command'].strip()}` ({d['date'][:10]}, {d['cpus']} cores, load "
+            f"{d['load_at_start']:.1f} at the start and {d['load_at_end']:.1f} at the end, one "
+            "process, one solver shared by both; the curve's times are the median of "
+            f"{len(d['curve_times_s'])} runs, "
+            + ", ".join(f"{t:.2f}" for t in d["curve_times_s"]) + " s):\n\n"
+            + _table(["", "runs / points", "wall time s"], [
+                ("curve (`boundary`): seed branch to the fold", 1,
+                 f"{d['curve_seed_time_s']:.2f}"),
+                ("curve: following the curve", d["curve_points"],
+                 f"{d['curve_follow_time_s']:.2f}"),
+                ("curve: judging its points", d["curve_points"],
+                 f"{d['curve_judge_time_s']:.2f}"),
+                ("grid of `trace` runs to the first fold (judged, as `continue`)", gt["runs"],
+                 f"{gt['time_s']:.2f}"),
+                ("grid of the same branches without the stability monitor", ge["runs"],
+                 f"{ge['time_s']:.2f}")])
+            + f"\n\nRatio: {d['ratio']:.1f}x (the `trace` grid against the whole curve) and "
+            f"{d['ratio_engine']:.1f}x (the unmonitored grid against the curve without "
+            f"judging); the fold speeds of curve and grid differ by at most "
+            f"{_e(d['max_abs_difference'])}. A point of the curve costs "
+            f"{1e3 * d['curve_follow_time_s'] / d['curve_points']:.0f} ms to follow and "
+            f"{1e3 * d['curve_judge_time_s'] / d['curve_points']:.0f} ms to judge (the "
+            "re-simulation and Floquet multipliers behind `gait_status`); a grid line costs a "
+            f"cold solve and a branch to its fold, {1e3 * ge['time_s'] / ge['runs']:.0f} ms "
+            f"unmonitored and {1e3 * gt['time_s'] / gt['runs']:.0f} ms as `trace` runs it. "
+            + _boundary_verdict(d))
+
+
+def _boundary_verdict(d) -> str:
+    """Whether the curve meets issue 19's 20x, and what bounds the ratios: with many
+    heights they tend to a grid line's cost over a curve point's."""
+    gt, ge, n = d["grid_trace"], d["grid_engine"], d["curve_points"]
+    follow, judge = d["curve_follow_time_s"] / n, d["curve_judge_time_s"] / n
+    limits = (gt["time_s"] / gt["runs"] / (follow + judge), ge["time_s"] / ge["runs"] / follow)
+    met = [r >= 20 for r in (d["ratio"], d["ratio_engine"])]
+    head = ("Both ratios meet the 20x target of issue 19" if all(met) else
+            "The 20x target of issue 19 is met by " + ("one ratio only" if any(met) else
+                                                       "neither ratio"))
+    return (f"{head}; with more heights they tend to {limits[0]:.0f}x and {limits[1]:.0f}x "
+            "(a grid line's cost over a curve point's).\n")
+
+
 def block_shooting_time(src: Sources) -> str:
     """Shooting and collocation solve times at the Table 1 gaits (benchmarks)."""
     b = src.bench
@@ -920,6 +995,8 @@ BLOCKS = {
     "grid-limit": block_grid_limit,
     "build-levers": block_build_levers,
     "symmetry-breaking": block_symmetry_breaking,
+    "boundary-example": block_boundary_example,
+    "boundary-benchmark": block_boundary_benchmark,
 }
 
 

@@ -72,3 +72,4 @@ def resimulate(gait, **tolerances):
                                mu=gait.mu or 0.0, fd_apex=gait.cop_speed_apex,
                                fd_touchdown=gait.cop_speed_touchdown, **tolerances)
     return error, durations
+

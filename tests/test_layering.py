@@ -58,7 +58,7 @@ LAYER_ORDER = (
     ("solve", ("solver", "shooting")),
     # branches of gaits: the generic continuation engine and the gait problems on it
     ("branches", ("arclength", "branches", "lifted_switch", "period_doubling",
-                  "symmetry_breaking")),
+                  "symmetry_breaking", "codim2")),
     # figures and text of results
     ("plotting", ("gait_figure", "paper_figures", "gait_text")),
     # studies: sweeps, the paper's claims and checks, the report, comparisons
