@@ -252,10 +252,12 @@ def _add_continue_args(p):
     p.add_argument("--target", dest="targets", type=float, action="append", default=[],
                    metavar="VALUE", help="a parameter value to land on exactly (repeatable)")
     p.add_argument("--switch", action="store_true",
-                   help="also follow the other branch through every branch point found, "
-                        "into OUT/switched-NNNN/, and on a step branch the period-2 stride "
-                        "branch of equal legs at every period doubling (a multiplier -1), "
-                        "into OUT/period2-NNNN/ (NNNN: the special point's row)")
+                   help="also follow every branch leaving this one: the other branch "
+                        "through every crossing branch point, into OUT/switched-NNNN/; the "
+                        "period-2 stride branch of equal legs at every period doubling (a "
+                        "multiplier -1), into OUT/period2-NNNN/; on a symmetric step "
+                        "branch the asymmetric full steps at every +1 branch point, into "
+                        "OUT/asymmetric-NNNN/ (NNNN: the special point's row)")
     p.add_argument("--overwrite", action="store_true",
                    help="replace branch.csv, branch.png and gaits/ in an existing --out")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -292,10 +294,10 @@ class RangeBar:
     carriage-return lines.
     """
 
-    def __init__(self, lo, hi, direction, parameter, disable=False):
+    def __init__(self, lo, hi, direction, parameter, disable=False, desc="continue"):
         self.lo, self.hi, self.direction, self.parameter = lo, hi, direction, parameter
         self.start = self.low = self.high = None
-        self.bar = tqdm(total=hi - lo, desc="continue", disable=True if disable else None,
+        self.bar = tqdm(total=hi - lo, desc=desc, disable=True if disable else None,
                         dynamic_ncols=True, unit=parameter,
                         bar_format="{l_bar}{bar}| {n:.4g}/{total:.4g} {unit} {postfix}")
 
@@ -316,19 +318,47 @@ class RangeBar:
         self.bar.close()
 
 
+def _held_folder(out: Path, overwrite: bool, what: str) -> bool:
+    """Whether ``--out`` holds files; refused (ConfigError) unless ``overwrite``, and
+    always if it is a file."""
+    if out.exists() and not out.is_dir():
+        raise ConfigError(out, "--out", "exists and is not a folder",
+                          "a folder that can be created and written")
+    held = out.is_dir() and any(out.iterdir())
+    if held and not overwrite:
+        raise ConfigError(str(out), "--out", f"exists and is not empty; pass --overwrite to "
+                          f"replace {what}", "a new or empty folder")
+    return held
+
+
+def _traced(bar, run):
+    """``run()`` (a trace or an atlas) with its progress ``bar`` closed after it, its
+    notes printed; None, after saying why, if its start gait failed."""
+    try:
+        result = run()
+    finally:
+        bar.close()
+    for note in result.notes:
+        print(f"note: {note}")
+    if not result.ok:
+        print(f"slipcop-ocp: the start gait failed: {result.start.failure}", file=sys.stderr)
+        return None
+    return result
+
+
 def cmd_continue(args) -> int:
-    from .branches import branch_figure, trace
+    from .branches import branch_figure, overview_figure, trace
+    from .period_doubling import NotOffered
+    from .switching import SWITCH_NAMES, follow_switch, switch_points
 
     _check_range(args.range, args.targets)
     config = load_config(args.config, args.overrides)
     out = Path(args.out) if args.out else output_dir(args, config) / "continue"
-    if out.exists() and any(out.iterdir()):
-        if not args.overwrite:
-            raise ConfigError(str(out), "--out", "exists and is not empty; pass --overwrite "
-                              "to replace its branch", "a new or empty folder")
+    if _held_folder(out, args.overwrite, "its branch"):
         shutil.rmtree(out / "gaits", ignore_errors=True)
-        for old in (*out.glob("switched-*"), *out.glob("period2-*")):
-            shutil.rmtree(old, ignore_errors=True)
+        for name in SWITCH_NAMES:
+            for old in out.glob(f"{name}-*"):
+                shutil.rmtree(old, ignore_errors=True)
         (out / "overview.png").unlink(missing_ok=True)
     lo, hi = args.range
     bar = RangeBar(lo, hi, args.direction, args.parameter, disable=args.no_progress)
@@ -336,16 +366,10 @@ def cmd_continue(args) -> int:
     def progress(point):
         bar.update(point.lam, point.special)
 
-    try:
-        result = trace(config, args.parameter, lo, hi, direction=args.direction,
-                       max_points=args.max_points, method=args.method,
-                       targets=args.targets or None, progress=progress)
-    finally:
-        bar.close()
-    for note in result.notes:
-        print(f"note: {note}")
-    if not result.ok:
-        print(f"slipcop-ocp: the start gait failed: {result.start.failure}", file=sys.stderr)
+    result = _traced(bar, lambda: trace(
+        config, args.parameter, lo, hi, direction=args.direction, max_points=args.max_points,
+        method=args.method, targets=args.targets or None, progress=progress))
+    if result is None:
         return EXIT_FAILED
     table = result.save(out)
     write_provenance(out)
@@ -353,18 +377,12 @@ def cmd_continue(args) -> int:
     print(_summary(result))
     print(f"wrote {table}, {out / 'branch.png'} and {out / 'gaits'}")
     if args.switch:
-        from .branches import overview_figure, switch_branch
-        from .period_doubling import NotOffered, period_doublings, period_two_branch
-
-        switches = [(i, "switched", switch_branch) for i, row in enumerate(result.rows)
-                    if row["special"] == "branch_point"]
-        switches += [(i, "period2", period_two_branch) for i in period_doublings(result)]
-        followed = []  # (kind, row, branch) for the overview figure
-        for i, name, switch in sorted(switches):
+        followed = []  # (name, row, branch) for the overview figure
+        for i, name in switch_points(result):
             try:
-                other = switch(result, i)
+                other = follow_switch(result, i, name, max_points=args.max_points)
             except NotOffered as exc:
-                print(f"note: no period-2 branch at row {i}: {exc}")
+                print(f"note: no {name} branch at row {i}: {exc}")
                 continue
             for note in other.notes:
                 print(f"note: {note}")
@@ -379,6 +397,75 @@ def cmd_continue(args) -> int:
         overview_figure(result, followed).savefig(out / "overview.png", dpi=120)
         print(f"wrote {out / 'overview.png'} (the branch and the {len(followed)} followed "
               "from it)")
+    return EXIT_OK
+
+
+def _add_atlas_args(p):
+    _add_config_args(p)
+    p.add_argument("--parameter", required=True, metavar="KEY",
+                   help="config key to continue in: apex.speed | apex.height | "
+                        "touchdown_angle_deg | cop.apex_speed (slipcop-ocp help atlas)")
+    p.add_argument("--range", required=True, nargs=2, type=float, metavar=("LO", "HI"),
+                   help="every branch stops where the parameter leaves [LO, HI]")
+    p.add_argument("--depth", type=int, default=2, metavar="D",
+                   help="switches from the config's branch to follow (default: 2; 0: that "
+                        "branch only)")
+    p.add_argument("--max-points", type=int, default=100, metavar="N",
+                   help="at most N points per direction of a branch (default: 100)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace the atlas files in an existing non-empty --out")
+    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+
+
+class BranchBars:
+    """One :class:`RangeBar` per branch of an atlas, opened at the branch's first point
+    and closed when the next branch starts (``progress(key, point)`` of
+    :func:`slipcop_ocp.atlas.atlas`)."""
+
+    def __init__(self, lo, hi, parameter, disable=False):
+        self.lo, self.hi, self.parameter, self.disable = lo, hi, parameter, disable
+        self.key, self.bar = None, None
+
+    def __call__(self, key, point):
+        if key != self.key:
+            self.close()
+            parent, row, name = key
+            desc = "branch" if parent is None else f"{name} from {parent}:{row}"
+            self.key = key
+            self.bar = RangeBar(self.lo, self.hi, "both", self.parameter,
+                                disable=self.disable, desc=desc)
+        self.bar.update(point.lam, point.special)
+
+    def close(self):
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+
+def cmd_atlas(args) -> int:
+    from .atlas import atlas
+
+    _check_range(args.range, [])
+    config = load_config(args.config, args.overrides)
+    if args.depth < 0:
+        raise ConfigError("--depth", "depth", f"got {args.depth}", "an integer >= 0")
+    out = Path(args.out) if args.out else output_dir(args, config) / "atlas"
+    _held_folder(out, args.overwrite, "its atlas")
+    lo, hi = args.range
+    bars = BranchBars(lo, hi, args.parameter, disable=args.no_progress)
+    result = _traced(bars, lambda: atlas(config, args.parameter, lo, hi, depth=args.depth,
+                                         max_points=args.max_points, progress=bars))
+    if result is None:
+        return EXIT_FAILED
+    writable_dir(out)
+    paths = result.save(out)
+    for b in result.branches:
+        origin = "" if b.parent_id is None else f" from branch {b.parent_id} row {b.origin}"
+        print(f"branch {b.branch_id}: {b.cycle}{origin}: {_summary(b.result)}")
+    print(f"{len(result.branches)} branches, {len(result.specials)} special points; "
+          f"{result.wall_time_s:.1f} s; wrote "
+          + ", ".join(str(paths[n]) for n in ("atlas.csv", "specials.csv", "atlas.json",
+                                               "atlas.png")))
     return EXIT_OK
 
 
@@ -459,6 +546,9 @@ COMMANDS = {
     "continue": (cmd_continue, "follow a branch of gaits in one parameter by pseudo-arclength "
                  "continuation, through folds (slipcop-ocp help continue)",
                  _add_continue_args),
+    "atlas": (cmd_atlas, "a branch and every branch leaving it at branch points and period "
+              "doublings, recursively: the gait atlas (slipcop-ocp help atlas)",
+              _add_atlas_args),
     "report": (cmd_report, "gait metrics against experiment and the paper's figures "
                "for a sweep folder (slipcop-ocp help metrics)", _add_report_args),
     "configs": (cmd_configs, "list the shipped configs, or copy one to edit it",

@@ -57,13 +57,14 @@ LAYER_ORDER = (
     # finding gaits of any cycle: collocation and shooting
     ("solve", ("solver", "shooting")),
     # branches of gaits: the generic continuation engine and the gait problems on it
-    ("branches", ("arclength", "branches", "period_doubling")),
+    ("branches", ("arclength", "branches", "period_doubling", "symmetry_breaking",
+                  "switching")),
     # figures and text of results
     ("plotting", ("gait_figure", "paper_figures", "gait_text")),
     # studies: sweeps, the paper's claims and checks, the report, comparisons
     ("studies", ("sweep", "sweep_rows", "table1", "verdicts", "claims", "family_claims",
                  "paper_checks", "human", "invariance", "compare", "asymmetry_study",
-                 "report")),
+                 "report", "atlas")),
     ("cli", ("cli", "__main__")),
 )
 

@@ -106,14 +106,21 @@ class State:
         return None if np.isnan(m) else bool(m < 1.0)
 
 
+def trivial_mask(mu: np.ndarray, trivial: Sequence[complex]) -> np.ndarray:
+    """True for the trivial multipliers of ``mu``: for each value in ``trivial``, the
+    multiplier nearest to it (each multiplier counted once)."""
+    mu = np.asarray(mu, dtype=complex)
+    trivial_ = np.zeros(mu.size, dtype=bool)
+    for value in trivial:
+        dist = np.where(trivial_, np.inf, np.abs(mu - value))
+        trivial_[int(np.argmin(dist))] = True
+    return trivial_
+
+
 def remove_trivial(mu: np.ndarray, trivial: Sequence[complex]) -> np.ndarray:
     """``mu`` without, for each value in ``trivial``, the multiplier nearest to it."""
     mu = np.asarray(mu, dtype=complex)
-    keep = np.ones(mu.size, dtype=bool)
-    for value in trivial:
-        dist = np.where(keep, np.abs(mu - value), np.inf)
-        keep[int(np.argmin(dist))] = False
-    return mu[keep]
+    return mu[~trivial_mask(mu, trivial)]
 
 
 def evaluate(problem: Problem, u: np.ndarray, lam: float, t_ref: np.ndarray,

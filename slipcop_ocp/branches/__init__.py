@@ -16,7 +16,8 @@ The package, by concern (imports flow downwards):
   its rows;
 - :mod:`~slipcop_ocp.branches.trace`: :func:`trace`, :func:`trace_stride`,
   :func:`trace_stride_conditions`, :func:`follow`, :func:`switch_branch`;
-- :mod:`~slipcop_ocp.branches.figure`: :func:`branch_figure`, :func:`overview_figure`.
+- :mod:`~slipcop_ocp.branches.figure`: :func:`branch_figure`, :func:`branches_figure`,
+  :func:`overview_figure`.
 
 Everything listed in ``__all__`` is importable from ``slipcop_ocp.branches``.
 """
@@ -31,6 +32,7 @@ from .figure import (
     SPECIAL_MARKERS,
     STIFFNESS_LABEL,
     branch_figure,
+    branches_figure,
     marker_kind,
     overview_figure,
 )
@@ -68,6 +70,7 @@ __all__ = ["APEX_OFFSET_FLOOR", "APEX_OFFSET_LABEL", "BRANCH_COLUMNS", "BRANCH_K
            "SCALE_PARAMETER", "SCHEMA_VERSION", "SHOOTING_STEP_TOL", "SPECIAL_MARKERS",
            "STIFFNESS_LABEL", "STIFFNESS_SCALE", "STRIDE_CONTINUATION_PARAMETERS",
            "ShootingBranchProblem", "StrideBranchProblem", "branch_columns", "branch_figure",
-           "branch_row", "branch_system", "duration_columns", "durations_row", "follow",
-           "leg_values", "marker_kind", "overview_figure", "switch_branch",
-           "to_square_config", "trace", "trace_stride", "trace_stride_conditions"]
+           "branch_row", "branch_system", "branches_figure", "duration_columns",
+           "durations_row", "follow", "leg_values", "marker_kind", "overview_figure",
+           "switch_branch", "to_square_config", "trace", "trace_stride",
+           "trace_stride_conditions"]

@@ -37,12 +37,15 @@ SPECIAL_MARKERS = {
     "stability -1": ("v", "tab:purple", "period doubling (-1)"),
     "stability complex": ("p", "tab:purple", "stability change (complex pair)"),
     "branch_point": ("D", "tab:orange", "branch point"),
+    "period_doubling": ("v", "tab:purple", "period doubling (-1)"),
+    "neimark_sacker": ("p", "tab:purple", "Neimark-Sacker (complex pair)"),
     "bound": ("X", "black", "bound"),
     "failed": ("x", "tab:red", "failed"),
     "end": ("|", "gray", "end of range"),
 }
 BRANCH_KINDS = {"branch": "branch", "switched": "switched branch",
-                "period2": "period-2 branch (equal legs, unequal steps)"}
+                "period2": "period-2 branch (equal legs, unequal steps)",
+                "asymmetric": "asymmetric branch (equal legs, apex offset free)"}
 
 
 def marker_kind(row, switched: bool = False) -> str | None:
@@ -170,16 +173,17 @@ def branch_figure(result: BranchResult, fig=None, kind: str = "branch"):
 
     rows = result.rows
     cop = result.config.model == "slip_cop"
-    stride = _is_stride(result)
+    stride = _is_stride(result)  # an apex-offset panel: strides and full steps
+    legs = any(r.get("stiffness_left") not in (None, "") for r in rows)
     n = 1 + cop + stride
     fig = fig or plt.figure(figsize=(7.5, 1.2 + 2.6 * n), layout="constrained")
     axes = fig.subplots(n, 1, sharex=True, squeeze=False)[:, 0]
     x = _column(rows, "parameter_value")
     stable = np.array([r["stable"] is True for r in rows])
     # k_r drawn wide and k_l thin on top: with equal legs (a period-2 branch) both show
-    series = [(axes[0], "stiffness", "k_r (right leg)" if stride else "stiffness k",
-               "tab:blue", 2.8 if stride else 1.4)]
-    if stride:
+    series = [(axes[0], "stiffness", "k_r (right leg)" if legs else "stiffness k",
+               "tab:blue", 2.8 if legs else 1.4)]
+    if legs:
         series.append((axes[0], "stiffness_left", "k_l (left leg)", "tab:cyan", 1.2))
     if cop:
         series += [(axes[1], "cop_speed_apex", "COP speed at apex", "tab:green", 1.4),
@@ -209,35 +213,35 @@ def branch_figure(result: BranchResult, fig=None, kind: str = "branch"):
     return fig
 
 
-def overview_figure(result: BranchResult, others):
-    """The main branch and the branches switched onto from it in one figure.
+def branches_figure(branches, title: str):
+    """Branches of one parameter in one figure: the stiffness (strides: ``k_r``) and,
+    when a branch has an apex offset, the apex offset (0 on a symmetric step branch)
+    against the parameter.
 
     Parameters
     ----------
-    result : BranchResult
-        The main branch.
-    others : list of (kind, index, BranchResult)
-        ``kind`` ``switched`` or ``period2``, ``index`` the main branch's row it leaves.
+    branches : list of (label, BranchResult)
+        The first gives the parameter; one colour each (the colour cycle repeats after
+        ten).
+    title : str
 
     Returns
     -------
     matplotlib.figure.Figure
-        The stiffness (strides: ``k_r``) and, when a stride branch is drawn, the apex
-        offset (0 on a step branch) against the parameter; one colour per branch, stable
-        solid, unstable dashed, special points marked as in :func:`branch_figure`.
+        Stable solid, unstable dashed, special points marked as in
+        :func:`branch_figure`, one legend below the axes.
     """
     import matplotlib.pyplot as plt
 
-    branches = [("main branch", result)] + [
-        (f"{BRANCH_KINDS[kind].split(' (')[0]} from row {i}", other)
-        for kind, i, other in others]
+    parameter = branches[0][1].parameter
     offsets = any(_is_stride(b) for _, b in branches)
     fig = plt.figure(figsize=(7.5, 1.2 + 2.8 * (1 + offsets)), layout="constrained")
     axes = fig.subplots(1 + offsets, 1, sharex=True, squeeze=False)[:, 0]
     colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     shown, styles = set(), set()
     offset_values = []
-    for (label, branch), color in zip(branches, colors):
+    for n, (label, branch) in enumerate(branches):
+        color = colors[n % len(colors)]
         rows = branch.rows
         x = _column(rows, "parameter_value")
         stable = np.array([r["stable"] is True for r in rows])
@@ -255,16 +259,38 @@ def overview_figure(result: BranchResult, others):
         _floor_offset_axis(axes[1], *offset_values)
     for ax in axes:
         ax.grid(alpha=0.3)
-    axes[-1].set_xlabel(PARAMETER_LABELS.get(result.parameter, result.parameter))
-    kinds = sorted({BRANCH_KINDS[kind].split(" (")[0] for kind, _, _ in others})
-    axes[0].set_title(f"{_model_text(result.config)}: the branch in "
-                      f"{PARAMETER_LABELS.get(result.parameter, result.parameter).split(' [')[0]}"
-                      + (f" and its {' and '.join(k + 'es' for k in kinds)}" if kinds else ""),
-                      fontsize=10)
+    axes[-1].set_xlabel(PARAMETER_LABELS.get(parameter, parameter))
+    axes[0].set_title(title, fontsize=10)
     _style_legend(fig, list(axes), styles)
     return fig
 
 
+def overview_figure(result: BranchResult, others):
+    """The main branch and the branches switched onto from it in one figure
+    (:func:`branches_figure`).
+
+    Parameters
+    ----------
+    result : BranchResult
+        The main branch.
+    others : list of (kind, index, BranchResult)
+        ``kind`` a key of :data:`BRANCH_KINDS` (``switched``, ``period2``,
+        ``asymmetric``), ``index`` the main branch's row it leaves.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    branches = [("main branch", result)] + [
+        (f"{BRANCH_KINDS[kind].split(' (')[0]} from row {i}", other)
+        for kind, i, other in others]
+    kinds = sorted({BRANCH_KINDS[kind].split(" (")[0] for kind, _, _ in others})
+    title = (f"{_model_text(result.config)}: the branch in "
+             f"{PARAMETER_LABELS.get(result.parameter, result.parameter).split(' [')[0]}"
+             + (f" and its {' and '.join(k + 'es' for k in kinds)}" if kinds else ""))
+    return branches_figure(branches, title)
+
+
 __all__ = ["APEX_OFFSET_FLOOR", "APEX_OFFSET_LABEL", "BRANCH_KINDS", "COP_SPEED_SPAN",
            "PARAMETER_LABELS", "SPECIAL_MARKERS", "STIFFNESS_LABEL", "branch_figure",
-           "marker_kind", "overview_figure"]
+           "branches_figure", "marker_kind", "overview_figure"]

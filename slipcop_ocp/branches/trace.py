@@ -311,7 +311,7 @@ def _fill(result, problem, branch, label, row):
 
 
 def switch_branch(result: BranchResult, index: int | None = None,
-                  ds: float = 0.01) -> BranchResult:
+                  ds: float = 0.01, progress: Callable | None = None) -> BranchResult:
     """The other branch through a branch point of a traced branch, both ways from it.
 
     Parameters
@@ -323,6 +323,8 @@ def switch_branch(result: BranchResult, index: int | None = None,
     ds : float
         Distance of the first point of each half from the branch point
         (:func:`slipcop_ocp.arclength.switch`).
+    progress : callable, optional
+        Called with every point of the new branch; default: ``result``'s own.
 
     Returns
     -------
@@ -344,6 +346,8 @@ def switch_branch(result: BranchResult, index: int | None = None,
     options = dict(result.options)
     lam_range = options.pop("lam_range")
     options.pop("ds", None)
+    if progress is not None:
+        options["progress"] = progress
     halves = []
     for side in (-1, +1):
         try:
