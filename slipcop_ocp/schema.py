@@ -2,10 +2,10 @@
 validator for the part of JSON Schema they use (no dependency).
 
 The schemas ship with the package (``slipcop_ocp/schemas/solution.schema.json``,
-``sweep_row.schema.json``) and are described in ``docs/outputs.md``; a ``sweep.csv``
-row is read into JSON values by :func:`typed_row`. :func:`validate` understands the
-keywords ``type`` (one name or a list), ``const``, ``enum``, ``required``,
-``properties``, ``additionalProperties`` (a boolean or a schema), ``items``,
+``sweep_row.schema.json``, ``atlas.schema.json``) and are described in
+``docs/outputs.md``; a ``sweep.csv`` row is read into JSON values by :func:`typed_row`.
+:func:`validate` understands the keywords ``type`` (one name or a list), ``const``,
+``enum``, ``required``, ``properties``, ``additionalProperties`` (a boolean or a schema), ``items``,
 ``minItems``, ``maxItems``, ``minimum``, ``exclusiveMinimum`` and ``pattern`` (a
 regular expression a string must match from its start); any other keyword is
 refused so that the schema cannot silently say more than is checked.
@@ -53,6 +53,11 @@ def sweep_row_schema() -> dict:
     """The JSON Schema of one ``sweep.csv`` row (a fresh copy), its cells read by
     :func:`typed_row`."""
     return json.loads(_load("sweep_row.schema.json"))
+
+
+def atlas_schema() -> dict:
+    """The JSON Schema of ``atlas.json`` (``slipcop-ocp atlas``; a fresh copy)."""
+    return json.loads(_load("atlas.schema.json"))
 
 
 def typed_row(row: dict, schema: dict) -> dict:
@@ -151,4 +156,4 @@ def _describe(v) -> str:
     return f"{type(v).__name__} {text[:60]}"
 
 
-__all__ = ["solution_schema", "sweep_row_schema", "typed_row", "validate"]
+__all__ = ["atlas_schema", "solution_schema", "sweep_row_schema", "typed_row", "validate"]

@@ -37,8 +37,8 @@ SPECIAL_MARKERS = {
     "stability -1": ("v", "tab:purple", "period doubling (-1)"),
     "stability complex": ("p", "tab:purple", "stability change (complex pair)"),
     "branch_point": ("D", "tab:orange", "branch point"),
-    "period_doubling": ("v", "tab:purple", "period doubling (-1)"),
-    "neimark_sacker": ("p", "tab:purple", "Neimark-Sacker (complex pair)"),
+    "period_doubling": ("<", "tab:purple", "period doubling (-1)"),
+    "neimark_sacker": ("h", "tab:purple", "Neimark-Sacker (complex pair)"),
     "bound": ("X", "black", "bound"),
     "failed": ("x", "tab:red", "failed"),
     "end": ("|", "gray", "end of range"),
@@ -93,7 +93,7 @@ def _mark(ax, rows, x, y, shown):
         idx = [i for i, r in enumerate(rows)
                if marker_kind(r, switched) == kind and np.isfinite(y[i])]
         if idx:
-            ax.plot(x[idx], y[idx], marker, color=color, mfc="none" if marker in "osDvp^P"
+            ax.plot(x[idx], y[idx], marker, color=color, mfc="none" if marker in "osDvp^P<h"
                     else color, ls="none", ms=9 if kind == "start" else 7, mew=1.5,
                     label=None if kind in shown else text, zorder=5)
             shown.add(kind)
