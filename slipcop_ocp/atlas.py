@@ -319,8 +319,8 @@ class Atlas:
 
     def figure(self):
         """All branches in one figure (:func:`~slipcop_ocp.branches.branches_figure`)."""
-        labels = [(f"{b.branch_id}: {b.cycle}" + ("" if b.parent_id is None else
-                   f" (from {b.parent_id}, row {b.origin})"), b.result) for b in self.branches]
+        labels = [(f"{b.branch_id} {b.cycle}" + ("" if b.parent_id is None else
+                   f" (from {b.parent_id}:{b.origin})"), b.result) for b in self.branches]
         name = PARAMETER_LABELS.get(self.parameter, self.parameter).split(" [")[0]
         model = self.config.model.upper() + ("" if self.config.mu is None
                                              else f" mu={self.config.mu}")

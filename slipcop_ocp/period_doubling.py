@@ -86,11 +86,10 @@ def _check(result: BranchResult, index: int) -> None:
                          "symmetric gait (slipcop-ocp help formulation)")
 
 
-def period_two_branch(result: BranchResult, index: int, *, max_points: int = 100,
-                      progress=None) -> BranchResult:
+def period_two_branch(result: BranchResult, index: int, *,
+                      max_points: int = 100) -> BranchResult:
     """The period-2 stride branch leaving the step branch ``result`` at row ``index`` (a
-    period doubling), followed both ways over the step branch's range; ``progress`` (a
-    callable) is called with every point of it (not of the doubled branch on the way).
+    period doubling), followed both ways over the step branch's range.
 
     Returns
     -------
@@ -145,7 +144,7 @@ def period_two_branch(result: BranchResult, index: int, *, max_points: int = 100
     lam_bp = float(segment.rows[bp]["parameter_value"])
     segment.options = {**segment.options, "lam_range": result.options["lam_range"],
                        "max_points": max_points}
-    period2 = switch_branch(segment, bp, progress=progress)
+    period2 = switch_branch(segment, bp)
     period2.notes.insert(0, f"period doubling of the step branch at {result.parameter}="
                             f"{lam_pd:.10g}; branch point of the doubled stride branch at "
                             f"{lam_bp:.10g} (difference {abs(lam_bp - lam_pd):.2g})")

@@ -73,8 +73,8 @@ def follow_switch(result: BranchResult, index: int, name: str, *, max_points: in
         engine options of ``result``, its ``max_points`` with them).
     progress : callable, optional
         Called with every point of the new branch (an :class:`~slipcop_ocp.arclength.
-        Point`): as it is found for ``switched`` and ``period2``; for ``asymmetric``, whose
-        switch takes no callback, once the branch is followed.
+        Point`): as it is found for ``switched``; for ``period2`` and ``asymmetric``, whose
+        switches take no callback, once the branch is followed.
 
     Returns
     -------
@@ -96,9 +96,8 @@ def follow_switch(result: BranchResult, index: int, name: str, *, max_points: in
                          f"{row['status']}) is not a {name} switch point")
     if name == "switched":
         return switch_branch(result, index, progress=progress)
-    if name == "period2":
-        return period_two_branch(result, index, max_points=max_points, progress=progress)
-    other = asymmetric_branch(result, index, max_points=max_points)
+    switch = period_two_branch if name == "period2" else asymmetric_branch
+    other = switch(result, index, max_points=max_points)
     if progress is not None and other.ok:
         for point in other.branch.points:
             progress(point)
