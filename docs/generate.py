@@ -22,6 +22,8 @@ never typed in:
   (import and build times of a single solve against serialised functions);
 - ``docs/asymmetry.json``: written by ``python -m slipcop_ocp.asymmetry_study
   configs/asymmetry.yaml --out DIR`` (``DIR/asymmetry.json``, copied here with its figure);
+- ``benchmarks/atlas.json``: written by ``python benchmarks/atlas.py`` (the gait atlas of
+  the SLIP speed line through Table 1 and the shooting baseline on its branches);
 - ``benchmarks/grid_limit.json``: written by ``python benchmarks/grid_limit.py`` (the
   solve at fine grids behind the grid cap; the cap itself is read from
   ``slipcop_ocp/config.py``, ``MAX_COLLOCATION_POINTS``).
@@ -82,6 +84,7 @@ FRACTIONS = "benchmarks/cop_fraction_study.json"
 ASYMMETRY = "docs/asymmetry.json"
 GRID_LIMIT = "benchmarks/grid_limit.json"
 BUILD_LEVERS = "benchmarks/build_levers.json"
+ATLAS = "benchmarks/atlas.json"
 CLASSES = ("very slow", "slow", "normal", "fast", "very fast")
 TABLE1_KEYS = {"SLIP": "slip", "SLIP_COP, mu = 0": "slip_cop_mu0",
                "SLIP_COP, mu = 1": "slip_cop_mu1"}
@@ -91,6 +94,7 @@ TABLE1_KEYS = {"SLIP": "slip", "SLIP_COP, mu = 0": "slip_cop_mu0",
 #: docstring): results file -> (producer script, its input files besides the code).
 FINGERPRINTED = {
     FRACTIONS: ("benchmarks/cop_fractions.py", ("configs/paper_sweep.yaml",)),
+    ATLAS: ("benchmarks/atlas.py", ("configs/table1_slip.yaml",)),
 }
 PACKAGE = "slipcop_ocp"
 
@@ -840,6 +844,56 @@ def block_engine_counts(src: Sources) -> str:
             "`python benchmarks/run.py`): " + "; ".join(parts) + ".\n")
 
 
+def _specials_text(specials) -> str:
+    counts = {}
+    for name in specials:
+        counts[name] = counts.get(name, 0) + 1
+    return ", ".join(f"{n} x{c}" if c > 1 else n for n, c in sorted(counts.items())) or "-"
+
+
+def block_atlas_example(src: Sources) -> str:
+    """The atlas of the SLIP speed line through Table 1 (benchmarks/atlas.json)."""
+    d = src.load(ATLAS)
+    a = d["atlas"]
+    rows = []
+    for b in a["branches"]:
+        origin = "-" if b["parent_id"] is None else \
+            f"{b['switch']} from {b['parent_id']}, row {b['origin_row']}"
+        rows.append((b["branch_id"], b["cycle"], origin,
+                     f"{b['lam_min']:.4f}-{b['lam_max']:.4f}", b["points"],
+                     _specials_text(b["specials"])))
+    checks = ", ".join(f"{name}: {'yes' if ok else '**no**'}"
+                       for name, ok in a["checks"].items())
+    return (f"Measured by `python benchmarks/atlas.py` ({d['date'][:10]}, {d['cpus']} cores, "
+            f"load {a['load_at_start']:.1f} at the start; `benchmarks/atlas.json`): "
+            f"`{' '.join(a['command'])}` found {len(a['branches'])} branches and "
+            f"{a['special_points']} special points in {a['wall_time_s']:.1f} s as a whole "
+            f"process ({a['atlas_time_s']:.1f} s in `atlas()`), switching at "
+            f"{'; '.join(a['switches']) or 'no point'}:\n\n"
+            + _table(("branch", "cycle", "leaves", "apex speed", "rows", "special points"),
+                     rows)
+            + f"\n\n{a['verified_rows']} of its {a['converged_rows']} converged rows "
+            f"re-simulate (`gait_status` converged). The issue's checks: {checks}.\n")
+
+
+def block_atlas_shooting(src: Sources) -> str:
+    """The shooting baseline on the atlas's branches (benchmarks/atlas.json)."""
+    d = src.load(ATLAS)
+    sh = d["shooting"]
+    rows = [(b["branch_id"], b["cycle"], f"{b['wall_time_s']:.1f}",
+             b.get("points", "-"), f"{b['lam_min']:.4f}-{b['lam_max']:.4f}" if b["ok"]
+             else "failed", _specials_text(b.get("specials", ())),
+             ", ".join(b.get("stop_reasons", ())))
+            for b in sh["branches"]]
+    return (f"The shooting baseline, in the same run (load {sh['load_at_start']:.1f} at its "
+            f"start), traced the same {len(sh['branches'])} branches from the same starts "
+            f"in {sh['wall_time_s']:.1f} s as a whole process: the atlas took "
+            f"{d['ratio_atlas_to_shooting']:.2f} times its time, switching and "
+            "re-simulating every row included.\n\n"
+            + _table(("branch", "cycle", "shooting s", "rows", "apex speed",
+                      "special points", "stops"), rows) + "\n")
+
+
 BLOCKS = {
     "solve-output": block_solve_output,
     "table1": block_table1,
@@ -868,6 +922,8 @@ BLOCKS = {
     "time-sweep": block_time_sweep,
     "grid-limit": block_grid_limit,
     "build-levers": block_build_levers,
+    "atlas-example": block_atlas_example,
+    "atlas-shooting": block_atlas_shooting,
 }
 
 

@@ -33,17 +33,23 @@ class ShootingBranchProblem(ParameterMap):
     (a non-finite residual, the corrector shortens its step), so the margins are the
     stiffness and COP bounds only. Multipliers: the judge's, from the variational
     equations.
+
+    ``cycle`` (a :class:`~slipcop_ocp.cycle.Cycle`, default the config's) is any cycle of
+    :class:`~slipcop_ocp.shooting.ShootingSolver`: the symmetric half step, the full step
+    (``steps(1)``, the apex offset an unknown) or ``steps(n)`` (e.g. the period-2 strides
+    of equal legs); the trivial multipliers are that cycle's.
     """
 
     def __init__(self, config: Config, parameter: str, solver=None,
-                 height_fraction: float | None = None):
+                 height_fraction: float | None = None, cycle=None):
         super().__init__(config, parameter, height_fraction, CONTINUATION_PARAMETERS)
-        self.solver = solver or ShootingSolver(config)
+        self.solver = solver or ShootingSolver(config, cycle)
         self.names = self.solver.names
         self.k_position = self.names.index("stiffness")
         self.scale = np.ones(len(self.names))
         self.scale[self.k_position] = STIFFNESS_SCALE
-        self.trivial_multipliers = trivial_multipliers(config.model, config.mu)
+        self.trivial_multipliers = trivial_multipliers(config.model, config.mu,
+                                                       self.solver.cycle)
         self.gaits: dict[tuple, GaitResult] = {}
         self.carried: set[tuple] = set()
         self._last_multipliers = None
