@@ -24,7 +24,6 @@ from __future__ import annotations
 import argparse
 import csv
 import datetime
-import importlib.util
 import json
 import os
 import subprocess
@@ -35,6 +34,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+
+from docs_generate import generate_module  # noqa: E402
 
 from slipcop_ocp import cycle as cyc  # noqa: E402
 from slipcop_ocp import load_config  # noqa: E402
@@ -57,16 +58,6 @@ PARAMETER, LO, HI = "apex.speed", 0.30, 0.40
 COMMAND = ["atlas", CONFIG, "--parameter", PARAMETER, "--range", str(LO), str(HI),
            "--no-progress"]
 CYCLES = {"asymmetric": cyc.steps(1), "period-2": cyc.steps(2)}
-
-
-def _generate():
-    """docs/generate.py as a module (a script, not part of the package): its fingerprint
-    rule is the one --check applies."""
-    spec = importlib.util.spec_from_file_location("docs_generate", ROOT / "docs" /
-                                                  "generate.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _rows(path: Path) -> list[dict]:
@@ -195,7 +186,7 @@ def main(argv=None) -> int:
             "same_point_tol": SAME_POINT_TOL, "atlas": atlas,
             "shooting": shooting, "ratio_atlas_to_shooting":
                 atlas["wall_time_s"] / shooting["wall_time_s"],
-            "fingerprint": _generate().fingerprint(RESULTS, ROOT)}
+            "fingerprint": generate_module().fingerprint(RESULTS, ROOT)}
     Path(args.out).write_text(json.dumps(data, indent=1) + "\n")
     failed = [name for name, ok in atlas["checks"].items() if not ok]
     print(f"atlas {atlas['wall_time_s']:.1f} s, shooting {shooting['wall_time_s']:.1f} s "

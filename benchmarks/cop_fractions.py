@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import csv
 import datetime
-import importlib.util
 import json
 import sys
 import tempfile
@@ -32,19 +31,12 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from docs_generate import generate_module  # noqa: E402
+
 from slipcop_ocp import load_config, sweep  # noqa: E402
 
 RESULTS = "benchmarks/cop_fraction_study.json"
 
-
-def _generate():
-    """docs/generate.py as a module (a script, not part of the package): its fingerprint
-    rule is the one --check applies."""
-    spec = importlib.util.spec_from_file_location("docs_generate", ROOT / "docs" /
-                                                  "generate.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 SELECTIONS = (
     ("fraction 0.05", {"cop.apex_speed_fraction": 0.05}),
@@ -65,7 +57,7 @@ def _models(settings: dict) -> str:
 def study(jobs: int, height: float) -> dict:
     out = {"date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
            "command": "python benchmarks/cop_fractions.py", "height_fraction": height,
-           "jobs": jobs, "fingerprint": _generate().fingerprint(RESULTS, ROOT),
+           "jobs": jobs, "fingerprint": generate_module().fingerprint(RESULTS, ROOT),
            "selections": []}
     for label, settings in SELECTIONS:
         overrides = [f"sweep.models={_models(settings)}", f"sweep.heights=[{height}]",

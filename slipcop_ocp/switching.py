@@ -15,7 +15,8 @@ name            the row                                    the branch followed f
                                                            period_doubling.
                                                            period_two_branch`)
 ``asymmetric``  ``branch_point`` of kind ``+1`` on a       the asymmetric full steps (apex
-                symmetric half-step branch                 offset free, :func:`~slipcop_ocp.
+                symmetric half-step branch (on another     offset free, :func:`~slipcop_ocp.
+                cycle it is recorded, not followed)        symmetry_breaking.
                                                            symmetry_breaking.
                                                            asymmetric_branch`)
 ==============  =========================================  ==================================
@@ -46,12 +47,20 @@ def crossings(result: BranchResult) -> list[int]:
             if r["special"] == "branch_point" and str(r["kind"]) == "crossing"]
 
 
+def _half_step(result: BranchResult) -> bool:
+    """Whether ``result`` is a branch of the symmetric half step (its +1 branch points
+    are where the asymmetric full steps leave)."""
+    cycle = getattr(getattr(result.problem, "solver", None), "cycle", None)
+    return cycle is not None and cycle.name == "half_step"
+
+
 def switch_points(result: BranchResult) -> list[tuple[int, str]]:
     """``(row, name)`` of every switch point of ``result``, by row (the module docstring
     gives the names); the row the branch was switched onto at is left out."""
     found = [(i, "switched") for i in crossings(result)]
     found += [(i, "period2") for i in period_doublings(result)]
-    found += [(i, "asymmetric") for i in symmetry_breakings(result)]
+    if _half_step(result):
+        found += [(i, "asymmetric") for i in symmetry_breakings(result)]
     return sorted(((i, name) for i, name in found if result.rows[i]["status"] != "switch"),
                   key=lambda p: (p[0], SWITCH_NAMES.index(p[1])))
 
