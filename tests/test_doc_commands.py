@@ -58,6 +58,11 @@ SLOW = {
         "slipcop-ocp continue configs/table1_slip.yaml --parameter apex.speed --range 0.30 "
         "0.40 --switch --out runs/slip_speed_switch": "a branch and its period-2 branch (19 s)",
     },
+    "atlas.md": {
+        "slipcop-ocp atlas configs/table1_slip.yaml --parameter apex.speed --range 0.30 0.40 "
+        "--out runs/slip_atlas": "the gait atlas, four branches (40-50 s); tests/test_atlas.py "
+        "runs it (slow)",
+    },
     "continue.md": {
         "slipcop-ocp continue configs/table1_slip.yaml --parameter apex.speed --range 0.33 "
         "0.40 --target 0.335 --out runs/slip_speed_branch": "7-9 s, through a fold and back",
