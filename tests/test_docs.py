@@ -16,7 +16,8 @@ from conftest import ROOT
 GENERATE = ROOT / "docs" / "generate.py"
 SOURCES = ("docs/paper_report/summary.json", "benchmarks/results.json",
            "benchmarks/cop_fraction_study.json", "docs/asymmetry.json",
-           "benchmarks/grid_limit.json", "benchmarks/build_levers.json")
+           "benchmarks/grid_limit.json", "benchmarks/build_levers.json",
+           "benchmarks/atlas.json")
 
 
 def _run(*args, root=None):
