@@ -166,7 +166,7 @@ def test_asymmetry_study_refuses_an_existing_study(tmp_path):
 
 
 def test_continue_bar_counts_the_parameter_range_and_hides_off_a_terminal():
-    from slipcop_ocp.cli import RangeBar
+    from slipcop_ocp.cli_branches import RangeBar
 
     bar = RangeBar(0.30, 0.40, "up", "apex.speed")
     assert bar.bar.disable  # pytest's stderr is no terminal

@@ -39,7 +39,7 @@ PACKAGE = "slipcop_ocp"
 #: folders under the package that are data, not modules (links to the top-level folders)
 DATA_DIRS = ("docs", "configs", "data", "schemas")
 #: modules allowed to import package modules inside functions for good
-FUNCTION_IMPORTS_ALLOWED = {"slipcop_ocp.cli"}
+FUNCTION_IMPORTS_ALLOWED = {"slipcop_ocp.cli", "slipcop_ocp.cli_branches"}
 
 #: layer name -> the modules in it (a subpackage's name stands for all its modules),
 #: lowest first; an import may go to its own layer or a lower one
@@ -58,14 +58,14 @@ LAYER_ORDER = (
     ("solve", ("solver", "shooting")),
     # branches of gaits: the generic continuation engine and the gait problems on it
     ("branches", ("arclength", "branches", "lifted_switch", "period_doubling",
-                  "symmetry_breaking", "codim2")),
+                  "symmetry_breaking", "switching", "codim2")),
     # figures and text of results
     ("plotting", ("gait_figure", "paper_figures", "gait_text")),
     # studies: sweeps, the paper's claims and checks, the report, comparisons
     ("studies", ("sweep", "sweep_rows", "table1", "verdicts", "claims", "family_claims",
                  "paper_checks", "human", "invariance", "compare", "asymmetry_study",
-                 "report")),
-    ("cli", ("cli", "__main__")),
+                 "report", "atlas")),
+    ("cli", ("cli", "cli_common", "cli_branches", "__main__")),
 )
 
 
