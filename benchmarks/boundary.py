@@ -41,7 +41,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from cop_fractions import _generate  # noqa: E402  (the one loader of docs/generate.py)
+from docs_generate import generate_module  # noqa: E402
 
 from slipcop_ocp import load_config  # noqa: E402
 from slipcop_ocp.branches import trace  # noqa: E402
@@ -122,7 +122,7 @@ def main():
         "all_verified": all(r["gait_status"] == "converged" for r in curve.rows),
         "seed": curve.seed, "stop_reasons": curve.branch.stop_reasons,
         "curve": [{k: r[k] for k in KEPT} for r in curve.rows], **grids,
-        "fingerprint": _generate().fingerprint(RESULTS, ROOT)}
+        "fingerprint": generate_module().fingerprint(RESULTS, ROOT)}
     args.out.write_text(json.dumps(data, indent=1) + "\n")
     print(f"ratio {data['ratio']:.1f}x (trace grid / curve), {data['ratio_engine']:.1f}x "
           f"(engine grid / curve without judging); max |fold speed difference| "

@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import importlib.util
 import json
 import sys
 import time
@@ -29,6 +28,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+
+from docs_generate import generate_module  # noqa: E402
 
 from slipcop_ocp import load_config  # noqa: E402
 from slipcop_ocp.branches import trace  # noqa: E402
@@ -38,20 +39,9 @@ RESULTS = "benchmarks/symmetry_breaking.json"
 CONFIG = "configs/table1_slip.yaml"
 BRANCHES = (("apex.speed", (0.30, 0.40), []),
             ("touchdown_angle_deg", (77.0, 78.0), ["touchdown_angle_deg=77.4"]))
-# per half; past apex speed 0.373 the a < 0 half's largest multiplier grows fast (to 14
-# at 0.3753) and the step control, which bounds how far a multiplier moves in one step,
-# takes ever shorter steps: 400 points reach only 0.3757, so the half stops at the limit
+# points per half: past apex speed 0.373 the a < 0 half's largest multiplier grows fast
+# (to 14 at 0.3753) and its steps shorten; the example stops each half at this limit
 MAX_POINTS = 100
-
-
-def _generate():
-    """docs/generate.py as a module (a script, not part of the package): its fingerprint
-    rule is the one --check applies."""
-    spec = importlib.util.spec_from_file_location("docs_generate", ROOT / "docs" /
-                                                  "generate.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _half(rows) -> dict:
@@ -110,7 +100,7 @@ def main():
     parser.add_argument("--out", type=Path, default=ROOT / RESULTS)
     args = parser.parse_args()
     data = {"date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-            "branches": study(), "fingerprint": _generate().fingerprint(RESULTS, ROOT)}
+            "branches": study(), "fingerprint": generate_module().fingerprint(RESULTS, ROOT)}
     args.out.write_text(json.dumps(data, indent=1) + "\n")
     print(f"wrote {args.out}")
 
