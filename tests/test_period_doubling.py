@@ -25,6 +25,10 @@ METHODS_TOL = 1e-8
 SAME_POINT_TOL = 1e-7
 
 
+# ~20 s (the switch now also follows the asymmetric branch at the +1 point): slow; the
+# default run switches at a period doubling in tests/test_atlas.py (the two detections
+# agree, mirror halves) and runs continue --switch in tests/test_branch_switch.py
+@pytest.mark.slow
 def test_continue_switches_onto_the_period_two_branch(tmp_path):
     out = tmp_path / "speed"
     rc = main(["continue", str(TABLE1["slip"]), "--parameter", "apex.speed", "--range", "0.312",
