@@ -172,3 +172,23 @@ def test_the_apex_height_plus_one_point_is_real():
     assert row["parameter_value"] == pytest.approx(0.982749, abs=1e-6)
     mu = scipy_multipliers(row["stiffness"], res.config.apex.speed, row["parameter_value"])
     assert np.all(np.abs(mu.imag) < 1e-3), mu  # real, to the differences' accuracy
+
+
+@pytest.mark.slow  # the paper sweep's lines, ~3 min
+def test_the_paper_sweeps_special_points_are_unique_and_have_a_kind(tmp_path):
+    """Issue 18: the shipped paper sweep's specials.csv had two identical rows and one
+    without a kind (a leaked scipy message as its note)."""
+    from conftest import CONFIGS, csv_rows, run_cli
+
+    out = tmp_path / "paper"
+    proc = run_cli("sweep", CONFIGS / "paper_sweep.yaml", "--set", "sweep.families=false",
+                   "--out", out, timeout=1200)
+    assert proc.returncode == 0, proc.stderr
+    rows = csv_rows(out / "specials.csv")
+    assert rows
+    assert all(r["kind"] for r in rows)
+    assert not any("different signs" in r["note"] for r in rows)
+    keys = [(r["line"], r["branch_side"], r["special"], r["kind"],
+             round(float(r["parameter_value"]), 9), round(float(r["stiffness"]), 6))
+            for r in rows]
+    assert len(keys) == len(set(keys))
