@@ -130,3 +130,17 @@ def gait_result_of(k=None, a=None):
                             periodicity_error=error, trajectory=trajectory,
                             solver_status="Converged", iterations=0, solve_time_s=0.0,
                             period="step", apex_offset=a)
+
+
+def apex_map_multipliers(k: float, speed: float, height: float = APEX_HEIGHT, h: float = 1e-5):
+    """Eigenvalues of the central-difference Jacobian (step ``h``: truncation ~h^2,
+    integration noise ~RTOL / h) of the apex map ``(a, xd, y) -> (x - f_l, xd, y)`` of
+    the SLIP step from the apex over the stance foot at ``(k, speed, height)``."""
+    def next_apex(z):
+        end, f_l, _, _ = step(k, z[0], z[1], z[2])
+        return np.array([end[0] - f_l, end[1], end[2]])
+
+    z0 = np.array([0.0, speed, height])
+    M = np.column_stack([(next_apex(z0 + h * e) - next_apex(z0 - h * e)) / (2 * h)
+                         for e in np.eye(3)])
+    return np.linalg.eigvals(M)

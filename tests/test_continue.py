@@ -16,6 +16,7 @@ from importlib import resources
 
 import numpy as np
 import pytest
+from asymmetric_step import apex_map_multipliers
 from conftest import TABLE1, run_cli
 
 from slipcop_ocp import load_config
@@ -229,3 +230,72 @@ def test_shooting_branch_agrees_with_collocation_at_the_fold(speed_branch):
     assert fold_s["stiffness"] == pytest.approx(fold_c["stiffness"], abs=1e-4)
     back = [r for r in shot.rows if r["target"] == 0.335 and r["tangent_lam"] < 0]
     assert back and back[0]["stiffness"] == pytest.approx(HIGH_K_AT_0335, abs=1e-3)
+
+
+# --- issue 18: its special points by kind, against the scipy step map -------------------
+
+# the scipy map's multipliers at a located point: the row's k and lam carry the
+# collocation error (~1e-8), the differences ~1e-6; 1e-4 is far below the distance of the
+# next multiplier (> 0.2 at every point checked)
+FD_TOL = 1e-4
+
+
+def _nearest(mu, value):
+    return mu[int(np.argmin(np.abs(mu - value)))]
+
+
+def _rows(branch, special):
+    return [(i, r) for i, r in enumerate(branch.rows) if r["special"] == special]
+
+
+def test_both_period_doublings_of_the_slip_branch_are_found(slip_speed_branch):
+    branch = slip_speed_branch
+    doublings = _rows(branch, "period_doubling")
+    # the second lies inside an unstable stretch (another multiplier is below -1 there)
+    assert len(doublings) == 2, [r["parameter_value"] for _, r in doublings]
+    for i, row in doublings:
+        assert row["kind"] == "-1" and row["status"] == "located"
+        lam, k = row["parameter_value"], row["stiffness"]
+        assert 0.30 < lam < 0.32
+        # located: the package's multiplier is -1 to the location tolerance's effect
+        mu = np.asarray(branch.branch.points[i].data["multipliers"])
+        assert abs(_nearest(mu, -1.0) + 1.0) < 1e-6
+        # independent: the scipy map has a multiplier -1 there...
+        assert abs(_nearest(apex_map_multipliers(k, lam), -1.0) + 1.0) < FD_TOL
+        # ...and one real multiplier passes -1 between the neighbouring rows
+        below = [sum(1 for m in apex_map_multipliers(branch.rows[j]["stiffness"],
+                                                  branch.rows[j]["parameter_value"])
+                     if abs(m.imag) < 1e-9 and m.real < -1) for j in (i - 1, i + 1)]
+        assert abs(below[0] - below[1]) == 1, below
+        assert not branch.rows[i - 1]["stable"] and not branch.rows[i + 1]["stable"]
+
+
+def test_the_plus_one_point_is_a_branch_point_not_a_fold(slip_speed_branch):
+    branch = slip_speed_branch
+    (i, row), = [(i, r) for i, r in _rows(branch, "branch_point") if r["kind"] == "+1"]
+    lam, k = row["parameter_value"], row["stiffness"]
+    assert lam == pytest.approx(0.362939, abs=1e-6)
+    # the branch goes on through it (a fold has tangent_lam 0 and is its own row)
+    assert abs(row["tangent_lam"]) > 1e-2
+    (fold,) = branch.specials("fold")
+    assert abs(fold["parameter_value"] - lam) > 1e-3
+    # independent: the scipy map has a second multiplier 1 (besides the energy's) there,
+    # real, and one real multiplier above 1 on one side only
+    mu = apex_map_multipliers(k, lam)
+    near_one = sorted(mu, key=lambda m: abs(m - 1.0))[:2]
+    assert all(abs(m - 1.0) < 10 * FD_TOL for m in near_one), mu
+    above = [sum(1 for m in apex_map_multipliers(branch.rows[j]["stiffness"],
+                                              branch.rows[j]["parameter_value"])
+                 if abs(m.imag) < 1e-9 and m.real > 1 + 1e-3) for j in (i - 1, i + 1)]
+    assert sorted(above) == [0, 1], above
+
+
+def test_specials_have_a_kind_and_no_duplicates(slip_speed_branch):
+    specials = [r for r in slip_speed_branch.rows if r["special"]]
+    assert {r["special"] for r in specials} == {"branch_point", "fold", "neimark_sacker",
+                                                "period_doubling", "end"}
+    assert all(r["kind"] for r in specials)
+    keys = [(r["special"], round(r["parameter_value"], 8)) for r in specials]
+    assert len(keys) == len(set(keys))
+    (ns,) = slip_speed_branch.specials("neimark_sacker")
+    assert ns["kind"] == "complex"

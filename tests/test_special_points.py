@@ -2,27 +2,23 @@
 
 Two independent sources: an analytic map whose multipliers are known functions of lam
 (crossings of every kind, two in one step, one inside an unstable stretch, a crossing
-next to a collision of a pair with the real axis), and, on the SLIP apex-speed branch
-through Table 1, central finite differences of an independent scipy integration of the
-step (``tests/asymmetric_step.py``: DOP853, its own events; no module of the package).
+next to a collision of a pair with the real axis), and central finite differences of an
+independent scipy integration of the step (``tests/asymmetric_step.py``: DOP853, its own
+events; no module of the package). The special points of the SLIP apex-speed branch
+through Table 1 are checked the same way in tests/test_continue.py (with that branch's
+other tests: one trace per test worker).
 """
 
 import math
 
-import asymmetric_step
 import numpy as np
 import pytest
+from asymmetric_step import apex_map_multipliers
 
 from slipcop_ocp.arclength import continuation
 from slipcop_ocp.arclength import special as sp
 
 LAM_TOL = 1e-10
-# central-difference step of the scipy map: truncation ~H^2, integration noise ~1e-12 / H
-H = 1e-5
-# the multipliers of the scipy map at a located point: the row's k and lam carry the
-# collocation error (~1e-8) and the differences ~1e-6; 1e-4 is far below the distance of
-# the next multiplier (> 0.2 at every point checked)
-FD_TOL = 1e-4
 
 
 class KnownMap:
@@ -81,82 +77,6 @@ def test_counts_refine_what_one_event_cannot_explain():
     assert sp.elementary(sp.Counts(), sp.Counts(pairs=1)) == ["complex"]
 
 
-# --- the SLIP apex-speed branch through Table 1 ------------------------------------------
-
-def scipy_multipliers(k: float, speed: float, height: float = asymmetric_step.APEX_HEIGHT):
-    """Eigenvalues of the central-difference Jacobian of the scipy apex map of the
-    symmetric SLIP step (apex over the stance foot) at ``(k, speed, height)``."""
-    def next_apex(z):
-        end, f_l, _, _ = asymmetric_step.step(k, z[0], z[1], z[2])
-        return np.array([end[0] - f_l, end[1], end[2]])
-
-    z0 = np.array([0.0, speed, height])
-    M = np.column_stack([(next_apex(z0 + H * e) - next_apex(z0 - H * e)) / (2 * H)
-                         for e in np.eye(3)])
-    return np.linalg.eigvals(M)
-
-
-def _nearest(mu, value):
-    return mu[int(np.argmin(np.abs(mu - value)))]
-
-
-def _rows(branch, special):
-    return [(i, r) for i, r in enumerate(branch.rows) if r["special"] == special]
-
-
-def test_both_period_doublings_of_the_slip_branch_are_found(slip_speed_branch):
-    branch = slip_speed_branch
-    doublings = _rows(branch, "period_doubling")
-    # the second lies inside an unstable stretch (another multiplier is below -1 there)
-    assert len(doublings) == 2, [r["parameter_value"] for _, r in doublings]
-    for i, row in doublings:
-        assert row["kind"] == "-1" and row["status"] == "located"
-        lam, k = row["parameter_value"], row["stiffness"]
-        assert 0.30 < lam < 0.32
-        # located: the package's multiplier is -1 to the location tolerance's effect
-        mu = np.asarray(branch.branch.points[i].data["multipliers"])
-        assert abs(_nearest(mu, -1.0) + 1.0) < 1e-6
-        # independent: the scipy map has a multiplier -1 there...
-        assert abs(_nearest(scipy_multipliers(k, lam), -1.0) + 1.0) < FD_TOL
-        # ...and one real multiplier passes -1 between the neighbouring rows
-        below = [sum(1 for m in scipy_multipliers(branch.rows[j]["stiffness"],
-                                                  branch.rows[j]["parameter_value"])
-                     if abs(m.imag) < 1e-9 and m.real < -1) for j in (i - 1, i + 1)]
-        assert abs(below[0] - below[1]) == 1, below
-        assert not branch.rows[i - 1]["stable"] and not branch.rows[i + 1]["stable"]
-
-
-def test_the_plus_one_point_is_a_branch_point_not_a_fold(slip_speed_branch):
-    branch = slip_speed_branch
-    (i, row), = [(i, r) for i, r in _rows(branch, "branch_point") if r["kind"] == "+1"]
-    lam, k = row["parameter_value"], row["stiffness"]
-    assert lam == pytest.approx(0.362939, abs=1e-6)
-    # the branch goes on through it (a fold has tangent_lam 0 and is its own row)
-    assert abs(row["tangent_lam"]) > 1e-2
-    (fold,) = branch.specials("fold")
-    assert abs(fold["parameter_value"] - lam) > 1e-3
-    # independent: the scipy map has a second multiplier 1 (besides the energy's) there,
-    # real, and one real multiplier above 1 on one side only
-    mu = scipy_multipliers(k, lam)
-    near_one = sorted(mu, key=lambda m: abs(m - 1.0))[:2]
-    assert all(abs(m - 1.0) < 10 * FD_TOL for m in near_one), mu
-    above = [sum(1 for m in scipy_multipliers(branch.rows[j]["stiffness"],
-                                              branch.rows[j]["parameter_value"])
-                 if abs(m.imag) < 1e-9 and m.real > 1 + 1e-3) for j in (i - 1, i + 1)]
-    assert sorted(above) == [0, 1], above
-
-
-def test_specials_have_a_kind_and_no_duplicates(slip_speed_branch):
-    specials = [r for r in slip_speed_branch.rows if r["special"]]
-    assert {r["special"] for r in specials} == {"branch_point", "fold", "neimark_sacker",
-                                                "period_doubling", "end"}
-    assert all(r["kind"] for r in specials)
-    keys = [(r["special"], round(r["parameter_value"], 8)) for r in specials]
-    assert len(keys) == len(set(keys))
-    (ns,) = slip_speed_branch.specials("neimark_sacker")
-    assert ns["kind"] == "complex"
-
-
 def test_the_apex_height_plus_one_point_is_real():
     """The +1 point of the apex-height branch (y 0.982749) was labelled complex: the
     computed pair at the double multiplier 1 splits by ~1e-5 i."""
@@ -170,7 +90,7 @@ def test_the_apex_height_plus_one_point_is_real():
     (row,) = [r for r in res.rows if r["special"] == "branch_point"]
     assert row["kind"] == "+1"
     assert row["parameter_value"] == pytest.approx(0.982749, abs=1e-6)
-    mu = scipy_multipliers(row["stiffness"], res.config.apex.speed, row["parameter_value"])
+    mu = apex_map_multipliers(row["stiffness"], res.config.apex.speed, row["parameter_value"])
     assert np.all(np.abs(mu.imag) < 1e-3), mu  # real, to the differences' accuracy
 
 
