@@ -3,7 +3,8 @@
 From the Table 1 SLIP gait (apex speed 0.335, height 0.986, theta0 = 76.33 deg fixed,
 k = 28.56) the branch climbs in speed to a fold near 0.370, turns, and comes back on
 the high-stiffness gaits (k = 53.12 at 0.335). The figure shows k against the apex speed,
-stable stretches solid and unstable ones dashed, the fold and the stability changes marked.
+stable stretches solid and unstable ones dashed, the fold, the branch point, the
+Neimark-Sacker point and the period doublings marked.
 
     python examples/trace_speed_branch.py [CONFIG] [--out FIGURE.png]
 """
@@ -27,7 +28,8 @@ branch = trace(load_config(args.config), "apex.speed", *args.range, direction="u
                targets=[0.335])
 for row in branch.rows:
     if row["special"] or row["target"] != "":
-        kind = f" ({row['kind']})" if row["kind"] else ""
+        # the multiplier's kind of a crossing (+1, -1, complex); a fold's is "turn"
+        kind = f" ({row['kind']})" if row["kind"] in ("+1", "-1", "complex") else ""
         print(f"{row['special'] or 'target'}{kind}: apex speed {row['parameter_value']:.8f}, "
               f"k = {row['stiffness']:.4f}, max |mu| = {row['max_floquet_modulus']:.4f}")
 print(f"{len(branch.rows)} points in {branch.wall_time_s:.1f} s, "
