@@ -17,7 +17,6 @@ name            the row                                    the branch followed f
 ``asymmetric``  ``branch_point`` of kind ``+1`` on a       the asymmetric full steps (apex
                 symmetric half-step branch (on another     offset free, :func:`~slipcop_ocp.
                 cycle it is recorded, not followed)        symmetry_breaking.
-                                                           symmetry_breaking.
                                                            asymmetric_branch`)
 ==============  =========================================  ==================================
 
