@@ -28,7 +28,6 @@ gaits: the branch through it is symmetric.
 
 from __future__ import annotations
 
-import csv
 import json
 import time
 from collections import deque
@@ -39,7 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from .arclength.state import trivial_mask
-from .branches import BranchResult, branches_figure, duration_columns, trace
+from .branches import BranchResult, branches_figure, duration_columns, trace, write_rows
 from .branches.figure import PARAMETER_LABELS
 from .config import Config, ConfigError
 from .period_doubling import NotOffered
@@ -334,8 +333,8 @@ class Atlas:
         directory.mkdir(parents=True, exist_ok=True)
         paths = {name: directory / name for name in
                  ("atlas.csv", "specials.csv", "atlas.json", "atlas.png")}
-        _write_csv(paths["atlas.csv"], self.columns(), self.rows())
-        _write_csv(paths["specials.csv"], SPECIAL_COLUMNS, self.special_rows())
+        write_rows(paths["atlas.csv"], self.columns(), self.rows())
+        write_rows(paths["specials.csv"], SPECIAL_COLUMNS, self.special_rows())
         paths["atlas.json"].write_text(json.dumps(self.graph(), indent=1) + "\n")
         self.figure().savefig(paths["atlas.png"], dpi=120)
         paths["provenance.json"] = write_provenance(directory)
@@ -356,14 +355,6 @@ def _multiplier_cells(mu, trivial) -> dict:
                     f"multiplier_{k}_im": float(mu[j].imag),
                     f"multiplier_{k}_trivial": bool(flags[j])})
     return out
-
-
-def _write_csv(path: Path, columns, rows) -> None:
-    with open(path, "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=columns, extrasaction="ignore")
-        writer.writeheader()
-        for row in rows:
-            writer.writerow({k: "" if row.get(k) is None else row[k] for k in columns})
 
 
 def atlas(config: Config, parameter: str, lo: float, hi: float, *, depth: int = 2,

@@ -194,8 +194,7 @@ def lifted_branch(result: BranchResult, index: int, lift: Callable[[Config], Bra
     # a change of the bordered determinant's sign; the lifted branch's own multiplier
     # may pass +1 there too (a branch point of kind +1), but only the determinant says
     # that another branch of the larger cycle crosses
-    points = [i for i, r in enumerate(segment.rows)
-              if r["special"] == BRANCH_POINT and r["kind"] == KIND_CROSSING]
+    points = segment.special_indices(BRANCH_POINT, KIND_CROSSING)
     if not points:
         out.notes += segment.notes + [f"no branch point on the {lifted} branch over "
                                       f"[{lo:.10g}, {hi:.10g}] (its bordered determinant "

@@ -39,8 +39,7 @@ from .lifted_switch import NotOffered, cached_solver, lifted_branch
 
 def period_doublings(result: BranchResult) -> list[int]:
     """Rows of ``result`` where a step multiplier passes -1."""
-    return [i for i, r in enumerate(result.rows)
-            if r["special"] == PERIOD_DOUBLING]
+    return result.special_indices(PERIOD_DOUBLING)
 
 
 def _check(result: BranchResult, index: int) -> None:

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+from .arclength.special import BRANCH_POINT, KIND_CROSSING
 from .branches import BranchResult, switch_branch
 from .period_doubling import NotOffered, period_doublings, period_two_branch
 from .symmetry_breaking import asymmetric_branch, symmetry_breakings
@@ -42,8 +43,7 @@ SWITCH_NAMES = ("switched", "period2", "asymmetric")
 def crossings(result: BranchResult) -> list[int]:
     """Rows of ``result`` where two branches of its system cross (``branch_point`` of kind
     ``crossing``)."""
-    return [i for i, r in enumerate(result.rows)
-            if r["special"] == "branch_point" and str(r["kind"]) == "crossing"]
+    return result.special_indices(BRANCH_POINT, KIND_CROSSING)
 
 
 def _half_step(result: BranchResult) -> bool:

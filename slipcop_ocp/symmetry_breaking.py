@@ -45,8 +45,7 @@ PLUS_ONE = (BRANCH_POINT, KIND_PLUS)  # (special, kind) of a +1 point without a 
 def symmetry_breakings(result: BranchResult) -> list[int]:
     """Rows of the half-step branch ``result`` where a real multiplier passes +1 without
     a fold (``special`` ``branch_point``, ``kind`` ``+1``)."""
-    return [i for i, r in enumerate(result.rows)
-            if (r["special"], str(r["kind"])) == PLUS_ONE]
+    return result.special_indices(*PLUS_ONE)
 
 
 def full_step_config(config: Config) -> Config:

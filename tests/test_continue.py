@@ -20,7 +20,7 @@ from asymmetric_step import apex_map_multipliers
 from conftest import TABLE1, run_cli
 
 from slipcop_ocp import load_config
-from slipcop_ocp.arclength.special import is_crossing
+from slipcop_ocp.arclength.special import is_multiplier_crossing
 from slipcop_ocp.branches import BRANCH_COLUMNS, trace
 from slipcop_ocp.config import ConfigError, from_dict
 from slipcop_ocp.schema import typed_row, validate
@@ -89,7 +89,7 @@ def _outside(gait) -> int:
 
 
 def test_crossing_rows_have_a_multiplier_crossing_between_neighbours(speed_branch):
-    rows = [r for r in speed_branch.rows if is_crossing(r["special"], r["kind"])]
+    rows = [r for r in speed_branch.rows if is_multiplier_crossing(r["special"], r["kind"])]
     assert rows, "the SLIP speed branch changes stability on its way round the fold"
     for row in rows:
         i = row["index"]

@@ -2,7 +2,10 @@
 
 The bordering row ``c`` is the previous tangent (or the predictor direction): the matrix
 is then regular at folds, where ``Ju`` alone is singular, and its determinant changes
-sign only at branch points.
+sign only at branch points. Beside it, the singular values and vectors of a sparse
+``Ju`` that folds and their curves read (:func:`smallest_singular_value`,
+:func:`null_vectors`, :func:`largest_singular_value`), by inverse and power iteration
+with sparse factors.
 """
 
 from __future__ import annotations
@@ -114,6 +117,53 @@ def smallest_singular_value(J: sp.spmatrix, iterations: int = 30, rtol: float = 
             return 0.0
         v = w / norm
         previous, sigma = sigma, float(np.linalg.norm(J @ v))
+        if abs(sigma - previous) <= rtol * sigma:
+            break
+    return sigma
+
+
+def null_vectors(Ju: sp.spmatrix, iterations: int = 50,
+                 rtol: float = 1e-12) -> tuple[np.ndarray, np.ndarray]:
+    """Unit right and left singular vectors of the smallest singular value of ``Ju``, by
+    inverse iteration on ``Ju^T Ju`` and ``Ju Ju^T`` with one sparse LU (a dense SVD of a
+    gait system costs a second on a loaded machine with a multithreaded BLAS); a dense
+    SVD only if ``Ju`` is exactly singular."""
+    Ju = sp.csc_matrix(Ju)
+    try:
+        lu = factorize(Ju)
+    except SingularMatrix:
+        U, _, Vt = np.linalg.svd(Ju.toarray())
+        return Vt[-1].copy(), U[:, -1].copy()
+    rng = np.random.default_rng(0)
+    out = []
+    for first, second in (("T", "N"), ("N", "T")):  # (J^T J)^-1 and (J J^T)^-1
+        v = rng.standard_normal(Ju.shape[0])
+        v /= np.linalg.norm(v)
+        for _ in range(iterations):
+            w = lu.solve(lu.solve(v, trans=first), trans=second)
+            w /= np.linalg.norm(w)
+            done = np.linalg.norm(w - np.sign(w @ v) * v) <= rtol
+            v = w
+            if done:
+                break
+        out.append(v)
+    return out[0], out[1]
+
+
+def largest_singular_value(J: sp.spmatrix, iterations: int = 200, rtol: float = 1e-8) -> float:
+    """The largest singular value (the 2-norm) of a sparse ``J``, by power iteration on
+    ``J^T J`` (sparse products only: a dense SVD of a gait system costs 0.1 s on a loaded
+    machine)."""
+    J = sp.csc_matrix(J)
+    v = np.random.default_rng(0).standard_normal(J.shape[1])
+    v /= np.linalg.norm(v)
+    sigma = 0.0
+    for _ in range(iterations):
+        w = J.T @ (J @ v)
+        norm = float(np.linalg.norm(w))
+        if norm == 0.0:
+            return 0.0
+        previous, sigma, v = sigma, float(np.sqrt(norm)), w / norm
         if abs(sigma - previous) <= rtol * sigma:
             break
     return sigma

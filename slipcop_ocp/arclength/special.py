@@ -215,7 +215,7 @@ class Counts:
         return (self.plus - other.plus, self.minus - other.minus, self.pairs - other.pairs)
 
 
-def is_crossing(special: str, kind: str) -> bool:
+def is_multiplier_crossing(special: str, kind: str) -> bool:
     """Whether a row's special point is a multiplier's crossing of the unit circle (where
     ``stable`` may flip): a ``+1`` branch point or fold, a period doubling, a
     Neimark-Sacker point."""

@@ -52,7 +52,7 @@ from .problem import (
 )
 from .shooting import SHOOTING_STEP_TOL, ShootingBranchProblem
 from .system import BranchSystem, branch_system
-from .table import BRANCH_COLUMNS, BranchResult, branch_columns, branch_row
+from .table import BRANCH_COLUMNS, BranchResult, branch_columns, branch_row, write_rows
 from .trace import (
     METHODS,
     follow,
@@ -73,4 +73,4 @@ __all__ = ["APEX_OFFSET_FLOOR", "APEX_OFFSET_LABEL", "BRANCH_COLUMNS", "BRANCH_K
            "branch_row", "branch_system", "branches_figure", "duration_columns",
            "durations_row", "follow", "leg_values", "marker_kind", "overview_figure",
            "switch_branch", "to_square_config", "trace", "trace_stride",
-           "trace_stride_conditions"]
+           "trace_stride_conditions", "write_rows"]

@@ -90,6 +90,11 @@ class BranchResult:
     def specials(self, kind: str) -> list[dict]:
         return [r for r in self.rows if r["special"] == kind]
 
+    def special_indices(self, special: str, kind: str | None = None) -> list[int]:
+        """Rows whose ``special`` is ``special`` (and ``kind`` ``kind``, if given)."""
+        return [i for i, r in enumerate(self.rows) if r["special"] == special
+                and (kind is None or str(r["kind"]) == kind)]
+
     @property
     def columns(self) -> tuple:
         """The columns of this branch's ``branch.csv`` (:func:`branch_columns`)."""
@@ -99,14 +104,7 @@ class BranchResult:
         return branch_columns(n or 3, legs, offset)
 
     def write_csv(self, path) -> Path:
-        path = Path(path)
-        columns = self.columns
-        with open(path, "w", newline="") as fh:
-            writer = csv.DictWriter(fh, fieldnames=columns)
-            writer.writeheader()
-            for row in self.rows:
-                writer.writerow({k: _cell(row.get(k)) for k in columns})
-        return path
+        return write_rows(path, self.columns, self.rows)
 
     def save(self, directory) -> Path:
         """``branch.csv`` and ``gaits/NNNN/`` (one per row with a gait) in ``directory``."""
@@ -119,6 +117,19 @@ class BranchResult:
 
 def _cell(value):
     return "" if value is None else value
+
+
+def write_rows(path, columns, rows) -> Path:
+    """A CSV table of ``rows`` (dicts) in ``columns``: a missing or None cell empty, keys
+    outside ``columns`` left out; the one writer of the branch tables (``branch.csv``,
+    ``curve.csv``, ``atlas.csv``, the atlas's ``specials.csv``)."""
+    path = Path(path)
+    with open(path, "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=columns)
+        writer.writeheader()
+        for row in rows:
+            writer.writerow({k: _cell(row.get(k)) for k in columns})
+    return path
 
 
 def _number(value):
@@ -171,4 +182,4 @@ def branch_row(problem, i: int, point, gait: GaitResult, judged_after: bool = Fa
 
 
 __all__ = ["BRANCH_COLUMNS", "BRANCH_LEG_METRICS", "BranchResult", "branch_columns",
-           "branch_row"]
+           "branch_row", "write_rows"]

@@ -311,10 +311,6 @@ def _fill(result, problem, branch, label, row):
         result.gaits.append(gait)
 
 
-def _crossing(row) -> bool:
-    return row["special"] == BRANCH_POINT and row["kind"] == KIND_CROSSING
-
-
 def switch_branch(result: BranchResult, index: int | None = None,
                   ds: float = 0.01, progress: Callable | None = None) -> BranchResult:
     """The other branch through a branch point of a traced branch, both ways from it.
@@ -344,9 +340,10 @@ def switch_branch(result: BranchResult, index: int | None = None,
     """
     t0 = time.perf_counter()
     out = type(result)(parameter=result.parameter, start=result.start, config=result.config)
+    crossings = result.special_indices(BRANCH_POINT, KIND_CROSSING)
     if index is None:
-        index = next((i for i, r in enumerate(result.rows) if _crossing(r)), None)
-    if index is None or not _crossing(result.rows[index]):
+        index = next(iter(crossings), None)
+    if index not in crossings:
         out.notes.append("no branch point where two branches cross to switch at")
         return out
     at = f"{result.parameter}={result.rows[index]['parameter_value']:.10g}"

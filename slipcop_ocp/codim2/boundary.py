@@ -26,8 +26,8 @@ import numpy as np
 from .. import arclength
 from .. import cycle as cyc
 from ..arclength.state import remove_trivial
-from ..branches import GaitBranchProblem, StrideBranchProblem
-from ..branches.columns import durations_row
+from ..branches import GaitBranchProblem, StrideBranchProblem, write_rows
+from ..branches.columns import duration_columns, durations_row
 from ..branches.parameters import (
     CONTINUATION_PARAMETERS,
     DS_MAX,
@@ -114,20 +114,13 @@ class BoundaryResult:
         return np.array([float(r[name]) for r in self.rows])
 
     def write_csv(self, path) -> Path:
-        path = Path(path)
-        with open(path, "w", newline="") as fh:
-            writer = csv.DictWriter(fh, fieldnames=self.columns)
-            writer.writeheader()
-            for row in self.rows:
-                writer.writerow({k: "" if row.get(k) is None else row.get(k)
-                                 for k in self.columns})
-        return path
+        return write_rows(path, self.columns, self.rows)
 
     @property
     def columns(self) -> tuple:
         n = max((r["n_segments"] for r in self.rows), default=3)
         head = CURVE_COLUMNS[:CURVE_COLUMNS.index("n_segments") + 1]
-        return head + tuple(f"t_{i}" for i in range(1, n + 1)) + CURVE_COLUMNS[len(head):]
+        return head + duration_columns(n) + CURVE_COLUMNS[len(head):]
 
 
 def branch_problem(config: Config, parameter: str, solver: GaitSolver | None = None):

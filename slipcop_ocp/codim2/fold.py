@@ -42,8 +42,9 @@ import scipy.sparse as sp
 
 from ..arclength.linalg import (
     BorderedPattern,
-    SingularMatrix,
     factorize,
+    largest_singular_value,
+    null_vectors,
     smallest_singular_value,
     solve,
 )
@@ -86,34 +87,6 @@ def fold_functions(solver) -> tuple[SparseSystem, DenseOutputs]:
              ca.dot(h_c, dc2) + ca.dot(h_p, dp2)]))
         _FOLD_FUNCTIONS[solver] = (system, second)
     return _FOLD_FUNCTIONS[solver]
-
-
-def null_vectors(Ju: sp.spmatrix, iterations: int = 50,
-                 rtol: float = 1e-12) -> tuple[np.ndarray, np.ndarray]:
-    """Unit right and left singular vectors of the smallest singular value of ``Ju``, by
-    inverse iteration on ``Ju^T Ju`` and ``Ju Ju^T`` with one sparse LU (a dense SVD of a
-    gait system costs a second on a loaded machine with a multithreaded BLAS); a dense
-    SVD only if ``Ju`` is exactly singular."""
-    Ju = sp.csc_matrix(Ju)
-    try:
-        lu = factorize(Ju)
-    except SingularMatrix:
-        U, _, Vt = np.linalg.svd(Ju.toarray())
-        return Vt[-1].copy(), U[:, -1].copy()
-    rng = np.random.default_rng(0)
-    out = []
-    for first, second in (("T", "N"), ("N", "T")):  # (J^T J)^-1 and (J J^T)^-1
-        v = rng.standard_normal(Ju.shape[0])
-        v /= np.linalg.norm(v)
-        for _ in range(iterations):
-            w = lu.solve(lu.solve(v, trans=first), trans=second)
-            w /= np.linalg.norm(w)
-            done = np.linalg.norm(w - np.sign(w @ v) * v) <= rtol
-            v = w
-            if done:
-                break
-        out.append(v)
-    return out[0], out[1]
 
 
 class FoldCurveProblem:
@@ -266,23 +239,4 @@ class FoldCurveProblem:
                 "residual_norm": float(np.max(np.abs(G)))}
 
 
-def largest_singular_value(J: sp.spmatrix, iterations: int = 200, rtol: float = 1e-8) -> float:
-    """The largest singular value (the 2-norm) of a sparse ``J``, by power iteration on
-    ``J^T J`` (sparse products only: a dense SVD of a gait system costs 0.1 s on a loaded
-    machine)."""
-    J = sp.csc_matrix(J)
-    v = np.random.default_rng(0).standard_normal(J.shape[1])
-    v /= np.linalg.norm(v)
-    sigma = 0.0
-    for _ in range(iterations):
-        w = J.T @ (J @ v)
-        norm = float(np.linalg.norm(w))
-        if norm == 0.0:
-            return 0.0
-        previous, sigma, v = sigma, float(np.sqrt(norm)), w / norm
-        if abs(sigma - previous) <= rtol * sigma:
-            break
-    return sigma
-
-
-__all__ = ["FoldCurveProblem", "fold_functions", "largest_singular_value", "null_vectors"]
+__all__ = ["FoldCurveProblem", "fold_functions"]
