@@ -249,6 +249,29 @@ def test_bound_margin_stops_the_branch_at_asinh_2():
     assert max(p.lam for p in branch.points) <= math.asinh(2.0) + LAM_TOL
 
 
+class CircleWithEvents(Circle):
+    """The circle with two test functions of its own: ``u`` (zero at the folds
+    ``lam = +-1``, where the fold merges into it) and ``u - 1/2`` (zero at
+    ``lam = +-sqrt(3)/2``, no fold)."""
+
+    def events(self, u, lam):
+        return [("cusp", "quadratic", u[0]), ("mark", "half", u[0] - 0.5)]
+
+
+def test_a_problems_own_test_functions_are_located_and_the_branch_goes_on():
+    branch = continuation(CircleWithEvents(), np.array([0.8]), 0.6, lam_range=(-2.0, 2.0),
+                          ds=0.05, ds_max=0.1, max_points=200, lam_tol=1e-10)
+    marks = branch.specials("mark")
+    # from (0.8, 0.6) up: through u = 1/2 at lam = sqrt(3)/2, then the fold at lam = 1
+    assert len(marks) >= 1 and marks[0].data["kind"] == "half"
+    assert abs(marks[0].lam - math.sqrt(3) / 2) <= LAM_TOL and marks[0].data["located"]
+    cusps = branch.specials("cusp")
+    assert cusps and abs(cusps[0].lam - 1.0) <= LAM_TOL and cusps[0].data["turns"]
+    # the fold where u = 0 is that point, not a second row
+    assert all(abs(p.lam - 1.0) > 1e-6 for p in branch.specials("fold"))
+    assert len(branch.points) > 3 + len(marks) + len(cusps)  # it went on past them
+
+
 def test_nan_residual_is_failed_not_fold():
     ds_min = 1e-4
     branch = continuation(NaNBeyond(), np.array([0.0]), 0.0, lam_range=(0.0, 1.0), ds=0.05,

@@ -224,6 +224,9 @@ def _events(cfg: _Settings, a: State, b: State, b_iterations: int, d: np.ndarray
     for name in sp_.bound_crossings(a, b):
         locate(sp_.BOUND, sp_.bound_test(name),
                lambda st, name=name: {"kind": name, "margin": name}, stop="bound")
+    for special, kind in sp_.event_crossings(a, b):
+        locate(special, sp_.event_test((special, kind)),
+               lambda st, kind=kind: {"kind": kind, "event": True})
     events[:] = _merged(events, cfg.lam_tol)
 
     # targets and range ends, on each monotone piece of the step (folds split it)
@@ -260,15 +263,23 @@ MERGE_TOL = 1e-6
 
 def _merged(events: list[_Event], lam_tol: float) -> list[_Event]:
     """The events without duplicates: a ``+1`` crossing at a fold or a bordered-determinant
-    branch point is that point (which records the multiplier), and two points of one
-    special and kind at the same lam are one."""
+    branch point is that point (which records the multiplier), a fold at a point of the
+    problem's own test functions (``events``: a cusp of a curve of folds is where the curve
+    turns) is that point (``turns`` True), and two points of one special and kind at the
+    same lam are one."""
     def same(e, f):
         tol = max(MERGE_TOL, 10 * lam_tol) * max(1.0, abs(e.point.lam))
         return abs(e.point.lam - f.point.lam) <= tol
 
+    own = [e for e in events if e.point.data.get("event")]
     kept: list[_Event] = []
     for e in events:
         p = e.point
+        if p.special == sp_.FOLD and p.data.get("located"):
+            host = next((f for f in own if same(e, f)), None)
+            if host is not None:
+                host.point.data["turns"] = True
+                continue
         if p.data.get("kind") == sp_.KIND_PLUS and p.data.get("multiplier") is not None:
             host = next((f for f in kept if f.point.special in (sp_.FOLD, sp_.BRANCH_POINT)
                          and f.point.data.get("kind") != sp_.KIND_PLUS and same(e, f)), None)

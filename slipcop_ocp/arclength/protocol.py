@@ -15,6 +15,11 @@ found with ``getattr`` (a problem without them simply has no such special points
     The attribute ``trivial_multipliers`` (a sequence of complex numbers, default empty)
     names the multipliers that are always there (e.g. ``1`` for an autonomous orbit):
     for each of them the nearest computed multiplier is excluded.
+``events(u, lam) -> list[tuple[str, str, float]]``
+    Named test functions of the problem's own special points, ``(special, kind, value)``:
+    where a value changes sign between two points of the branch, a point ``special`` of
+    that ``kind`` is located there (as a fold is), and the branch goes on (e.g. the cusps
+    of a curve of folds, :mod:`slipcop_ocp.codim2.codim2_points`).
 ``fallback(u_pred, lam) -> ndarray | None``
     A slower corrector at fixed ``lam`` (e.g. IPOPT), tried when Newton fails at the
     smallest step. Its answer is polished by Newton before it is accepted.

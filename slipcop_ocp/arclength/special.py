@@ -393,3 +393,16 @@ def bound_crossings(a: State, b: State) -> list[str]:
 
 def bound_test(name: str) -> Callable[[State], float]:
     return lambda state: state.margins[name]
+
+
+def event_crossings(a: State, b: State) -> list[tuple[str, str]]:
+    """The ``(special, kind)`` of the problem's test functions (``State.events``) whose
+    sign changes from ``a`` to ``b`` (a value of exactly 0 at ``b`` counts, at ``a``
+    not: it was ``b`` of the step before)."""
+    return [key for key, value in b.events.items()
+            if key in a.events and a.events[key] != 0.0
+            and (np.sign(value) != np.sign(a.events[key]))]
+
+
+def event_test(key: tuple[str, str]) -> Callable[[State], float]:
+    return lambda state: state.events[key]

@@ -44,6 +44,8 @@ class State:
         ``multipliers`` without the problem's trivial ones.
     margins : dict
         ``problem.admissible`` as a dict (empty without the hook).
+    events : dict
+        ``problem.events`` as ``{(special, kind): value}`` (empty without the hook).
     solve_time_s : float
         Wall time of the correction that produced the point.
     """
@@ -54,6 +56,7 @@ class State:
     det_sign: int
     lin: Linearization = field(repr=False)
     margins: dict[str, float] = field(default_factory=dict)
+    events: dict[tuple[str, str], float] = field(default_factory=dict)
     solve_time_s: float = 0.0
     monitor: Callable[[], np.ndarray] | None = field(default=None, repr=False)
     trivial: Sequence[complex] = ()
@@ -146,4 +149,7 @@ def evaluate(problem: Problem, u: np.ndarray, lam: float, t_ref: np.ndarray,
     admissible = getattr(problem, "admissible", None)
     if admissible is not None:
         state.margins = {name: float(m) for name, m in admissible(u, lam)}
+    events = getattr(problem, "events", None)
+    if events is not None:
+        state.events = {(special, kind): float(value) for special, kind, value in events(u, lam)}
     return state

@@ -9,8 +9,10 @@ a given range, both ways, by the arclength engine on the minimally extended syst
 ``curve.csv`` (:data:`CURVE_COLUMNS`): both parameters, the gait's unknowns (stiffness,
 COP speeds, the apex offset where it is free, phase durations), the test function ``g``,
 the smallest singular value of ``Ju`` (absolute and relative to the largest), the base
-branch's tangent in the first key (0 at a fold), the Floquet multipliers and the judge's
-verdict of the re-simulated gait.
+branch's tangent in the first key (0 at a fold), the two codimension-2 test functions
+(:mod:`~slipcop_ocp.codim2.codim2_points`: a sign change of either is a ``cusp`` or a
+``fold_branch_point`` row, located), the Floquet multipliers and the judge's verdict of
+the re-simulated gait.
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ from ..branches.parameters import LAM_TOL as BRANCH_LAM_TOL
 from ..config import Config, ConfigError, from_dict, load_config
 from ..result import ResultFileError, load_result
 from ..solver import GaitSolver, transcription_structure
+from .codim2_points import KIND_CUSP, KIND_FOLD_BRANCH_POINT, fold_coefficients
 from .figure import curve_figure
 from .fold import FoldCurveProblem
 from .pair import ParameterPair
@@ -52,9 +55,10 @@ CURVE_DS = 0.01  # first arclength step along the curve, in (u, lam1, lam2)
 CURVE_DS_MAX = 0.2
 LAM_TOL = 1e-10  # location tolerance of the curve's special points, in the second key
 CURVE_COLUMNS = ("index", "first", "first_value", "second", "second_value", "status",
-                 "special", "margin", "stiffness", "cop_speed_apex", "cop_speed_touchdown",
-                 "apex_offset", "n_segments", "g", "sigma_min", "sigma_min_relative",
-                 "tangent_first", "residual_norm", "max_floquet_modulus", "multipliers",
+                 "special", "kind", "margin", "stiffness", "cop_speed_apex",
+                 "cop_speed_touchdown", "apex_offset", "n_segments", "g", "sigma_min",
+                 "sigma_min_relative", "tangent_first", "cusp_coefficient",
+                 "transversality", "residual_norm", "max_floquet_modulus", "multipliers",
                  "gait_status", "periodicity_residual", "iterations", "ds", "note")
 
 
@@ -359,6 +363,7 @@ def curve_row(curve: FoldCurveProblem, i: int, point) -> dict:
     base = curve.slice(lam2)
     gait = base.gait(u, lam1)
     fold = curve.fold_data(x, lam2)
+    coefficients = fold_coefficients(curve, x, lam2)
     mu = (np.array([complex(re, im) for re, im in gait.floquet_multipliers])
           if gait.floquet_multipliers is not None else None)
     nontrivial = None if mu is None else remove_trivial(mu, curve.trivial_multipliers)
@@ -370,7 +375,8 @@ def curve_row(curve: FoldCurveProblem, i: int, point) -> dict:
     return {
         "index": i, "first": curve.base.parameter, "first_value": lam1,
         "second": curve.parameter, "second_value": lam2, "status": point.status,
-        "special": point.special or "", "margin": point.data.get("margin", ""),
+        "special": point.special or "", "kind": point.data.get("kind", "") if point.special
+        else "", "margin": point.data.get("margin", ""),
         "stiffness": curve.base.stiffness(u), "cop_speed_apex": gait.cop_speed_apex,
         "cop_speed_touchdown": gait.cop_speed_touchdown,
         # a free unknown of the full step and the stride; 0 by construction otherwise
@@ -378,7 +384,10 @@ def curve_row(curve: FoldCurveProblem, i: int, point) -> dict:
                         else None), **durations,
         "g": fold["g"], "sigma_min": fold["sigma_min"],
         "sigma_min_relative": fold["sigma_min"] / fold["sigma_max"],
-        "tangent_first": fold["tangent_lam1"], "residual_norm": fold["residual_norm"],
+        "tangent_first": fold["tangent_lam1"],
+        "cusp_coefficient": coefficients[KIND_CUSP],
+        "transversality": coefficients[KIND_FOLD_BRANCH_POINT],
+        "residual_norm": fold["residual_norm"],
         "max_floquet_modulus": ("" if nontrivial is None or nontrivial.size == 0
                                 else float(np.max(np.abs(nontrivial)))),
         "multipliers": "" if mu is None else " ".join(f"{m:.10g}" for m in mu),

@@ -11,7 +11,8 @@ from ..branches.figure import PARAMETER_LABELS, SPECIAL_MARKERS, STIFFNESS_LABEL
 def curve_figure(result):
     """Two panels: the fold curve in (first key, second key), verified points (the judge
     re-simulated the gait) as dots, others as crosses, the seed fold as a star and the
-    curve's special points (range ends, bounds) with the markers of ``branch.png``; and
+    curve's special points (range ends, bounds, cusps, folds meeting a branch point) with
+    the markers of ``branch.png``; and
     the stiffness of the fold gait against the second key. Returns the figure."""
     import matplotlib.pyplot as plt
     from matplotlib.ticker import MaxNLocator
@@ -26,7 +27,7 @@ def curve_figure(result):
         axis.plot(a[ok], b[ok], ".", color="tab:blue", ms=4, label="verified gait")
         if (~ok).any():
             axis.plot(a[~ok], b[~ok], "x", color="tab:red", ms=6, label="not verified")
-        for kind in ("bound", "end"):
+        for kind in ("bound", "end", "cusp", "fold_branch_point"):
             idx = [i for i, r in enumerate(rows) if r["special"] == kind]
             if idx:
                 marker, color, text = SPECIAL_MARKERS[kind]

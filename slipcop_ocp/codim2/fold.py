@@ -50,6 +50,7 @@ from ..arclength.linalg import (
 )
 from ..branches.problem import BranchProblem
 from ..newton import DenseOutputs, SparseSystem
+from .codim2_points import fold_events
 from .pair import ParameterPair
 
 _FOLD_FUNCTIONS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
@@ -206,6 +207,11 @@ class FoldCurveProblem:
     def admissible(self, x, lam2) -> list[tuple[str, float]]:
         """The base problem's margins at the fold (bounds, inequality rows)."""
         return self.slice(lam2).admissible(np.asarray(x[:-1], float), float(x[-1]))
+
+    def events(self, x, lam2) -> list[tuple[str, str, float]]:
+        """The curve's codimension-2 tests (cusp, fold meeting a branch point):
+        :func:`~slipcop_ocp.codim2.codim2_points.fold_events`."""
+        return fold_events(self, x, lam2)
 
     # -- along the curve -------------------------------------------------------------
     def update(self, x=None, lam2=None) -> None:
