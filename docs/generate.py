@@ -31,7 +31,9 @@ never typed in:
   solve at fine grids behind the grid cap; the cap itself is read from
   ``slipcop_ocp/config.py``, ``MAX_COLLOCATION_POINTS``);
 - ``benchmarks/boundary.json``: written by ``python benchmarks/boundary.py`` (the SLIP
-  curve of folds in apex speed and height against a grid of one-parameter runs).
+  curve of folds in apex speed and height against a grid of one-parameter runs);
+- ``benchmarks/speed_range.json``: written by ``python benchmarks/speed_range.py`` (the
+  existence region and speed range of each paper-sweep model from its curve of folds).
 
 So after re-running a source (a new engine, a new machine) one command brings the docs in
 line: ``python docs/generate.py``. The paper sweep's wall time is taken from the benchmark
@@ -92,6 +94,7 @@ BUILD_LEVERS = "benchmarks/build_levers.json"
 SYMMETRY = "benchmarks/symmetry_breaking.json"
 BOUNDARY = "benchmarks/boundary.json"
 ATLAS = "benchmarks/atlas.json"
+SPEED_RANGE = "benchmarks/speed_range.json"
 CLASSES = ("very slow", "slow", "normal", "fast", "very fast")
 TABLE1_KEYS = {"SLIP": "slip", "SLIP_COP, mu = 0": "slip_cop_mu0",
                "SLIP_COP, mu = 1": "slip_cop_mu1"}
@@ -104,6 +107,7 @@ FINGERPRINTED = {
     SYMMETRY: ("benchmarks/symmetry_breaking.py", ("configs/table1_slip.yaml",)),
     BOUNDARY: ("benchmarks/boundary.py", ("configs/table1_slip.yaml",)),
     ATLAS: ("benchmarks/atlas.py", ("configs/table1_slip.yaml",)),
+    SPEED_RANGE: ("benchmarks/speed_range.py", ("configs/paper_sweep.yaml",)),
 }
 PACKAGE = "slipcop_ocp"
 
@@ -390,12 +394,47 @@ def block_paper_sweep(src: Sources) -> str:
             + _table(["model [branch], COP rule", *CLASSES], rows) + "\n\n")
     text += ("Height lines (Fig. 5), converged rows / rows: " + "; ".join(
         f"{ln['label']} {ln['converged']}/{ln['points']}" for ln in height) + ".\n")
-    slip = next((c for c in s["claims"] if c["id"] == "speeds_slip"), None)
-    if slip and slip.get("extra"):
-        text += (f"SLIP has walking gaits with the Table 2 touchdown angle only up to "
-                 f"{slip['extra']['max_mps']:.2f} m/s ({slip['extra']['first_class']} to "
-                 f"{slip['extra']['last_class']}); the paper: very slow to slow.\n")
-    return text
+    return text + _speed_ranges(src, s)
+
+
+def _grid_range(summary, label) -> str:
+    """The grid's speed range of a model in the shipped report's claims (or nothing)."""
+    slug = {"SLIP": "slip", "SLIP_COP, mu = 0": "slip_cop_mu_0",
+            "SLIP_COP, mu = 1": "slip_cop_mu_1"}.get(label)
+    c = next((c for c in summary["claims"] if c["id"] == f"speeds_{slug}"), None)
+    if not c or not c.get("extra") or c["extra"].get("max_mps") is None:
+        return ""
+    e = c["extra"]
+    e = e["grid"]["extra"] if e.get("grid") else e
+    return (f"; the sweep's grid of three heights per speed: {e['min_mps']:.2f}-"
+            f"{e['max_mps']:.2f} m/s ({e['first_class']} to {e['last_class']})")
+
+
+def _speed_ranges(src: Sources, summary) -> str:
+    """Each model's speed range from its existence region (benchmarks/speed_range.json),
+    the grid's beside it, and the paper's."""
+    d = src.load(SPEED_RANGE)
+    lines = []
+    for label, r in d["models"].items():
+        covered, high, top = r["covered"], r["highest"], r["at_height_one_mps"]
+        band = ""
+        if top is not None and high["speed_mps"] > top + 1e-9:
+            shares = ", ".join(f"{100 * r['classes'][n]['share']:.0f} % of the {n} "
+                               "class" for n in covered
+                               if r["classes"][n]["share"] is not None
+                               and r["classes"][n]["share"] < 0.995)
+            band = (f", but above {top:.2f} m/s (its boundary speed at apex height 1) only "
+                    f"in a band of apex heights next to sin(theta0) (the region covers "
+                    f"{shares} of apex heights)")
+        lines.append(
+            f"- {label}: gaits at {covered[0]} to {covered[-1]} speeds, "
+            f"{r['lowest']['speed_mps']:.2f}-{high['speed_mps']:.2f} m/s (the highest at "
+            f"{high['where']}){band}; the paper: {' to '.join(r['paper'])} "
+            f"({'same' if r['agrees'] else 'different'} classes){_grid_range(summary, label)}.")
+    return ("Speed ranges with the Table 2 touchdown angle, from each model's existence "
+            "region over the whole height range of Algorithm 1 (the curve of folds, "
+            f"`{d['command'].strip()}`, {d['date'][:10]}; docs/regions.md):\n\n"
+            + "\n".join(lines) + "\n")
 
 
 def block_paper_claims(src: Sources) -> str:

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -332,7 +332,7 @@ def _sign(key, label):
     return ERROR_SIGNS.get(key, (None, ""))[0]
 
 
-def paper_claims(rows, table1=None, table1_tol=None, continued=None) -> list:
+def paper_claims(rows, table1=None, table1_tol=None, continued=None, boundary=None) -> list:
     """This package's numbers next to the values the paper states in its text, each
     judged per gait family (rule "family") by a rule of :data:`TOLERANCES`.
 
@@ -346,6 +346,9 @@ def paper_claims(rows, table1=None, table1_tol=None, continued=None) -> list:
         ``{model label: tolerance on k}`` (rule "table1"), from :func:`table1_tolerances`.
     continued : dict, optional
         The Fig. 5 height branches (:func:`slipcop_ocp.paper_checks.fig5_continuation`).
+    boundary : dict, optional
+        ``{model label: existence region}`` for the speed ranges
+        (:func:`speed_range_claims`).
     """
     claims = table1_claims(table1, table1_tol) if table1 else []
     spacing = grid_spacing_mps(rows)
@@ -424,7 +427,7 @@ def paper_claims(rows, table1=None, table1_tol=None, continued=None) -> list:
         at_speed(label, 1.36, "swing_stance_rel_error", paper, "swing",
                  "swing/stance error at 1.36 m/s (Fig. 6b)", _ratio_text)
     claims += trend_claims(rows)
-    claims += speed_range_claims(rows)
+    claims += speed_range_claims(rows, boundary)
     return claims
 
 
@@ -466,10 +469,18 @@ PAPER_SPEED_RANGE = {"SLIP": ("very slow", "slow"), "SLIP_COP, mu = 0": ("very s
                      "SLIP_COP, mu = 1": ("very slow", "very fast")}
 
 
-def speed_range_claims(rows) -> list:
+def speed_range_claims(rows, boundary=None) -> list:
     """Which speed classes have gaits, per model: the union of its branches (the paper's
-    claim is about the model), each branch's range in the row."""
-    out = []
+    claim is about the model), each branch's range in the row.
+
+    ``boundary``: ``{model label: region}`` (the ``models`` of a ``speed_range.json``,
+    :mod:`slipcop_ocp.speed_range`). A model with a region is judged on it (the classes
+    its existence region covers over the whole height range of Algorithm 1), the grid's
+    range beside it, labelled as the grid's; the others on the grid's three heights."""
+    out = [_boundary_claim(label, region, rows) for label, region in (boundary or {}).items()
+           if label in PAPER_SPEED_RANGE]
+    judged = {c.extra["label"] for c in out}
+    rows = [r for r in rows if r.get("label") not in judged]
     names = [c[0] for c in SPEED_CLASSES_MPS]
     good = converged(fig6_rows(rows))
     for label, (lo, hi) in PAPER_SPEED_RANGE.items():
@@ -516,6 +527,43 @@ def speed_range_claims(rows) -> list:
 
 def _class_edge(name, i):
     return next(c[i] for c in SPEED_CLASSES_MPS if c[0] == name)
+
+
+def _boundary_claim(label, region, rows) -> Claim:
+    """The speed-range claim of one model from its existence region; the grid's claim
+    (:func:`speed_range_claims` without a region) in its ``extra["grid"]``."""
+    lo, hi = PAPER_SPEED_RANGE[label]
+    paper = f"{lo} to {hi} ({_class_edge(lo, 1):.2f}-{_class_edge(hi, 2):.2f} m/s)"
+    grid = speed_range_claims([r for r in rows if r.get("label") == label])
+    grid_text = (f"the sweep's grid of three heights: {grid[0].ours}" if grid else
+                 "the sweep's grid has no rows of this model")
+    covered = region["covered"]
+    low, high = region["lowest"], region["highest"]
+    shares = ", ".join(f"{n} {100 * region['classes'][n]['share']:.1f} %" for n in covered
+                       if region["classes"][n]["share"] is not None)
+    top = region.get("at_height_one_mps")
+    ours = (f"{covered[0]} to {covered[-1]} ({low['speed_mps']:.2f}-"
+            f"{high['speed_mps']:.2f} m/s, the highest at {high['where']}"
+            + (f"; at apex height 1 up to {top:.2f} m/s" if top is not None else "")
+            + f"; share of each class's apex heights with gaits: {shares}; {grid_text})"
+            if covered else f"none ({grid_text})")
+    why = "" if region["agrees"] else (
+        "the region boundary (the curve of folds over apex heights sin(theta0)-1) "
+        f"reaches {high['speed_mps']:.2f} m/s"
+        + (f", but above {top:.2f} m/s only in the band of apex heights next to "
+           "sin(theta0) (a share of each class's heights given here)"
+           if top is not None and high["speed_mps"] > top else ""))
+    extra = {"label": label, "source": "region boundary", "min_mps": low["speed_mps"],
+             "max_mps": high["speed_mps"], "max_where": high["where"],
+             "first_class": covered[0] if covered else None,
+             "last_class": covered[-1] if covered else None, "at_height_one_mps": top,
+             "shares": {n: region["classes"][n]["share"] for n in region["classes"]},
+             "grid": asdict(grid[0]) if grid else None}
+    return Claim(f"{label}: speeds with gaits (region boundary over apex heights "
+                 "sin(theta0)-1)", paper, ours,
+                 "same classes" if region["agrees"] else "different classes",
+                 bool(region["agrees"]), why, "classes", id=f"speeds_{_slug(label)}",
+                 extra=extra)
 
 
 __all__ = ["Claim", "paper_claims", "table1_claims", "fig5_claims", "trend_claims",
