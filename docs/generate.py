@@ -835,6 +835,35 @@ def _boundary_verdict(d) -> str:
             "(a grid line's cost over a curve point's).\n")
 
 
+def block_speed_range(src: Sources) -> str:
+    """Each model's existence region and speed range (benchmarks/speed_range.json)."""
+    d = src.load(SPEED_RANGE)
+    rows = []
+    for label, r in d["models"].items():
+        n_ok = sum(p["verified"] for p in r["curve"])
+        top = r["at_height_one_mps"]
+        rows.append((label, f"{len(r['curve'])} ({n_ok})", " / ".join(r["stop_reasons"]),
+                     f"{r['lowest']['speed_mps']:.2f}-{r['highest']['speed_mps']:.2f}",
+                     "n/a" if top is None else f"{top:.3f}",
+                     *(f"{100 * r['classes'][n]['share']:.1f}"
+                       if r["classes"][n]["share"] is not None else "?" for n in CLASSES),
+                     " to ".join(r["paper"]), "yes" if r["agrees"] else "no"))
+    lo, hi = next(iter(d["models"].values()))["heights"]
+    return (f"Measured by `{d['command'].strip()}` ({d['date'][:10]}): per model the curve "
+            f"of folds over apex heights {lo:.4f}-{hi:g} (points, verified by "
+            "re-simulation; why it ended both ways), the region's speed range over the "
+            "paper's classes (m/s), the boundary's speed at apex height 1, the share (%) of "
+            "each class's speed-height domain (apex heights sin(theta0)-1) with gaits, and "
+            "the verdict on the classes:\n\n"
+            + _table(["model", "curve points (verified)", "curve ends", "speeds m/s",
+                      "at height 1 m/s", *CLASSES, "paper", "same classes"], rows)
+            + "\n\n" + "\n".join(
+                f"- {label}: the highest speed at {r['highest']['where']}"
+                + (f" (apex heights {r['highest']['heights'][0]:.4f}-"
+                   f"{r['highest']['heights'][1]:.4f} there)" if r["highest"].get("heights")
+                   else "") + "." for label, r in d["models"].items()) + "\n")
+
+
 def block_shooting_time(src: Sources) -> str:
     """Shooting and collocation solve times at the Table 1 gaits (benchmarks)."""
     b = src.bench
@@ -1090,6 +1119,7 @@ BLOCKS = {
     "boundary-benchmark": block_boundary_benchmark,
     "atlas-example": block_atlas_example,
     "atlas-shooting": block_atlas_shooting,
+    "speed-range": block_speed_range,
 }
 
 
