@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import datetime
-import json
 import os
 import platform
 import sys
@@ -34,7 +33,7 @@ from docs_generate import generate_module  # noqa: E402
 
 from slipcop_ocp import load_config  # noqa: E402
 from slipcop_ocp.result import library_versions, provenance  # noqa: E402
-from slipcop_ocp.speed_range import region_figure, study  # noqa: E402
+from slipcop_ocp.speed_range import study, write_results  # noqa: E402
 
 CONFIG = ROOT / "configs" / "paper_sweep.yaml"
 RESULTS = "benchmarks/speed_range.json"
@@ -51,26 +50,24 @@ def main():
     config = load_config(args.config)
     ranges = study(config)
     for r in ranges:
+        if r.failure:
+            print(f"{r.label}: no curve: {r.failure}", flush=True)
+            continue
         print(f"{r.label}: {len(r.curve)} curve points ({sum(p['verified'] for p in r.curve)}"
               f" verified) in {r.wall_time_s:.1f} s; speeds {r.lowest['speed_mps']:.3f}-"
               f"{r.highest['speed_mps']:.3f} m/s ({r.highest['where']}), classes "
               f"{', '.join(r.covered)}; paper {' to '.join(r.paper)}: "
               f"{'agrees' if r.agrees else 'differs'}", flush=True)
-    fig = region_figure(ranges, config)
-    args.figure.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(args.figure, dpi=110)
-    data = {
+    extra = {
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "command": "python benchmarks/speed_range.py " + " ".join(sys.argv[1:]),
         "config": _shown(args.config), "machine": platform.machine(),
         "cpus": os.cpu_count(), "library_versions": library_versions(),
-        "git_commit": provenance()["git_commit"],
-        "figure": _shown(args.figure),
-        "models": {r.label: r.as_dict() for r in ranges}}
+        "git_commit": provenance()["git_commit"], "figure": _shown(args.figure)}
     if args.out.resolve() == (ROOT / RESULTS).resolve():
-        data["fingerprint"] = generate_module().fingerprint(RESULTS, ROOT)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(data, indent=1) + "\n")
+        extra["fingerprint"] = generate_module().fingerprint(RESULTS, ROOT)
+    args.figure.parent.mkdir(parents=True, exist_ok=True)
+    write_results(ranges, config, args.out, args.figure, **extra)
     print(f"wrote {args.out} and {args.figure}")
 
 

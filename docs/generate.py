@@ -416,6 +416,10 @@ def _speed_ranges(src: Sources, summary) -> str:
     d = src.load(SPEED_RANGE)
     lines = []
     for label, r in d["models"].items():
+        if r.get("failure"):
+            lines.append(f"- {label}: no region (no curve of folds: {r['failure']})"
+                         f"{_grid_range(summary, label)}.")
+            continue
         covered, high, top = r["covered"], r["highest"], r["at_height_one_mps"]
         band = ""
         if top is not None and high["speed_mps"] > top + 1e-9:
@@ -840,6 +844,10 @@ def block_speed_range(src: Sources) -> str:
     d = src.load(SPEED_RANGE)
     rows = []
     for label, r in d["models"].items():
+        if r.get("failure"):
+            rows.append((label, "0", r["failure"], *["n/a"] * 8, " to ".join(r["paper"]),
+                         "n/a"))
+            continue
         n_ok = sum(p["verified"] for p in r["curve"])
         top = r["at_height_one_mps"]
         rows.append((label, f"{len(r['curve'])} ({n_ok})", " / ".join(r["stop_reasons"]),
@@ -848,7 +856,7 @@ def block_speed_range(src: Sources) -> str:
                      *(f"{100 * r['classes'][n]['share']:.1f}"
                        if r["classes"][n]["share"] is not None else "?" for n in CLASSES),
                      " to ".join(r["paper"]), "yes" if r["agrees"] else "no"))
-    lo, hi = next(iter(d["models"].values()))["heights"]
+    lo, hi = next(r["heights"] for r in d["models"].values() if not r.get("failure"))
     return (f"Measured by `{d['command'].strip()}` ({d['date'][:10]}): per model the curve "
             f"of folds over apex heights {lo:.4f}-{hi:g} (points, verified by "
             "re-simulation; why it ended both ways), the region's speed range over the "
@@ -861,7 +869,8 @@ def block_speed_range(src: Sources) -> str:
                 f"- {label}: the highest speed at {r['highest']['where']}"
                 + (f" (apex heights {r['highest']['heights'][0]:.4f}-"
                    f"{r['highest']['heights'][1]:.4f} there)" if r["highest"].get("heights")
-                   else "") + "." for label, r in d["models"].items()) + "\n")
+                   else "") + "." for label, r in d["models"].items()
+                if not r.get("failure")) + "\n")
 
 
 def block_shooting_time(src: Sources) -> str:

@@ -7,15 +7,21 @@ runs the same two commands a user would type:
     slipcop-ocp sweep configs/paper_sweep.yaml --out runs/paper
     slipcop-ocp report runs/paper
 
-and prints where the report is (``runs/paper/report/report.md``, with Figs. 4-6 and the
-table of this package's numbers next to the paper's). An interrupted sweep continues
-with ``--resume``.
+and between them the speed-range study of each model from its region boundary
+(:func:`slipcop_ocp.speed_range.study`, a few seconds per model), written to
+``runs/paper/speed_range.json`` and ``speed_range.png``, which the report judges the
+paper's speed ranges on (docs/regions.md). It prints where the report is
+(``runs/paper/report/report.md``, with Figs. 4-6 and the table of this package's numbers
+next to the paper's). An interrupted sweep continues with ``--resume``.
 """
 
 import argparse
 import subprocess
 import sys
 from pathlib import Path
+
+from slipcop_ocp import load_config
+from slipcop_ocp.speed_range import study, write_results
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -36,6 +42,10 @@ print("$", " ".join(sweep[2:]), flush=True)
 code = subprocess.call(sweep)
 if code not in (0, 1):  # 1: some grid points have no gait, which the report shows
     sys.exit(code)
+print("speed ranges from the region boundary ->", Path(args.out) / "speed_range.json",
+      flush=True)
+write_results(study(load_config(args.config)), load_config(args.config),
+              Path(args.out) / "speed_range.json", Path(args.out) / "speed_range.png")
 report = [sys.executable, "-m", "slipcop_ocp", "report", args.out]
 print("$", " ".join(report[2:]), flush=True)
 sys.exit(subprocess.call(report))

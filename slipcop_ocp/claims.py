@@ -476,9 +476,10 @@ def speed_range_claims(rows, boundary=None) -> list:
     ``boundary``: ``{model label: region}`` (the ``models`` of a ``speed_range.json``,
     :mod:`slipcop_ocp.speed_range`). A model with a region is judged on it (the classes
     its existence region covers over the whole height range of Algorithm 1), the grid's
-    range beside it, labelled as the grid's; the others on the grid's three heights."""
+    range beside it, labelled as the grid's; the others (and a model whose region has a
+    ``failure``: no curve) on the grid's three heights."""
     out = [_boundary_claim(label, region, rows) for label, region in (boundary or {}).items()
-           if label in PAPER_SPEED_RANGE]
+           if label in PAPER_SPEED_RANGE and not region.get("failure")]
     judged = {c.extra["label"] for c in out}
     rows = [r for r in rows if r.get("label") not in judged]
     names = [c[0] for c in SPEED_CLASSES_MPS]

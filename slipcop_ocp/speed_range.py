@@ -29,15 +29,17 @@ covers and the verdict against the paper's :data:`~slipcop_ocp.claims.PAPER_SPEE
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
 
 from .claims import PAPER_SPEED_RANGE
-from .codim2.boundary import boundary
-from .config import Config, entry_config, touchdown_angle_at
+from .codim2.boundary import BoundaryFailed, boundary
+from .config import Config, ConfigError, entry_config, touchdown_angle_at
 from .paper_figures import shade_speed_classes
 from .sweep.plan import speed_scale
 from .walking_domain import SPEED_CLASSES_MPS, speed_class
@@ -163,6 +165,9 @@ class SpeedRange:
         The paper's first and last class.
     agrees : bool
         :func:`classes_verdict` of the covered classes' ends against ``paper``.
+    failure : str
+        Why there is no curve (the seed gait failed, its branch has no fold, its COP
+        rule is no square system: :func:`failed`); empty otherwise.
     """
 
     label: str
@@ -178,6 +183,7 @@ class SpeedRange:
     seed: dict = field(default_factory=dict)
     heights: tuple = (0.0, 1.0)
     wall_time_s: float = 0.0
+    failure: str = ""
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -287,9 +293,43 @@ def speed_range(config: Config, index: int, *, max_points: int = MAX_POINTS,
                       heights=tuple(heights), wall_time_s=result.wall_time_s)
 
 
+def failed(label: str, why: str) -> SpeedRange:
+    """A model without a curve, reported with the reason (never dropped)."""
+    return SpeedRange(label, [], [], {"speed_mps": None, "height": None, "where": why},
+                      {"speed_mps": None, "height": None, "where": why}, None, {}, [],
+                      tuple(PAPER_SPEED_RANGE.get(label, (None, None))), False,
+                      failure=why)
+
+
 def study(config: Config, **options) -> list[SpeedRange]:
-    """:func:`speed_range` of every model entry of the config's sweep."""
-    return [speed_range(config, i, **options) for i in range(len(config.sweep.models))]
+    """:func:`speed_range` of every model entry of the config's sweep; a model whose
+    curve cannot be followed is a :func:`failed` entry."""
+    out = []
+    for i in range(len(config.sweep.models)):
+        try:
+            out.append(speed_range(config, i, **options))
+        except BoundaryFailed as exc:
+            out.append(failed(model_label(entry_config(config, i)), str(exc)))
+        except ConfigError as exc:
+            out.append(failed(model_label(entry_config(config, i)),
+                              f"{exc.key}: {exc.problem}"))
+    return out
+
+
+def write_results(ranges: list, config: Config, path, figure=None, **extra) -> dict:
+    """Write ``speed_range.json`` (``{"models": {label: region}, **extra}``; the file
+    ``slipcop-ocp report`` reads from a sweep folder) and, with ``figure``, the
+    :func:`region_figure` of the models with a curve; returns the data written."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    drawn = [r for r in ranges if r.curve]
+    if figure is not None and drawn:
+        fig = region_figure(drawn, config)
+        fig.savefig(figure, dpi=110)
+        plt.close(fig)
+    data = {**extra, "models": {r.label: r.as_dict() for r in ranges}}
+    path.write_text(json.dumps(data, indent=1) + "\n")
+    return data
 
 
 def region_figure(ranges: list, config: Config):
@@ -334,4 +374,4 @@ def region_figure(ranges: list, config: Config):
 
 __all__ = ["COLUMN_STEP_MPS", "SpeedRange", "classes_verdict", "column", "crossings",
            "gait_side", "height_range", "model_label", "region_columns", "region_figure",
-           "seed_config", "speed_range", "study", "summarize"]
+           "seed_config", "speed_range", "study", "summarize", "failed", "write_results"]

@@ -27,7 +27,14 @@ from slipcop_ocp import load_config
 from slipcop_ocp.claims import PAPER_SPEED_RANGE, speed_range_claims
 from slipcop_ocp.config import ConfigError
 from slipcop_ocp.report import read_speed_range
-from slipcop_ocp.speed_range import column, gait_side, speed_range, study, summarize
+from slipcop_ocp.speed_range import (
+    column,
+    gait_side,
+    speed_range,
+    study,
+    summarize,
+    write_results,
+)
 
 CONFIG = "configs/paper_sweep.yaml"
 SCALE = math.sqrt(9.81)  # sqrt(g L0) of configs/paper_sweep.yaml (L0 = 1 m)
@@ -139,6 +146,19 @@ def test_the_report_judges_the_speed_range_on_the_region_with_the_grid_beside(tm
     with pytest.raises(ConfigError, match="speed_range.json"):
         read_speed_range(tmp_path)
     assert read_speed_range(tmp_path / "missing") is None
+
+
+def test_a_model_without_a_curve_is_reported_with_its_reason(tmp_path):
+    # an objective COP rule leaves the apex COP speed free: no square system, no curve
+    config = load_config(CONFIG, ["cop.selection=min_stiffness",
+                                  'sweep.models=[{"model": "slip_cop", "mu": 0}]'])
+    (r,) = study(config)
+    assert r.label == "SLIP_COP, mu = 0" and "cop.selection" in r.failure and not r.agrees
+    write_results([r], config, tmp_path / "speed_range.json", tmp_path / "f.png")
+    assert not (tmp_path / "f.png").exists()  # nothing to draw
+    # the report then judges that model's speed range on the grid alone
+    region = read_speed_range(tmp_path)["SLIP_COP, mu = 0"]
+    assert speed_range_claims([], {"SLIP_COP, mu = 0": region}) == []
 
 
 # -- the SLIP boundary at apex height 1, against an independent integration ---------
