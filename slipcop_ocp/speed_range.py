@@ -354,6 +354,7 @@ def region_figure(ranges: list, config: Config):
             for a, b in c or ():
                 ax.plot([v, v], [a, b], color="tab:green", lw=1.2, alpha=0.5,
                         solid_capstyle="butt")
+        ax.plot([], [], color="tab:green", lw=6, alpha=0.5, label="gaits (the region)")
         ax.plot(speeds, [lowest(v / scale) for v in speeds], "k--", lw=0.8,
                 label="sin(theta0): lowest apex height")
         pts = np.array([(p["speed_mps"], p["height"]) for p in r["curve"]])
@@ -364,7 +365,7 @@ def region_figure(ranges: list, config: Config):
             ax.plot(pts[~ok, 0], pts[~ok, 1], "x", color="k", ms=4, label="not verified")
         ax.set_xlim(SPEED_MIN_MPS - 0.05, SPEED_MAX_MPS + 0.05)
         ax.set_ylim(r["heights"][0] - 0.002, 1.002)
-        ax.set_title(f"{r['label']}: gaits (green)", fontsize=9)
+        ax.set_title(r["label"], fontsize=9)
         ax.set_xlabel("walking speed (m/s)")
     axes[0][0].set_ylabel("apex height (L0)")
     axes[0][0].legend(fontsize=7, loc="lower left")

@@ -1,6 +1,7 @@
 """The shipped examples run as a user runs them (small inputs where they take options)."""
 
 import csv
+import json
 import subprocess
 import sys
 
@@ -41,3 +42,8 @@ def test_reproduce_paper_example_on_a_small_sweep(tmp_path):
     with open(out / "sweep.csv", newline="") as fh:  # one row or more per grid point
         assert len({(r["line"], r["point"]) for r in csv.DictReader(fh)}) == 3 * (2 + 2)
     check_report(out, out / "report")
+    # the speed ranges judged on the region boundary the example wrote into the run
+    assert (out / "speed_range.json").is_file() and (out / "speed_range.png").is_file()
+    claims = json.loads((out / "report" / "summary.json").read_text())["claims"]
+    (slip,) = [c for c in claims if c["id"] == "speeds_slip"]
+    assert slip["extra"]["source"] == "region boundary", slip
