@@ -33,7 +33,7 @@ from docs_generate import generate_module  # noqa: E402
 
 from slipcop_ocp import load_config  # noqa: E402
 from slipcop_ocp.result import library_versions, provenance  # noqa: E402
-from slipcop_ocp.speed_range import study, write_results  # noqa: E402
+from slipcop_ocp.speed_range import COLUMN_STEP_MPS, study, write_results  # noqa: E402
 
 CONFIG = ROOT / "configs" / "paper_sweep.yaml"
 RESULTS = "benchmarks/speed_range.json"
@@ -63,7 +63,8 @@ def main():
         "command": "python benchmarks/speed_range.py " + " ".join(sys.argv[1:]),
         "config": _shown(args.config), "machine": platform.machine(),
         "cpus": os.cpu_count(), "library_versions": library_versions(),
-        "git_commit": provenance()["git_commit"], "figure": _shown(args.figure)}
+        "git_commit": provenance()["git_commit"], "figure": _shown(args.figure),
+        "column_step_mps": COLUMN_STEP_MPS}
     if args.out.resolve() == (ROOT / RESULTS).resolve():
         extra["fingerprint"] = generate_module().fingerprint(RESULTS, ROOT)
     args.figure.parent.mkdir(parents=True, exist_ok=True)

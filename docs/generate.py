@@ -845,7 +845,7 @@ def block_speed_range(src: Sources) -> str:
     rows = []
     for label, r in d["models"].items():
         if r.get("failure"):
-            rows.append((label, "0", r["failure"], *["n/a"] * 8, " to ".join(r["paper"]),
+            rows.append((label, "0", r["failure"], *["n/a"] * 9, " to ".join(r["paper"]),
                          "n/a"))
             continue
         n_ok = sum(p["verified"] for p in r["curve"])
@@ -855,16 +855,21 @@ def block_speed_range(src: Sources) -> str:
                      "n/a" if top is None else f"{top:.3f}",
                      *(f"{100 * r['classes'][n]['share']:.1f}"
                        if r["classes"][n]["share"] is not None else "?" for n in CLASSES),
+                     sum(c["unknown"] + c.get("inconsistent", 0)
+                         for c in r["classes"].values()),
                      " to ".join(r["paper"]), "yes" if r["agrees"] else "no"))
     lo, hi = next(r["heights"] for r in d["models"].values() if not r.get("failure"))
     return (f"Measured by `{d['command'].strip()}` ({d['date'][:10]}): per model the curve "
             f"of folds over apex heights {lo:.4f}-{hi:g} (points, verified by "
             "re-simulation; why it ended both ways), the region's speed range over the "
             "paper's classes (m/s), the boundary's speed at apex height 1, the share (%) of "
-            "each class's speed-height domain (apex heights sin(theta0)-1) with gaits, and "
+            "each class's speed-height domain (apex heights sin(theta0)-1) with gaits, the "
+            f"speeds of its {d['column_step_mps']} m/s grid the curve alone does not decide "
+            "(it ends before them, or its crossings of them do not alternate in side), and "
             "the verdict on the classes:\n\n"
             + _table(["model", "curve points (verified)", "curve ends", "speeds m/s",
-                      "at height 1 m/s", *CLASSES, "paper", "same classes"], rows)
+                      "at height 1 m/s", *CLASSES, "speeds undecided", "paper",
+                      "same classes"], rows)
             + "\n\n" + "\n".join(
                 f"- {label}: the highest speed at {r['highest']['where']}"
                 + (f" (apex heights {r['highest']['heights'][0]:.4f}-"

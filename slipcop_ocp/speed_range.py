@@ -158,7 +158,8 @@ class SpeedRange:
     classes : dict
         Per speed class: ``share`` (of its speed-height domain with gaits), ``widest``
         (the widest height interval of a column), ``unknown`` (columns the curve does not
-        decide).
+        decide), ``inconsistent`` (columns whose crossings do not alternate in side: the
+        curve alone does not bound the region there).
     covered : list of str
         The classes with gaits at some height.
     paper : tuple
@@ -198,6 +199,12 @@ def summarize(curve, lowest, scale, paper, step_mps=COLUMN_STEP_MPS):
     seed = next(i for i, r in enumerate(curve) if r["status"] == "start")
     speeds_mps = np.arange(SPEED_MIN_MPS, SPEED_MAX_MPS + 1e-9, step_mps)
     cols = region_columns(points, seed, lowest, speeds_mps / scale)
+    side = gait_side(points, seed)
+    # one curve bounds the region only if its crossings of a speed alternate in side
+    # (gaits above one, below the next); where they do not, another boundary or a cusp
+    # is missing from it
+    odd = [not all(a[1] != b[1] for a, b in zip(c[:-1], c[1:]))
+           for c in (crossings(points, side, v) for v in speeds_mps / scale)]
     with_gaits = [i for i, c in enumerate(cols) if c]
     classes = {}
     for name in CLASS_NAMES:
@@ -208,7 +215,7 @@ def summarize(curve, lowest, scale, paper, step_mps=COLUMN_STEP_MPS):
         classes[name] = {
             "share": float(np.mean([f / s for f, s in zip(filled, span)])) if known else None,
             "widest": max((b - a for i in known for a, b in cols[i]), default=0.0),
-            "unknown": len(idx) - len(known)}
+            "unknown": len(idx) - len(known), "inconsistent": sum(odd[i] for i in idx)}
     covered = [n for n in CLASS_NAMES if classes[n]["widest"] > 0]
     ends = (covered[0], covered[-1]) if covered else (None, None)
     low = _end(with_gaits, cols, speeds_mps, curve, scale, lowest, first=True)

@@ -122,6 +122,7 @@ def test_the_verdict_fails_on_a_curve_shifted_in_speed():
     assert high == {"speed_mps": 0.4036 * SCALE, "height": 1.0, "where": "the y = 1 edge"}
     assert abs(top - 0.4036 * SCALE) < 1e-12 and low["speed_mps"] == 0.70
     assert classes["very slow"]["share"] == 1.0 and 0 < classes["slow"]["share"] < 1
+    assert all(c["inconsistent"] == 0 for c in classes.values())
     # the same curve 0.08 (0.25 m/s) faster: the region reaches the normal class
     *_, covered, agrees, _ = summarize(parabola(shift=0.08), low_edge, SCALE,
                                        PAPER_SPEED_RANGE["SLIP"])
@@ -193,6 +194,8 @@ def test_every_model_has_a_verified_curve_and_a_region(whole_study):
     for label, r in whole_study.items():
         assert all(p["verified"] for p in r.curve), label
         assert r.covered[0] == "very slow" and r.lowest["speed_mps"] == 0.70, label
+        # the one curve decides every speed of the paper's classes
+        assert all(c["unknown"] == c["inconsistent"] == 0 for c in r.classes.values())
         assert r.agrees == (tuple(r.covered[::len(r.covered) - 1]) == r.paper), label
 
 
