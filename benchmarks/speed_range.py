@@ -58,7 +58,7 @@ def main():
               f"{r.highest['speed_mps']:.3f} m/s ({r.highest['where']}), classes "
               f"{', '.join(r.covered)}; paper {' to '.join(r.paper)}: "
               f"{'agrees' if r.agrees else 'differs'}", flush=True)
-    extra = {
+    meta = {
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
         "command": "python benchmarks/speed_range.py " + " ".join(sys.argv[1:]),
         "config": _shown(args.config), "machine": platform.machine(),
@@ -66,9 +66,9 @@ def main():
         "git_commit": provenance()["git_commit"], "figure": _shown(args.figure),
         "column_step_mps": COLUMN_STEP_MPS}
     if args.out.resolve() == (ROOT / RESULTS).resolve():
-        extra["fingerprint"] = generate_module().fingerprint(RESULTS, ROOT)
+        meta["fingerprint"] = generate_module().fingerprint(RESULTS, ROOT)
     args.figure.parent.mkdir(parents=True, exist_ok=True)
-    write_results(ranges, config, args.out, args.figure, **extra)
+    write_results(ranges, config, args.out, args.figure, meta)
     print(f"wrote {args.out} and {args.figure}")
 
 

@@ -323,8 +323,8 @@ def study(config: Config, **options) -> list[SpeedRange]:
     return out
 
 
-def write_results(ranges: list, config: Config, path, figure=None, **extra) -> dict:
-    """Write ``speed_range.json`` (``{"models": {label: region}, **extra}``; the file
+def write_results(ranges: list, config: Config, path, figure=None, meta=None) -> dict:
+    """Write ``speed_range.json`` (``{**meta, "models": {label: region}}``; the file
     ``slipcop-ocp report`` reads from a sweep folder) and, with ``figure``, the
     :func:`region_figure` of the models with a curve; returns the data written."""
     path = Path(path)
@@ -334,7 +334,7 @@ def write_results(ranges: list, config: Config, path, figure=None, **extra) -> d
         fig = region_figure(drawn, config)
         fig.savefig(figure, dpi=110)
         plt.close(fig)
-    data = {**extra, "models": {r.label: r.as_dict() for r in ranges}}
+    data = {**(meta or {}), "models": {r.label: r.as_dict() for r in ranges}}
     path.write_text(json.dumps(data, indent=1) + "\n")
     return data
 
