@@ -16,7 +16,7 @@ by both (built and used once, outside both timings):
   cheapest grid of one-parameter runs: nothing past the fold), in two forms:
   ``grid_trace``, :func:`slipcop_ocp.branches.trace` as ``slipcop-ocp continue`` runs it
   (every point judged for its stability), against the whole curve with its judged points;
-  and ``grid_engine``, :func:`slipcop_ocp.codim2.boundary.first_fold` (the same branch
+  and ``grid_engine``, :func:`slipcop_ocp.codim2.boundary.first_special` (the same branch
   without the stability monitor), against the curve without the judging of its points.
 
 The curve is timed three times (before, between and after the grids; the median is
@@ -45,7 +45,7 @@ from docs_generate import generate_module  # noqa: E402
 
 from slipcop_ocp import load_config  # noqa: E402
 from slipcop_ocp.branches import trace  # noqa: E402
-from slipcop_ocp.codim2.boundary import boundary, branch_problem, first_fold  # noqa: E402
+from slipcop_ocp.codim2.boundary import boundary, branch_problem, first_special  # noqa: E402
 from slipcop_ocp.result import library_versions, provenance  # noqa: E402
 from slipcop_ocp.solver import GaitSolver  # noqa: E402
 
@@ -149,7 +149,7 @@ def fold_by_trace(problem):
 
 def fold_by_engine(problem):
     """The first fold of ``problem``'s branch without the stability monitor."""
-    return first_fold(problem, "up", SEARCH)
+    return first_special(problem, "up", SEARCH)
 
 if __name__ == "__main__":
     main()

@@ -183,22 +183,26 @@ def cmd_continue(args) -> int:
 
 def _add_boundary_args(p):
     p.add_argument("config", nargs="?", help="YAML config file or shipped config name: the "
-                   "curve starts at the first fold of its gait's branch in P1 (or --from)")
+                   "curve starts at the first special point of --kind of its gait's branch "
+                   "in P1 (or --from)")
     p.add_argument("--from", dest="from_dir", metavar="DIR",
-                   help="start at a fold row of the continue run in DIR instead")
-    p.add_argument("--row", type=int, metavar="N", help="with --from: the fold row")
-    p.add_argument("--kind", default="fold", help="the special point followed: fold "
-                   "(the default and, for now, the only kind)")
+                   help="start at a row of --kind of the continue run in DIR instead")
+    p.add_argument("--row", type=int, metavar="N", help="with --from: the row (a fold or "
+                   "period_doubling row, as --kind)")
+    p.add_argument("--kind", default="fold", help="the special point followed: fold (the "
+                   "default) | period_doubling (a Floquet multiplier -1; followed on the "
+                   "full step)")
     p.add_argument("--parameters", nargs="+", required=True, metavar="KEY",
-                   help="P1 P2: the branch's key (whose fold is followed) and the curve's; "
-                        "with --from only P2 (P1 is the run's parameter)")
+                   help="P1 P2: the branch's key (whose special point is followed) and the "
+                        "curve's; with --from only P2 (P1 is the run's parameter)")
     p.add_argument("--range", required=True, nargs=2, type=float, metavar=("LO2", "HI2"),
                    help="the curve is followed both ways until P2 leaves [LO2, HI2]")
     p.add_argument("--direction", default="up",
-                   help="up | down: the direction of P1 in which the first fold is searched "
-                        "(default: up; --from: towards the fold row)")
+                   help="up | down: the direction of P1 in which the first special point "
+                        "is searched (default: up; --from: towards the row)")
     p.add_argument("--search", nargs=2, type=float, metavar=("LO1", "HI1"),
-                   help="the range of P1 searched for the first fold (default: wide)")
+                   help="the range of P1 searched for the first special point (default: "
+                        "wide)")
     p.add_argument("--max-points", type=int, default=200, metavar="N",
                    help="at most N points per direction of the curve (default: 200)")
     p.add_argument("--set", dest="overrides", action="append", default=[],
@@ -214,7 +218,7 @@ def cmd_boundary(args) -> int:
 
     config, first, second, direction, search, fold = seed_of(
         args.config, args.overrides, args.from_dir, args.row, args.parameters,
-        args.direction, args.search)
+        args.direction, args.search, args.kind)
     if args.out:
         out = Path(args.out)
     elif args.from_dir:
@@ -244,8 +248,8 @@ def cmd_boundary(args) -> int:
         print(f"note: {note}")
     seed = result.seed
     if fold is not None and abs(seed["first_value"] - fold) > 1e-6:
-        print(f"note: the fold found ({first}={seed['first_value']:.10g}) is not the row's "
-              f"({fold:.10g})")
+        print(f"note: the {args.kind} found ({first}={seed['first_value']:.10g}) is not the "
+              f"row's ({fold:.10g})")
     writable_dir(out)
     table = result.save(out)
     write_provenance(out)

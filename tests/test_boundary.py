@@ -152,7 +152,7 @@ def test_the_extended_jacobian_is_the_derivative_of_the_extended_system(table1_s
         _, F2 = c.jacobian(x, l2)
         fd2 = (c.residual(x, l2 + h) - c.residual(x, l2 - h)) / (2 * h)
         assert np.abs(fd2 - F2).max() < 1e-7 * max(np.abs(F2).max(), 1.0), key
-    regular = curve.fold_data(x, lam2)  # a regular gait: Ju far from singular
+    regular = curve.point_data(x, lam2)  # a regular gait: Ju far from singular
     assert regular["sigma_min"] / regular["sigma_max"] > 1e-4
 
 

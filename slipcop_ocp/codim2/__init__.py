@@ -1,13 +1,16 @@
-"""Two-parameter continuation of special points (issue 19): curves of folds.
+"""Two-parameter continuation of special points (issue 19): curves of folds and of period
+doublings.
 
 - :mod:`~slipcop_ocp.codim2.pair`: two config keys as parameters (:class:`ParameterPair`);
-- :mod:`~slipcop_ocp.codim2.fold`: the minimally extended fold system as a problem of the
-  arclength engine (:class:`FoldCurveProblem`);
+- :mod:`~slipcop_ocp.codim2.fold`: the minimally extended system of a test matrix as a
+  problem of the arclength engine (:class:`CurveProblem`, :class:`FoldCurveProblem`);
+- :mod:`~slipcop_ocp.codim2.twisted`: the twisted map matrix, singular at a multiplier -1
+  of a periodic cycle (the test matrix of a period doubling);
 - :mod:`~slipcop_ocp.codim2.boundary`: :func:`boundary` (``slipcop-ocp boundary``), its
   result and figure.
 """
 
-from .fold import FoldCurveProblem, fold_functions
+from .fold import CurveProblem, FoldCurveProblem, curve_functions
 from .pair import ParameterPair
 
-__all__ = ["FoldCurveProblem", "ParameterPair", "fold_functions"]
+__all__ = ["CurveProblem", "FoldCurveProblem", "ParameterPair", "curve_functions"]

@@ -1,15 +1,20 @@
-"""Curves of folds in two parameters: :func:`boundary` (``slipcop-ocp boundary``).
+"""Curves of special points in two parameters: :func:`boundary` (``slipcop-ocp boundary``).
 
-A curve starts at a fold of a one-parameter branch: the first fold of the branch of the
-config's gait in the first key (:func:`first_fold`: the branch is traced, as by
-``slipcop-ocp continue``, until a fold is located), or a ``fold`` row of a ``continue``
-run (:func:`from_run`). From there the curve of folds is followed in the second key over
-a given range, both ways, by the arclength engine on the minimally extended system
-(:class:`~slipcop_ocp.codim2.fold.FoldCurveProblem`). Each point of the curve is a row of
-``curve.csv`` (:data:`CURVE_COLUMNS`): both parameters, the gait's unknowns (stiffness,
-COP speeds, the apex offset where it is free, phase durations), the test function ``g``,
-the smallest singular value of ``Ju`` (absolute and relative to the largest), the base
-branch's tangent in the first key (0 at a fold), the Floquet multipliers and the judge's
+A curve starts at a special point (a fold or a period doubling, :data:`KINDS`) of a
+one-parameter branch: the first one of the branch of the config's gait in the first key
+(:func:`first_special`: the branch is traced, as by ``slipcop-ocp continue``, until one
+is located; a fold needs the tangent only, a period doubling the stability monitor), or
+such a row of a ``continue`` run (:func:`from_run`). From there the curve is followed in
+the second key over a given range, both ways, by the arclength engine on the minimally
+extended system (:class:`~slipcop_ocp.codim2.fold.CurveProblem`). A curve of period
+doublings is that of the full step (:func:`period_one`: the twisted map matrix needs the
+map rows of a periodic cycle, the symmetric half step has none). Each point of the curve
+is a row of ``curve.csv`` (:data:`CURVE_COLUMNS`): both parameters, the gait's unknowns
+(stiffness, COP speeds, the apex offset where it is free, phase durations), the test
+function ``g``, the smallest singular value of the test matrix (``Ju`` for a fold, the
+twisted map matrix for a period doubling; absolute and relative to the largest), that of
+``Ju`` relative (regular at a period doubling), the base branch's tangent in the first
+key (0 at a fold), the Floquet multipliers (and the one nearest -1) and the judge's
 verdict of the re-simulated gait.
 """
 
@@ -34,15 +39,16 @@ from ..branches.parameters import (
     STRIDE_CONTINUATION_PARAMETERS,
 )
 from ..branches.parameters import LAM_TOL as BRANCH_LAM_TOL
-from ..config import Config, ConfigError, from_dict, load_config
+from ..cold_start import repeated_step_guess
+from ..config import Config, ConfigError, from_dict, load_config, to_dict
 from ..result import ResultFileError, load_result
 from ..solver import GaitSolver, transcription_structure
 from .figure import curve_figure
-from .fold import FoldCurveProblem
+from .fold import FOLD, PERIOD_DOUBLING, CurveProblem
 from .pair import ParameterPair
 
 #: the special points whose curves can be followed
-KINDS = ("fold",)
+KINDS = (FOLD, PERIOD_DOUBLING)
 #: where the first fold is searched for by default (config units of the first key)
 SEARCH_RANGES = {"apex.speed": (0.01, 3.0), "apex.height": (0.3, 1.5),
                  "touchdown_angle_deg": (30.0, 89.9), "cop.apex_speed": (-2.0, 2.0),
@@ -54,17 +60,19 @@ LAM_TOL = 1e-10  # location tolerance of the curve's special points, in the seco
 CURVE_COLUMNS = ("index", "first", "first_value", "second", "second_value", "status",
                  "special", "margin", "stiffness", "cop_speed_apex", "cop_speed_touchdown",
                  "apex_offset", "n_segments", "g", "sigma_min", "sigma_min_relative",
-                 "tangent_first", "residual_norm", "max_floquet_modulus", "multipliers",
+                 "base_sigma_min_relative", "tangent_first", "residual_norm",
+                 "max_floquet_modulus", "multipliers", "multiplier_nearest_minus_one",
                  "gait_status", "periodicity_residual", "iterations", "ds", "note")
 
 
 class BoundaryFailed(RuntimeError):
-    """No curve: the start gait failed, or its branch has no fold in the search range."""
+    """No curve: the start gait failed, or its branch has no special point of the kind in
+    the search range."""
 
 
-class _FoldReached(Exception):
+class _Reached(Exception):
     def __init__(self, point):
-        super().__init__("fold reached")
+        super().__init__("special point reached")
         self.point = point
 
 
@@ -76,15 +84,17 @@ class BoundaryResult:
     ----------
     kind, first, second : the special point's kind and the two keys.
     seed : dict
-        The fold the curve starts at (``first_value``, ``second_value``, ``stiffness``).
+        The special point the curve starts at (``first_value``, ``second_value``,
+        ``stiffness``).
     branch : arclength.Branch
         The engine's curve (points ``(u, lam1)`` in ``lam2``).
-    problem : FoldCurveProblem
+    problem : CurveProblem
     rows : list of dict
         One per point of the curve, in order along it (:data:`CURVE_COLUMNS`).
     notes : list of str
     seed_time_s, curve_time_s, rows_time_s, wall_time_s : float
-        Tracing to the first fold, following the curve, judging its points, all.
+        Tracing to the first special point, following the curve, judging its points,
+        all.
     """
 
     kind: str
@@ -92,7 +102,7 @@ class BoundaryResult:
     second: str
     seed: dict
     branch: arclength.Branch
-    problem: FoldCurveProblem
+    problem: CurveProblem
     rows: list = field(default_factory=list)
     notes: list = field(default_factory=list)
     seed_time_s: float = 0.0
@@ -162,17 +172,19 @@ class _Unmonitored:
             setattr(self, name, getattr(problem, name))
 
 
-def first_fold(problem, direction: str = "up", search: tuple[float, float] | None = None):
-    """The first fold of the branch of ``problem`` (:func:`branch_problem`) from its
-    config's cold-solved gait, in ``direction`` over ``search`` (default
-    :data:`SEARCH_RANGES`): an :class:`arclength.Point` of it, located to
-    :data:`~slipcop_ocp.branches.parameters.LAM_TOL`. The branch is that of ``slipcop-ocp
-    continue`` (the same problem, engine and steps) without the stability monitor.
+def first_special(problem, direction: str = "up", search: tuple[float, float] | None = None,
+                  kind: str = FOLD):
+    """The first special point ``kind`` (a fold or a period doubling) of the branch of
+    ``problem`` (:func:`branch_problem`) from its config's cold-solved gait, in
+    ``direction`` over ``search`` (default :data:`SEARCH_RANGES`): an
+    :class:`arclength.Point` of it, located to :data:`~slipcop_ocp.branches.parameters.
+    LAM_TOL`. The branch is that of ``slipcop-ocp continue`` (the same problem, engine and
+    steps), without the stability monitor for a fold.
 
     Raises
     ------
     BoundaryFailed
-        The start gait failed, or no fold before the branch ended.
+        The start gait failed, or no such point before the branch ended.
     """
     parameter, config = problem.parameter, problem.config
     lo, hi = search or SEARCH_RANGES[parameter]
@@ -186,32 +198,64 @@ def first_fold(problem, direction: str = "up", search: tuple[float, float] | Non
         raise BoundaryFailed(f"the start gait failed: {start.failure}")
 
     def stop(point):
-        if point.special == "fold":
-            raise _FoldReached(point)
+        if point.special == kind:
+            raise _Reached(point)
 
     try:
         branch = arclength.continuation(
-            _Unmonitored(problem), problem.adopt(start), lam0, lam_range=(lo, hi),
-            direction=+1 if direction == "up" else -1, ds=0.01, ds_max=DS_MAX[parameter],
-            max_points=SEED_MAX_POINTS, lam_tol=BRANCH_LAM_TOL, progress=stop)
-    except _FoldReached as reached:
+            _Unmonitored(problem) if kind == FOLD else problem, problem.adopt(start), lam0,
+            lam_range=(lo, hi), direction=+1 if direction == "up" else -1, ds=0.01,
+            ds_max=DS_MAX[parameter], max_points=SEED_MAX_POINTS, lam_tol=BRANCH_LAM_TOL,
+            progress=stop)
+    except _Reached as reached:
         return reached.point
     raise BoundaryFailed(f"the branch in {parameter} ({direction} from {lam0:.10g}) has no "
-                         f"fold in [{lo:g}, {hi:g}]: it ended ({branch.stop_reason}) after "
-                         f"{len(branch.points)} points")
+                         f"{kind} in [{lo:g}, {hi:g}]: it ended ({branch.stop_reason}) "
+                         f"after {len(branch.points)} points")
 
 
-def from_run(directory, row: int) -> tuple[Config, str, str, float]:
-    """The seed of a curve from a ``continue`` run's fold row.
+def period_one(problem, point) -> tuple:
+    """``(problem, u)`` of the periodic cycle of a curve of period doublings at ``point``
+    of ``problem``'s branch: ``problem`` itself for a periodic cycle (a full step, a
+    stride); for the symmetric half step, the full step of the same config and parameter
+    (``gait.cycle: step``, apex offset free), its gait the half step's at ``point``
+    completed and corrected by Newton (:func:`~slipcop_ocp.cold_start.repeated_step_guess`:
+    the same gait, the full step's collocation).
 
-    Returns ``(config, first key, direction, fold value)``: the config of the gait of
-    the row before the fold (the row after it for row 0), its stiffness as the guess, and
-    the direction towards the fold.
+    Raises
+    ------
+    BoundaryFailed
+        The full step did not correct.
+    """
+    if problem.transcription.structure.periodic:
+        return problem, point.u
+    raw = to_dict(problem.config)
+    raw["gait"] = {**raw.get("gait", {}), "cycle": "step", "apex_offset_guess": 0.0}
+    step_config = from_dict(raw, source=problem.config.source)
+    step = GaitBranchProblem(step_config, problem.parameter, GaitSolver(step_config),
+                             problem.height_fraction)
+    config = step.config_at(point.lam)
+    guess, half = repeated_step_guess(step.solver, config, step=problem.gait(point.u,
+                                                                              point.lam))
+    start = step.solver.solve(config, warm_start={"x": guess}) if guess is not None else half
+    if not start.converged:
+        raise BoundaryFailed(f"the full step of the period doubling at {problem.parameter}="
+                             f"{point.lam:.10g} did not correct: {start.failure}")
+    return step, step.adopt(start)
+
+
+def from_run(directory, row: int, kind: str = FOLD) -> tuple[Config, str, str, float]:
+    """The seed of a curve from a ``continue`` run's row of ``kind`` (a fold or a period
+    doubling).
+
+    Returns ``(config, first key, direction, value)``: the config of the gait of the row
+    before the special point (the row after it for row 0), its stiffness as the guess,
+    and the direction towards the point.
 
     Raises
     ------
     ConfigError
-        No ``branch.csv`` in ``directory`` (``--from``), ``row`` not a ``fold`` row
+        No ``branch.csv`` in ``directory`` (``--from``), ``row`` not a row of ``kind``
         (``--row``), or its neighbour's gait unreadable.
     """
     table = Path(directory) / "branch.csv"
@@ -220,11 +264,11 @@ def from_run(directory, row: int) -> tuple[Config, str, str, float]:
                           "the --out folder of a slipcop-ocp continue run")
     with open(table, newline="") as fh:
         rows = list(csv.DictReader(fh))
-    folds = [i for i, r in enumerate(rows) if r.get("special") == "fold"]
+    folds = [i for i, r in enumerate(rows) if r.get("special") == kind]
     if row not in folds:
         what = (f"row {row} is a {rows[row]['special'] or 'regular'} row" if 0 <= row < len(rows)
                 else f"row {row} does not exist ({len(rows)} rows)")
-        raise ConfigError(table, "--row", what, "a fold row: " + (
+        raise ConfigError(table, "--row", what, f"a {kind} row: " + (
             ", ".join(map(str, folds)) if folds else "(the branch has none)"))
     near = row - 1 if row > 0 else row + 1
     path = Path(directory) / "gaits" / f"{near:04d}"
@@ -240,11 +284,11 @@ def from_run(directory, row: int) -> tuple[Config, str, str, float]:
     return config, rows[row]["parameter"], "up" if fold > before else "down", fold
 
 
-def seed_of(config_path, overrides, from_dir, row, keys, direction, search):
-    """``(config, P1, P2, direction, search, fold value or None)`` of the arguments of
-    ``slipcop-ocp boundary``: ``CONFIG --parameters P1 P2`` or ``--from DIR --row N
-    --parameters [P1] P2`` (:func:`from_run`), refused with the option named
-    (:class:`~slipcop_ocp.config.ConfigError`) before anything is solved."""
+def seed_of(config_path, overrides, from_dir, row, keys, direction, search, kind=FOLD):
+    """``(config, P1, P2, direction, search, the row's value or None)`` of the arguments
+    of ``slipcop-ocp boundary``: ``CONFIG --parameters P1 P2`` or ``--from DIR --row N
+    --parameters [P1] P2`` (:func:`from_run`, a row of ``kind``), refused with the option
+    named (:class:`~slipcop_ocp.config.ConfigError`) before anything is solved."""
     search = tuple(search) if search else None
     if (config_path is None) == (from_dir is None):
         raise ConfigError("boundary", "<config> / --from", "give exactly one of CONFIG and "
@@ -257,12 +301,14 @@ def seed_of(config_path, overrides, from_dir, row, keys, direction, search):
         if row is not None:
             raise ConfigError(config_path, "--row", "needs --from", "--from DIR --row N")
         return load_config(config_path, overrides), keys[0], keys[1], direction, search, None
+    if kind not in KINDS:
+        raise ConfigError(from_dir, "--kind", f"unknown kind {kind!r}", " | ".join(KINDS))
     if row is None:
-        raise ConfigError(from_dir, "--row", "missing", "the row of a fold of the run")
+        raise ConfigError(from_dir, "--row", "missing", f"the row of a {kind} of the run")
     if overrides:
         raise ConfigError(from_dir, "--set", "not with --from (the run's gait is the start)",
                           "CONFIG --set KEY=VALUE")
-    config, first, direction, fold = from_run(from_dir, row)
+    config, first, direction, fold = from_run(from_dir, row, kind)
     if len(keys) > 2 or len(keys) == 2 and keys[0] != first:
         raise ConfigError(from_dir, "--parameters", f"got {' '.join(keys)}; the run is a "
                           f"branch in {first}", f"P2 (or {first} P2)")
@@ -270,22 +316,26 @@ def seed_of(config_path, overrides, from_dir, row, keys, direction, search):
 
 
 def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
-             kind: str = "fold", direction: str = "up", search=None,
+             kind: str = FOLD, direction: str = "up", search=None,
              max_points: int = 200, ds: float = CURVE_DS, ds_max: float = CURVE_DS_MAX,
              progress=None, solver: GaitSolver | None = None) -> BoundaryResult:
-    """Follow the curve of folds of ``config``'s branch in ``first`` through ``second``.
+    """Follow the curve of special points ``kind`` of ``config``'s branch in ``first``
+    through ``second``.
 
     Parameters
     ----------
     config : Config
     first, second : str
-        The branch's key (the fold's parameter) and the curve's (its range ``[lo, hi]``).
+        The branch's key (the special point's parameter) and the curve's (its range
+        ``[lo, hi]``).
     lo, hi : float
         The curve is followed both ways from the seed until ``second`` leaves [lo, hi]
         (or a bound becomes active, or ``max_points`` per direction).
-    kind : ``"fold"``
-    direction, search : the first fold: direction and range of ``first`` to search
-        (:func:`first_fold`).
+    kind : one of :data:`KINDS`
+        ``"fold"`` or ``"period_doubling"`` (a multiplier -1; followed on the full step,
+        :func:`period_one`).
+    direction, search : the first special point: direction and range of ``first`` to
+        search (:func:`first_special`).
     ds, ds_max : the arclength steps along the curve.
     progress : callable, optional
         Called with every point of the curve.
@@ -302,7 +352,7 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
         Unknown kind, keys or direction, ``lo >= hi``, the config's value of ``second``
         outside [lo, hi].
     BoundaryFailed
-        No fold to start from.
+        No special point to start from.
     """
     t0 = time.perf_counter()
     source = config.source
@@ -323,12 +373,12 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
         raise ConfigError(source, "--range", f"the start value {second}={lam2:.10g} lies "
                           f"outside [{lo:g}, {hi:g}]", "a range containing the start value")
     problem = branch_problem(config, first, solver)
-    fold = first_fold(problem, direction, search)
+    point = first_special(problem, direction, search, kind)
+    base, u = (problem, point.u) if kind == FOLD else period_one(problem, point)
     t_seed = time.perf_counter() - t0
-    curve = FoldCurveProblem(problem, second, fold.u, fold.lam)
-    x0 = np.append(fold.u, fold.lam)
-    seed = {"first_value": fold.lam, "second_value": lam2,
-            "stiffness": problem.stiffness(fold.u)}
+    curve = CurveProblem(base, second, u, point.lam, kind)
+    x0 = np.append(u, point.lam)
+    seed = {"first_value": point.lam, "second_value": lam2, "stiffness": base.stiffness(u)}
     halves = []
     for sign in (-1, +1):
         curve.reset()
@@ -352,13 +402,13 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
     return result
 
 
-def curve_row(curve: FoldCurveProblem, i: int, point) -> dict:
-    """The row of a point of a fold curve (:data:`CURVE_COLUMNS`)."""
+def curve_row(curve: CurveProblem, i: int, point) -> dict:
+    """The row of a point of a curve (:data:`CURVE_COLUMNS`)."""
     x, lam2 = np.asarray(point.u, float), float(point.lam)
     u, lam1 = x[:-1], float(x[-1])
     base = curve.slice(lam2)
     gait = base.gait(u, lam1)
-    fold = curve.fold_data(x, lam2)
+    fold = curve.point_data(x, lam2)
     mu = (np.array([complex(re, im) for re, im in gait.floquet_multipliers])
           if gait.floquet_multipliers is not None else None)
     nontrivial = None if mu is None else remove_trivial(mu, curve.trivial_multipliers)
@@ -378,14 +428,18 @@ def curve_row(curve: FoldCurveProblem, i: int, point) -> dict:
                         else None), **durations,
         "g": fold["g"], "sigma_min": fold["sigma_min"],
         "sigma_min_relative": fold["sigma_min"] / fold["sigma_max"],
+        "base_sigma_min_relative": fold["base_sigma_min_relative"],
         "tangent_first": fold["tangent_lam1"], "residual_norm": fold["residual_norm"],
         "max_floquet_modulus": ("" if nontrivial is None or nontrivial.size == 0
                                 else float(np.max(np.abs(nontrivial)))),
         "multipliers": "" if mu is None else " ".join(f"{m:.10g}" for m in mu),
+        "multiplier_nearest_minus_one": ("" if mu is None
+                                         else f"{mu[np.argmin(np.abs(mu + 1.0))]:.12g}"),
         "gait_status": gait.status,
         "periodicity_residual": ver.get("periodicity_residual", ""),
         "iterations": point.iterations, "ds": point.ds, "note": note}
 
 
 __all__ = ["BoundaryFailed", "BoundaryResult", "CURVE_COLUMNS", "KINDS", "SEARCH_RANGES",
-           "boundary", "branch_problem", "curve_row", "first_fold", "from_run", "seed_of"]
+           "boundary", "branch_problem", "curve_row", "first_special", "from_run",
+           "period_one", "seed_of"]

@@ -1,5 +1,5 @@
-"""The figure of a curve of folds (``curve.png``): the curve in the plane of its two keys,
-and the stiffness along it."""
+"""The figure of a curve of special points (``curve.png``): the curve in the plane of its
+two keys, and the stiffness along it."""
 
 from __future__ import annotations
 
@@ -9,20 +9,21 @@ from ..branches.figure import PARAMETER_LABELS, SPECIAL_MARKERS, STIFFNESS_LABEL
 
 
 def curve_figure(result):
-    """Two panels: the fold curve in (first key, second key), verified points (the judge
+    """Two panels: the curve in (first key, second key), verified points (the judge
     re-simulated the gait) as dots, others as crosses, the seed fold as a star and the
     curve's special points (range ends, bounds) with the markers of ``branch.png``; and
-    the stiffness of the fold gait against the second key. Returns the figure."""
+    the stiffness of the special gait against the second key. Returns the figure."""
     import matplotlib.pyplot as plt
     from matplotlib.ticker import MaxNLocator
 
     rows = result.rows
+    what = result.kind.replace("_", " ")
     x, y = result.column("first_value"), result.column("second_value")
     k = result.column("stiffness")
     ok = np.array([r["gait_status"] == "converged" for r in rows], bool)
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4.4), constrained_layout=True)
     for axis, (a, b) in ((ax, (x, y)), (bx, (y, k))):
-        axis.plot(a, b, "-", color="tab:blue", lw=1.4, label=f"curve of {result.kind}s")
+        axis.plot(a, b, "-", color="tab:blue", lw=1.4, label=f"curve of {what}s")
         axis.plot(a[ok], b[ok], ".", color="tab:blue", ms=4, label="verified gait")
         if (~ok).any():
             axis.plot(a[~ok], b[~ok], "x", color="tab:red", ms=6, label="not verified")
@@ -36,14 +37,14 @@ def curve_figure(result):
         axis.xaxis.set_major_locator(MaxNLocator(6))
     seed = result.seed
     ax.plot([seed["first_value"]], [seed["second_value"]], "*", color="black", ms=11,
-            label="seed fold (one-parameter branch)")
+            label=f"seed {what} (one-parameter branch)")
     bx.plot([seed["second_value"]], [seed["stiffness"]], "*", color="black", ms=11)
     ax.set_xlabel(PARAMETER_LABELS.get(result.first, result.first))
     ax.set_ylabel(PARAMETER_LABELS.get(result.second, result.second))
     bx.set_xlabel(PARAMETER_LABELS.get(result.second, result.second))
-    bx.set_ylabel(STIFFNESS_LABEL + " at the fold")
+    bx.set_ylabel(STIFFNESS_LABEL + f" at the {what}")
     model = _model_text(result.problem.base.config)
-    ax.set_title(f"{model}: curve of {result.kind}s of the {result.first} branch",
+    ax.set_title(f"{model}: curve of {what}s of the {result.first} branch",
                  fontsize=10)
     bx.set_title("stiffness along the curve", fontsize=10)
     ax.legend(fontsize=8, loc="best")

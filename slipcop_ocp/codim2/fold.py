@@ -1,35 +1,40 @@
-"""The minimally extended fold system: a curve of folds as a branch of the arclength engine.
+"""The minimally extended system of a special point: its curve as a branch of the
+arclength engine.
 
 A fold of the branch of ``G(u, lam1) = 0`` (the square collocation system of any cycle,
 :class:`~slipcop_ocp.branches.problem.BranchProblem`, ``u`` its scaled free variables)
-is a point where ``Ju = dG/du`` is singular while ``[Ju, G_lam1]`` keeps full rank. With
-a second parameter ``lam2`` the folds form a curve, the solutions ``x = (u, lam1)`` of
-(Govaerts 2000, the limit-point continuation of AUTO and MatCont)
+is a point where ``Ju = dG/du`` is singular while ``[Ju, G_lam1]`` keeps full rank; a
+period doubling one where the twisted map matrix ``T(u, lam1)`` of the same cycle is
+singular (:mod:`~slipcop_ocp.codim2.twisted`: a multiplier -1 of its collocated return
+map). Both are "a test matrix ``T`` singular", the fold's ``T`` being ``Ju`` itself. With a
+second parameter ``lam2`` such points form a curve, the solutions ``x = (u, lam1)`` of
+(Govaerts 2000, the limit-point and period-doubling continuation of AUTO and MatCont)
 
     G(u, lam1, lam2) = 0,    g(u, lam1, lam2) = 0,
 
 where ``g`` is the last component of the solution of the bordered system
 
-    [[Ju, b], [c^T, 0]] [v; g] = [0; 1]
+    [[T, b], [c^T, 0]] [v; g] = [0; 1]
 
-(``b``, ``c`` approximate left and right null vectors of ``Ju``, so the bordered matrix
-is regular near the fold; ``g = 0`` exactly where ``Ju`` is singular, whatever ``b`` and
-``c``). With ``w`` from the transposed system ``[[Ju, b], [c^T, 0]]^T [w; h] = [0; 1]``,
-every derivative of ``g`` is ``g_z = -w^T (Ju)_z v``. The second derivatives come from
-CasADi's AD of the transcription's own square function: ``z -> w^T Ju(z) v`` is built
-once per structure (:func:`fold_functions`) and differentiated in ``u``, in the fixed
-scalars ``c`` and in the parameter vector ``p``; its derivatives in ``lam1`` and ``lam2``
-follow by the chain rule through the parameter pair
+(``b``, ``c`` approximate left and right null vectors of ``T``, so the bordered matrix
+is regular near the special point; ``g = 0`` exactly where ``T`` is singular, whatever
+``b`` and ``c``). With ``w`` from the transposed system ``[[T, b], [c^T, 0]]^T [w; h] =
+[0; 1]``, every derivative of ``g`` is ``g_z = -w^T T_z v``. The second derivatives come
+from CasADi's AD of the transcription's own functions: ``z -> w^T T(z) v`` is built once
+per structure and kind (:func:`curve_functions`) and differentiated in ``u``, in the
+fixed scalars ``c`` and in the parameter vector ``p``; its derivatives in ``lam1`` and
+``lam2`` follow by the chain rule through the parameter pair
 (:class:`~slipcop_ocp.codim2.pair.ParameterPair`). No finite differences.
 
-:class:`FoldCurveProblem` offers this system to :func:`slipcop_ocp.arclength.continuation`
+:class:`CurveProblem` offers this system to :func:`slipcop_ocp.arclength.continuation`
 with ``x`` as its unknowns and ``lam2`` as its parameter, through the ``linearize`` hook
-(one evaluation of ``G``, ``Ju``, ``G_lam1``, ``G_lam2``, one LU of the bordered matrix,
-one evaluation of the second derivatives). The engine then finds folds of the fold curve
-in ``lam2`` (where it turns back in ``lam2``), its bounds (the base problem's
-admissibility margins) and the range's end. ``b`` and ``c`` are renewed at every accepted point
-(:meth:`FoldCurveProblem.update`, the engine's ``progress`` callback) from that point's
-``w`` and ``v``, so the bordered matrix stays well conditioned along the curve.
+(one evaluation of ``G``, ``Ju``, ``G_lam1``, ``G_lam2`` [and ``T``], one LU of the
+bordered matrix, one evaluation of the second derivatives). The engine then finds folds
+of the curve in ``lam2`` (where it turns back in ``lam2``), its bounds (the base
+problem's admissibility margins) and the range's end. ``b`` and ``c`` are renewed at every
+accepted point (:meth:`CurveProblem.update`, the engine's ``progress`` callback) from
+that point's ``w`` and ``v``, so the bordered matrix stays well conditioned along the
+curve. :class:`FoldCurveProblem` is the curve of folds.
 """
 
 from __future__ import annotations
@@ -51,23 +56,33 @@ from ..arclength.linalg import (
 from ..branches.problem import BranchProblem
 from ..newton import DenseOutputs, SparseSystem
 from .pair import ParameterPair
+from .twisted import twisted_map_matrix
 
-_FOLD_FUNCTIONS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+FOLD, PERIOD_DOUBLING = "fold", "period_doubling"
+#: the special points a curve can follow: the test matrix's kind
+TEST_MATRICES = (FOLD, PERIOD_DOUBLING)
+#: {solver: {kind: (system, second, test pattern)}}
+_CURVE_FUNCTIONS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 #: slices (base problems at one lam2) kept per curve: a location or landing revisits a few
 SLICES_KEPT = 8
 
 
-def fold_functions(solver) -> tuple[SparseSystem, DenseOutputs]:
-    """The two compiled functions of the fold system of a solver's square system.
+def curve_functions(solver, kind: str = FOLD) -> tuple[SparseSystem, DenseOutputs]:
+    """The two compiled functions of the extended system of ``kind`` of a solver's square
+    system.
 
-    ``system``: ``(U, c, p, dc1, dp1, dc2, dp2) -> (G, dG/dU, G_lam1, G_lam2)`` with
-    ``G_lam_i = dG/dc dc_i + dG/dp dp_i`` (into buffers, :class:`SparseSystem`);
-    ``second``: ``(U, c, p, dc1, dp1, dc2, dp2, w, V) -> (d h/dU, d h/dlam1, d h/dlam2)``
-    of ``h = w^T (dG/dU) V``, by AD. ``U`` are the unscaled free variables. Built once per
-    solver (every curve of a structure shares them).
+    ``system``: ``(U, c, p, dc1, dp1, dc2, dp2) -> (G, dG/dU, G_lam1, G_lam2[, T])`` with
+    ``G_lam_i = dG/dc dc_i + dG/dp dp_i`` (into buffers, :class:`SparseSystem`), and for a
+    period doubling the twisted map matrix ``T`` (:func:`~slipcop_ocp.codim2.twisted.
+    twisted_map_matrix`; a fold's test matrix is ``dG/dU`` itself); ``second``: ``(U, c,
+    p, dc1, dp1, dc2, dp2, w, V) -> (d h/dU, d h/dlam1, d h/dlam2)`` of ``h = w^T T V``,
+    by AD. ``U`` are the unscaled free variables. Built once per solver and kind (every
+    curve of a structure shares them).
     """
-    if solver not in _FOLD_FUNCTIONS:
-        sq = solver.transcription.square  # raises if the structure is not square
+    built = _CURVE_FUNCTIONS.setdefault(solver, {})
+    if kind not in built:
+        tr = solver.transcription
+        sq = tr.square  # raises if the structure is not square
         n, m, q = sq.size1_in(0), sq.size1_in(1), sq.size1_in(2)
         u, c, p = ca.SX.sym("u", n), ca.SX.sym("c", m), ca.SX.sym("p", q)
         dc1, dp1 = ca.SX.sym("dc1", m), ca.SX.sym("dp1", q)
@@ -76,30 +91,52 @@ def fold_functions(solver) -> tuple[SparseSystem, DenseOutputs]:
         G1 = ca.mtimes(Jc, dc1) + ca.mtimes(Jp, dp1)
         G2 = ca.mtimes(Jc, dc2) + ca.mtimes(Jp, dp2)
         inputs = [u, c, p, dc1, dp1, dc2, dp2]
-        system = SparseSystem(ca.Function("fold_system", inputs,
-                                          [G, J, ca.densify(G1), ca.densify(G2)]))
-        w, v = ca.SX.sym("w", n), ca.SX.sym("v", n)
-        h = ca.dot(w, ca.mtimes(J, v))
+        outputs = [G, J, ca.densify(G1), ca.densify(G2)]
+        if kind == FOLD:
+            T = J
+        else:
+            parts = [None] * tr.layout.size  # the decision vector of (u, c)
+            for j, i in enumerate(tr.free_index):
+                parts[i] = u[j]
+            for j, i in enumerate(tr.fixed_index):
+                parts[i] = c[j]
+            T = twisted_map_matrix(tr, ca.vertcat(*parts), p)
+            outputs.append(T)
+        system = SparseSystem(ca.Function(f"{kind}_system", inputs, outputs))
+        w, v = ca.SX.sym("w", T.size1()), ca.SX.sym("v", T.size2())
+        h = ca.dot(w, ca.mtimes(T, v))
         h_c, h_p = ca.gradient(h, c), ca.gradient(h, p)
         second = DenseOutputs(ca.Function(
-            "fold_second", inputs + [w, v],
+            f"{kind}_second", inputs + [w, v],
             [ca.gradient(h, u), ca.dot(h_c, dc1) + ca.dot(h_p, dp1),
              ca.dot(h_c, dc2) + ca.dot(h_p, dp2)]))
-        _FOLD_FUNCTIONS[solver] = (system, second)
-    return _FOLD_FUNCTIONS[solver]
+        pattern = T.sparsity().get_ccs()
+        built[kind] = (system, second, tuple(np.array(a) for a in pattern))
+    return built[kind][:2]
 
 
-class FoldCurveProblem:
-    """The curve of folds of ``base``'s branch in a second key (the module docstring).
+def test_matrix_pattern(solver, kind: str) -> tuple[np.ndarray, np.ndarray]:
+    """``(indptr, indices)`` of the test matrix of ``kind`` (:func:`curve_functions`)."""
+    curve_functions(solver, kind)
+    return _CURVE_FUNCTIONS[solver][kind][2]
+
+
+class CurveProblem:
+    """The curve of the special points ``kind`` of ``base``'s branch in a second key (the
+    module docstring).
 
     Parameters
     ----------
     base : BranchProblem
-        The branch problem whose folds are followed (its parameter is ``lam1``).
+        The branch problem whose special points are followed (its parameter is
+        ``lam1``); for a period doubling, of a periodic cycle (the full step of a
+        symmetric gait, not its half step).
     second : str
         The second key ``lam2`` (one of the keys ``base`` offers).
-    u, lam1 : the fold (approximately) at the base config's value of ``second``; it
-        gives the first bordering vectors ``b``, ``c`` (the null vectors of ``Ju``).
+    u, lam1 : the special point (approximately) at the base config's value of
+        ``second``; it gives the first bordering vectors ``b``, ``c`` (the null vectors
+        of the test matrix).
+    kind : one of :data:`TEST_MATRICES`
 
     Attributes
     ----------
@@ -108,34 +145,43 @@ class FoldCurveProblem:
     pair : ParameterPair
     """
 
-    def __init__(self, base: BranchProblem, second: str, u, lam1: float):
-        self.base = base
+    def __init__(self, base: BranchProblem, second: str, u, lam1: float, kind: str = FOLD):
+        if kind not in TEST_MATRICES:
+            raise ValueError(f"no test matrix of kind {kind!r}: {' | '.join(TEST_MATRICES)}")
+        self.base, self.kind = base, kind
         self.pair = self.pair_of(base, second)
         self.parameter = second
-        self.system, self.second_derivatives = fold_functions(base.solver)
+        self.system, self.second_derivatives = curve_functions(base.solver, kind)
         indptr, indices = base.jacobian_pattern
         self.m = base.n
         self.n = self.m + 1
         self._ju = BorderedPattern(self.m, indptr, indices)
         self.jacobian_pattern = (self._ju.indptr, self._ju.indices)
         self._entry_scale = np.repeat(base.scale, np.diff(indptr))
+        # the test matrix: Ju (scaled columns, as the extended Jacobian's) or T (unscaled)
+        self._test_pattern = (indptr, indices) if kind == FOLD else test_matrix_pattern(
+            base.solver, kind)
+        self.size = self._test_pattern[0].size - 1
+        self._test = self._ju if kind == FOLD else BorderedPattern(self.size,
+                                                                  *self._test_pattern)
         self.trivial_multipliers = base.trivial_multipliers
         self._slices: dict[float, BranchProblem] = {}
         self.evaluations = 0
-        _, J, _ = base.linearize(np.asarray(u, float), lam1)
-        right, left = null_vectors(self._matrix(J))
-        self._borders = (left, right)
+        U = np.asarray(u, float) * base.scale
         self._last = None  # (v, w) of the last linearisation
+        right, left = null_vectors(self._matrix(self._test_values(U, lam1, base.value())))
+        self._borders = (left, right)
         self.reset()
 
     @staticmethod
     def pair_of(base: BranchProblem, second: str) -> ParameterPair:
-        """The parameter pair of a curve of ``base``'s folds in ``second`` (raises
-        :class:`~slipcop_ocp.config.ConfigError` for a key ``base`` does not offer)."""
+        """The parameter pair of a curve of ``base``'s special points in ``second``
+        (raises :class:`~slipcop_ocp.config.ConfigError` for a key ``base`` does not
+        offer)."""
         return ParameterPair(base.config, base.parameter, second, base.allowed)
 
     def reset(self) -> None:
-        """``b``, ``c`` back to the null vectors at the first fold (a new direction)."""
+        """``b``, ``c`` back to the null vectors at the first point (a new direction)."""
         self.b, self.c = (v.copy() for v in self._borders)
 
     def value(self) -> float:
@@ -143,9 +189,9 @@ class FoldCurveProblem:
         return self.pair.value()
 
     # -- the pieces ------------------------------------------------------------------
-    def _matrix(self, ju_data) -> sp.csc_matrix:
-        indptr, indices = self.base.jacobian_pattern
-        return sp.csc_matrix((ju_data, indices, indptr), shape=(self.m, self.m))
+    def _matrix(self, data, pattern=None) -> sp.csc_matrix:
+        indptr, indices = pattern or self._test_pattern
+        return sp.csc_matrix((data, indices, indptr), shape=(indptr.size - 1,) * 2)
 
     def _vectors(self, lam1, lam2):
         """``(c, p, dc1, dp1, dc2, dp2)`` at ``(lam1, lam2)``."""
@@ -157,10 +203,26 @@ class FoldCurveProblem:
         _, dc2 = base.fixed_vector(second)
         return c, p, dc1, dp1, dc2, dp2
 
-    def bordered(self, ju_data) -> tuple[np.ndarray, np.ndarray, float]:
-        """``(v, w, g)`` of the bordered system and its transpose at ``Ju``'s values."""
-        lu = factorize(self._ju.matrix(ju_data, self.b, np.append(self.c, 0.0)))
-        e = np.zeros(self.n)
+    def _evaluate(self, U, lam1, lam2):
+        """``(G, nonzeros of Ju, G_lam1, G_lam2, nonzeros of the test matrix)``; ``U``
+        unscaled."""
+        G, J, G1, G2, *T = self.system.evaluate_all(U, *self._vectors(lam1, lam2))
+        ju = J * self._entry_scale
+        return G, ju, G1, G2, (ju if self.kind == FOLD else T[0])
+
+    def _test_values(self, U, lam1, lam2) -> np.ndarray:
+        return self._evaluate(U, lam1, lam2)[-1]
+
+    def _test_vector(self, v) -> np.ndarray:
+        """``V`` of ``h = w^T T(U) V`` for ``v`` of the bordered system: the fold's test
+        matrix ``Ju = dG/dU diag(scale)`` has scaled columns."""
+        return self.base.scale * v if self.kind == FOLD else v
+
+    def bordered(self, t_data) -> tuple[np.ndarray, np.ndarray, float]:
+        """``(v, w, g)`` of the bordered system and its transpose at the test matrix's
+        values."""
+        lu = factorize(self._test.matrix(t_data, self.b, np.append(self.c, 0.0)))
+        e = np.zeros(self.size + 1)
         e[-1] = 1.0
         vg = solve(lu, e)
         wh = lu.solve(e, trans="T")
@@ -185,12 +247,11 @@ class FoldCurveProblem:
         u, lam1 = x[:-1], float(x[-1])
         scale = self.base.scale
         U = u * scale
-        args = self._vectors(lam1, lam2)
-        G, J, G1, G2 = self.system.evaluate_all(U, *args)
-        ju = J * self._entry_scale
-        v, w, g = self.bordered(ju)
+        G, ju, G1, G2, t = self._evaluate(U, lam1, lam2)
+        v, w, g = self.bordered(t)
         self._last = (v, w)
-        h_u, h_1, h_2 = (np.ravel(a) for a in self.second_derivatives(U, *args, w, scale * v))
+        h_u, h_1, h_2 = (np.ravel(a) for a in self.second_derivatives(
+            U, *self._vectors(lam1, lam2), w, self._test_vector(v)))
         g_x = np.append(-scale * h_u, -float(h_1[0]))
         data = self._ju.matrix(ju, G1, g_x).data.copy()
         return np.append(G, g), data, np.append(G2, -float(h_2[0]))
@@ -204,7 +265,7 @@ class FoldCurveProblem:
         return sp.csc_matrix((data, indices, indptr), shape=(self.n, self.n)), F_lam
 
     def admissible(self, x, lam2) -> list[tuple[str, float]]:
-        """The base problem's margins at the fold (bounds, inequality rows)."""
+        """The base problem's margins at the point (bounds, inequality rows)."""
         return self.slice(lam2).admissible(np.asarray(x[:-1], float), float(x[-1]))
 
     # -- along the curve -------------------------------------------------------------
@@ -220,23 +281,40 @@ class FoldCurveProblem:
         self.c = v / np.linalg.norm(v) * np.sign(v @ self.c or 1.0)
         self.b = w / np.linalg.norm(w) * np.sign(w @ self.b or 1.0)
 
-    def fold_data(self, x, lam2) -> dict:
-        """What makes the point a fold: ``g``, the smallest and largest singular values of
-        ``Ju``, and the ``lam1`` component of the base branch's unit tangent there (``0``
-        at a fold: ``[Ju, G_lam1] t = 0`` has ``t = (v, 0)``)."""
+    def point_data(self, x, lam2) -> dict:
+        """What makes the point special: ``g``, the smallest and largest singular values
+        of the test matrix, the smallest relative singular value of ``Ju`` (the base
+        system; regular at a period doubling), and the ``lam1`` component of the base
+        branch's unit tangent there (``0`` at a fold: ``[Ju, G_lam1] t = 0`` has ``t =
+        (v, 0)``)."""
         x = np.asarray(x, float)
-        G, J, G_lam1 = self.slice(lam2).linearize(x[:-1], float(x[-1]))
-        Ju = self._matrix(J)
-        v, _, g = self.bordered(J)
-        # the base tangent: [[Ju, G_lam1], [t_ref^T]] t = e, with t_ref = (v, 0) (regular
-        # at a fold, where t is v itself)
+        u, lam1 = x[:-1], float(x[-1])
+        G, ju, G_lam1, _, t = self._evaluate(u * self.base.scale, lam1, lam2)
+        Ju = self._matrix(ju, self.base.jacobian_pattern)
+        T = self._matrix(t)
+        v, _, g = self.bordered(t)
+        # the base tangent: [[Ju, G_lam1], [t_ref^T]] t = e, with t_ref = (v, 0) at a fold
+        # (regular there, where t is v itself), t_ref = (0, 1) where Ju is regular
+        ref = np.append(v, 0.0) if self.kind == FOLD else np.append(np.zeros(self.m), 1.0)
         e = np.zeros(self.n)
         e[-1] = 1.0
-        t = solve(factorize(self._ju.matrix(J, G_lam1, np.append(v, 0.0))), e)
-        return {"g": g, "sigma_min": smallest_singular_value(Ju),
-                "sigma_max": largest_singular_value(Ju),
-                "tangent_lam1": float(t[-1] / np.linalg.norm(t)),
+        tangent = solve(factorize(self._ju.matrix(ju, G_lam1, ref)), e)
+        sigma = smallest_singular_value(T), largest_singular_value(T)
+        base = (sigma if self.kind == FOLD
+                else (smallest_singular_value(Ju), largest_singular_value(Ju)))
+        return {"g": g, "sigma_min": sigma[0], "sigma_max": sigma[1],
+                "base_sigma_min_relative": base[0] / base[1],
+                "tangent_lam1": float(tangent[-1] / np.linalg.norm(tangent)),
                 "residual_norm": float(np.max(np.abs(G)))}
 
 
-__all__ = ["FoldCurveProblem", "fold_functions"]
+class FoldCurveProblem(CurveProblem):
+    """The curve of folds of ``base``'s branch in ``second`` (:class:`CurveProblem` of
+    kind ``fold``)."""
+
+    def __init__(self, base: BranchProblem, second: str, u, lam1: float):
+        super().__init__(base, second, u, lam1, FOLD)
+
+
+__all__ = ["CurveProblem", "FOLD", "FoldCurveProblem", "PERIOD_DOUBLING", "TEST_MATRICES",
+           "curve_functions", "test_matrix_pattern"]

@@ -1,0 +1,80 @@
+"""The twisted map matrix: a period doubling as a singular matrix of the period-1 cycle.
+
+A periodic cycle's map rows ``R(W, s, p) = 0`` (every collocation equation but the
+closure, square in the durations and states ``W``; :attr:`~slipcop_ocp.transcription.
+CycleTranscription.map_functions`) and its end state ``E`` define the collocated return
+map on the section ``z = (x - f, xd, y[, fd])``: ``M = S (E_z + E_W dW/dz0)`` with
+``dW/dz0 = -R_W^{-1} R_z`` (``S`` the section rows, ``z0`` the start's apex offset, apex
+speed and height [and apex COP speed], :meth:`~slipcop_ocp.transcription.
+CycleTranscription.section_columns`). A multiplier of ``M`` is ``-1`` exactly where the
+*twisted* map matrix
+
+    T = [[R_W,    R_z       ],
+         [S E_W,  S E_z + I ]]
+
+is singular: ``(dW, dz0)`` in its kernel is a perturbation of the cycle whose end is
+minus its start (the linearised closure ``dz_end = dz0`` of the cycle itself, twisted
+to ``dz_end = -dz0``), and by the Schur complement ``det T = det R_W det(M + I)``, with
+``R_W`` regular wherever the map rows can be solved. ``T`` is a sparse matrix of the
+size of the period-1 system; its entries are CasADi expressions of the decision vector
+and the parameters, so ``h = w^T T v`` is differentiated by AD exactly as the fold
+system differentiates ``w^T Ju v`` (:mod:`~slipcop_ocp.codim2.fold`).
+
+Why not the stride: the doubled cycle (``cycle.steps(2)``) has a Z2 pitchfork at a
+period doubling, whose antisymmetric kernel the symmetry-reduced system would need an
+exact lift ``L`` of the step into the stride for. The stride's transcription is not the
+step repeated: its single stance through the middle apex is one segment on ``n3 + n1``
+intervals of one length (:func:`~slipcop_ocp.transcription.segment_intervals`), the
+step's two single stances are two segments of ``n1`` and ``n3`` intervals of their own
+lengths, so a collocated step is a stride of that transcription only up to the
+discretisation error, and ``G2(L(u1)) = 0`` fails beyond rounding. The twisted matrix needs
+no lift and no symmetry: its ``-1`` is the collocated step map's own, of any periodic
+cycle (the full step of a symmetric gait, an asymmetric full step, a stride).
+
+The trivial multiplier ``+1`` of the conservative models (the energy) makes ``M - I``
+singular everywhere, so the same matrix with ``-I`` does not give curves of ``+1``
+points; a ``+1`` symmetry breaking is a fold-like singularity of the full step's own
+Jacobian at a Z2 pitchfork and needs the symmetry-reduced system (not built).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+
+from .. import cycle as cyc
+
+
+def section(J_end, n: int):
+    """The rows ``(x - f, xd, y[, fd])`` (the first ``n``) of a Jacobian of the end state
+    ``(x, xd, y, yd, f, fd)``, as one CasADi matrix."""
+    return ca.vertcat(*cyc.section_rows([J_end[i, :] for i in range(6)])[:n])
+
+
+def twisted_map_matrix(transcription, w, p):
+    """``T`` (the module docstring) as a sparse CasADi expression of the decision vector
+    ``w`` (scalars first, then ``W``) and the parameters ``p``.
+
+    Raises
+    ------
+    ValueError
+        The transcription's cycle is not periodic (a half step has no map rows).
+    """
+    tr = transcription
+    system, sensitivities = tr.map_functions
+    n_s = len(tr.scalars)
+    s, W = w[:n_s], w[n_s:]
+    _, R_W = system(W, s, p)
+    R_s, R_p, _, E_W, E_s, E_p = sensitivities(W, s, p)
+    columns = tr.section_columns()
+    n = len(columns)
+
+    def at_start(R_scalars, R_parameters):  # the columns of z0 = (a, xd0, y0[, fd0])
+        return ca.horzcat(*[(R_scalars if kind == "s" else R_parameters)[:, j]
+                            for kind, j in columns])
+
+    top = ca.horzcat(R_W, at_start(R_s, R_p))
+    bottom = ca.horzcat(section(E_W, n), section(at_start(E_s, E_p), n) + ca.SX.eye(n))
+    return ca.vertcat(top, bottom)
+
+
+__all__ = ["section", "twisted_map_matrix"]
