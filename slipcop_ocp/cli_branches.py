@@ -255,7 +255,8 @@ def cmd_boundary(args) -> int:
     write_provenance(out)
     verified = sum(r["gait_status"] == "converged" for r in result.rows)
     values = result.column("second_value")
-    print(f"curve of {result.kind}s of the {first} branch in {second}: {len(result.rows)} "
+    what = result.kind.replace("_", " ")
+    print(f"curve of {what}s of the {first} branch in {second}: {len(result.rows)} "
           f"points over {second} {values.min():.6g}..{values.max():.6g} (seed {first}="
           f"{seed['first_value']:.10g}, {second}={seed['second_value']:.10g}, "
           f"k={seed['stiffness']:.6g}); {verified} verified; ends: "

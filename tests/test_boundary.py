@@ -21,7 +21,7 @@ from scipy.optimize import fsolve, minimize_scalar
 from slipcop_ocp.branches import GaitBranchProblem, trace
 from slipcop_ocp.branches.parameters import ParameterMap
 from slipcop_ocp.cli import main
-from slipcop_ocp.codim2 import FoldCurveProblem, ParameterPair
+from slipcop_ocp.codim2 import CurveProblem, ParameterPair
 from slipcop_ocp.codim2.boundary import boundary
 from slipcop_ocp.config import ConfigError, load_config
 from slipcop_ocp.schema import typed_row, validate
@@ -127,33 +127,37 @@ def test_a_curve_point_is_a_fold_of_the_independent_integration(narrow_curve):
                           float(r["stiffness"]), locate=False)
 
 
+def assert_extended_jacobian_is_the_derivative(base, u, lam1, kind="fold"):
+    """At a regular point ``(u, lam1)`` of ``base`` (the system and its AD Jacobian hold
+    anywhere, not only on the curve): central differences of ``(G, g)`` in ``(u, lam1)``
+    and ``lam2`` against the Jacobian built from CasADi's second derivatives, for
+    ``lam2`` the touchdown angle and the apex height (which enters the last row only
+    through the closure). Returns the curve problem in the apex height."""
+    h = 1e-6  # central differences: error ~h^2 |F'''| ~ 1e-10 here, rounding ~1e-10
+    x = np.append(u, lam1)
+    for key in ("touchdown_angle_deg", "apex.height"):
+        curve = CurveProblem(base, key, u, lam1, kind)
+        lam2 = curve.value()
+        J, F_lam = curve.jacobian(x, lam2)
+        d = np.random.default_rng(3).standard_normal(x.size)
+        fd = (curve.residual(x + h * d, lam2) - curve.residual(x - h * d, lam2)) / (2 * h)
+        scale = np.abs(J @ d).max()
+        assert np.abs(fd - J @ d).max() < 1e-7 * scale, key
+        assert abs(fd[-1] - (J @ d)[-1]) < 1e-6 * max(abs(fd[-1]), 1e-3), key  # the g row
+        fd2 = (curve.residual(x, lam2 + h) - curve.residual(x, lam2 - h)) / (2 * h)
+        assert np.abs(fd2 - F_lam).max() < 1e-7 * max(np.abs(F_lam).max(), 1.0), key
+    return curve
+
+
 def test_the_extended_jacobian_is_the_derivative_of_the_extended_system(table1_solvers,
                                                                        table1_gaits):
-    """At a regular gait (the system and its AD Jacobian hold anywhere, not only at a
-    fold): central differences of ``(G, g)`` in ``(u, lam1)`` and ``lam2`` against the
-    Jacobian built from CasADi's second derivatives."""
     cfg = load_config(SLIP)
     solver, start = table1_solvers["slip"], table1_gaits["slip"]
     base = GaitBranchProblem(cfg, "apex.speed", solver)
     u = base.u_of(start.warm_start["x"])
-    curve = FoldCurveProblem(base, "apex.height", u, cfg.apex.speed)
-    x, lam2 = np.append(u, cfg.apex.speed), cfg.apex.height
-    J, F_lam = curve.jacobian(x, lam2)
-    d = np.random.default_rng(3).standard_normal(x.size)
-    h = 1e-6  # central differences: error ~h^2 |F'''| ~ 1e-10 here, rounding ~1e-10
-    fd = (curve.residual(x + h * d, lam2) - curve.residual(x - h * d, lam2)) / (2 * h)
-    scale = np.abs(J @ d).max()
-    assert np.abs(fd - J @ d).max() < 1e-7 * scale
-    assert abs(fd[-1] - (J @ d)[-1]) < 1e-6 * max(abs(fd[-1]), 1e-3)  # the g row itself
-    # lam2 = apex height enters the last row only through the closure: test the angle too
-    for key in ("apex.height", "touchdown_angle_deg"):
-        c = FoldCurveProblem(base, key, u, cfg.apex.speed)
-        l2 = c.value()
-        _, F2 = c.jacobian(x, l2)
-        fd2 = (c.residual(x, l2 + h) - c.residual(x, l2 - h)) / (2 * h)
-        assert np.abs(fd2 - F2).max() < 1e-7 * max(np.abs(F2).max(), 1.0), key
-    regular = curve.point_data(x, lam2)  # a regular gait: Ju far from singular
-    assert regular["sigma_min"] / regular["sigma_max"] > 1e-4
+    curve = assert_extended_jacobian_is_the_derivative(base, u, cfg.apex.speed)
+    regular = curve.point_data(np.append(u, cfg.apex.speed), cfg.apex.height)
+    assert regular["sigma_min"] / regular["sigma_max"] > 1e-4  # a regular gait: Ju regular
 
 
 def test_the_parameter_pair_moves_both_keys_like_one_key_maps():

@@ -1,0 +1,196 @@
+"""Curves of period doublings in two parameters (issue 19): ``boundary --kind
+period_doubling``.
+
+The SLIP symmetric branch of Table 1 (theta0 = 76.33 deg, apex height 0.986) has two
+period doublings in apex speed, at 0.316407044 and 0.308325395 (the one-parameter
+engine, ``tests/test_continue.py``). The curve of period doublings in (apex speed, apex
+height) must pass through the first, and every point of it must be one: the twisted map
+matrix of the full step singular there (the collocated step map has a multiplier -1),
+the full step's own Jacobian regular (not a fold or branch point), and an independent
+integration (``asymmetric_step``: scipy only, central differences of its apex map as in
+``tests/test_special_points.py``) finding a multiplier -1 at the curve point and a real
+multiplier on either side of -1 at speeds ``DV`` below and above it (the crossing).
+"""
+
+import numpy as np
+import pytest
+from asymmetric_step import apex_map_multipliers, periodic_gait
+from conftest import csv_rows, run_cli
+from test_boundary import CURVE_ROW, SINGULAR, THETA_DEG, assert_extended_jacobian_is_the_derivative
+
+from slipcop_ocp.branches import GaitBranchProblem, trace
+from slipcop_ocp.cli import main
+from slipcop_ocp.codim2.boundary import boundary
+from slipcop_ocp.config import load_config
+from slipcop_ocp.schema import typed_row, validate
+from slipcop_ocp.solver import GaitSolver
+
+SLIP = "configs/table1_slip.yaml"
+PD_SPEED, PD_HEIGHT = 0.316407044, 0.986  # the first period doubling (to 9 digits)
+# The engine's -1 is that of the half step's gait completed to a full step by the map
+# rows alone (its closure not imposed, a residual of the discretisation's size); the
+# curve's is that of the full step's own periodic collocation. Measured: 9e-11 in speed
+# at height 0.986; the engine locates to LAM_TOL = 1e-9, PD_SPEED is rounded to 5e-10.
+PD_AGREEMENT = 1e-8
+# the full step's Jacobian relative to its largest singular value along this curve:
+# ~1e-4 (measured 1.0e-4 .. 1.1e-4); singular (a fold, a branch point) is below 1e-12
+REGULAR = 1e-6
+# the scipy multiplier nearest -1 at a curve point: central differences with h = 1e-5 of
+# an integration to rtol 1e-12 (truncation ~h^2 = 1e-10, noise ~rtol / h = 1e-7);
+# measured |mu + 1| = 9e-8
+FD_TOL = 1e-5
+# speed offset of the crossing check: the multiplier moves by ~16 per unit speed here
+# (measured -0.979 and -1.031 at -+1e-3), far beyond FD_TOL; at 3e-3 above it meets the
+# next real multiplier (-1.5) and leaves the real axis
+DV = 1e-3
+
+
+def nearest_minus_one(mu):
+    return mu[int(np.argmin(np.abs(mu + 1.0)))]
+
+
+def assert_period_doubling_confirmed(speed, height, k):
+    """The independent integration: a multiplier -1 at ``(k, speed, height)``, and the
+    symmetric gaits at ``speed -+ DV`` (found by fsolve from ``k``) with a real multiplier
+    on either side of -1."""
+    assert abs(nearest_minus_one(apex_map_multipliers(k, speed, height)) + 1.0) < FD_TOL
+    sides = []
+    for v in (speed - DV, speed + DV):
+        k_v, a_v = periodic_gait(k, 0.0, v, height, THETA_DEG)
+        assert abs(a_v) < 1e-9  # the symmetric gait (apex above the stance foot)
+        mu = nearest_minus_one(apex_map_multipliers(k_v, v, height))
+        assert abs(mu.imag) < FD_TOL, mu
+        sides.append(mu.real + 1.0)
+    assert sides[0] * sides[1] < 0 and min(map(abs, sides)) > 100 * FD_TOL, sides
+
+
+def assert_rows_are_period_doublings(rows):
+    for r in rows:
+        assert r["gait_status"] == "converged", r
+        assert float(r["sigma_min_relative"]) < SINGULAR, r  # the twisted matrix
+        assert float(r["base_sigma_min_relative"]) > REGULAR, r  # the full step's Ju
+        assert abs(complex(r["multiplier_nearest_minus_one"]) + 1.0) < 1e-6, r
+
+
+def speed_at(rows, height):
+    """The curve's speed at ``height`` by cubic interpolation through the four nearest
+    corrected rows (the seed row, the engine's point itself, left out): the points lie
+    ~6e-5 apart in height on a curve that is nearly straight there."""
+    near = sorted((r for r in rows if r["status"] != "start"),
+                  key=lambda r: abs(float(r["second_value"]) - height))[:4]
+    y = np.array([float(r["second_value"]) for r in near])
+    x = np.array([float(r["first_value"]) for r in near])
+    return float(np.polyval(np.polyfit(y - height, x, 3), 0.0))
+
+
+@pytest.fixture(scope="module")
+def narrow_curve(tmp_path_factory):
+    """The curve through the period doubling at height 0.986 over [0.9855, 0.9865]."""
+    out = tmp_path_factory.mktemp("boundary_pd") / "curve"
+    proc = run_cli("boundary", SLIP, "--kind", "period_doubling", "--parameters",
+                   "apex.speed", "apex.height", "--range", "0.9855", "0.9865", "--out", out,
+                   "--no-progress")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "curve of period doublings" in proc.stdout
+    return out, csv_rows(out / "curve.csv")
+
+
+def test_boundary_command_follows_a_curve_of_period_doublings(narrow_curve):
+    out, rows = narrow_curve
+    assert (out / "curve.png").stat().st_size > 10_000
+    for r in rows:
+        assert validate(typed_row(r, CURVE_ROW), CURVE_ROW) == [], r["index"]
+        assert int(r["n_segments"]) == 3 and abs(float(r["apex_offset"])) < 1e-9  # full step
+    heights = np.array([float(r["second_value"]) for r in rows])
+    assert heights.min() == 0.9855 and heights.max() == 0.9865
+    assert_rows_are_period_doublings(rows)
+    assert abs(speed_at(rows, PD_HEIGHT) - PD_SPEED) < PD_AGREEMENT
+
+
+def test_a_curve_point_is_a_period_doubling_of_the_independent_integration(narrow_curve):
+    _, rows = narrow_curve
+    r = max(rows, key=lambda r: float(r["second_value"]))  # the far end, height 0.9865
+    assert_period_doubling_confirmed(float(r["first_value"]), float(r["second_value"]),
+                                     float(r["stiffness"]))
+
+
+def test_the_period_doubling_system_s_jacobian_is_its_derivative():
+    """The extended system of the twisted map matrix at a regular full step (Table 1's
+    gait at apex speed 0.335): its Jacobian from CasADi's second derivatives against
+    central differences; the twisted matrix regular there (no multiplier -1)."""
+    cfg = load_config(SLIP, ["gait.cycle=step"])
+    solver = GaitSolver(cfg)
+    start = solver.solve(cfg)
+    assert start.converged
+    base = GaitBranchProblem(cfg, "apex.speed", solver)
+    u = base.adopt(start)
+    curve = assert_extended_jacobian_is_the_derivative(base, u, cfg.apex.speed,
+                                                       "period_doubling")
+    data = curve.point_data(np.append(u, cfg.apex.speed), cfg.apex.height)
+    assert data["sigma_min"] / data["sigma_max"] > 1e-6
+
+
+def test_a_period_doubling_curve_from_a_fold_row_is_refused(tmp_path, capsys):
+    (tmp_path / "branch.csv").write_text("index,parameter,parameter_value,special\n"
+                                         "0,apex.speed,0.335,\n1,apex.speed,0.36,fold\n")
+    out = tmp_path / "out"
+    assert main(["boundary", "--from", str(tmp_path), "--row", "1", "--kind",
+                 "period_doubling", "--parameters", "apex.height", "--range", "0.98",
+                 "0.99", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "key '--row'" in err and "a period_doubling row: (the branch has none)" in err
+    assert "Traceback" not in err and not out.exists()
+
+
+@pytest.fixture(scope="module")
+def wide_curve():
+    return boundary(load_config(SLIP), "apex.speed", "apex.height", 0.975, 0.995,
+                    kind="period_doubling")
+
+
+@pytest.mark.slow
+def test_every_point_of_the_wide_curve_is_a_period_doubling(wide_curve):
+    assert wide_curve.branch.stop_reasons == ["range", "range"], wide_curve.notes
+    assert len(wide_curve.rows) > 10
+    assert_rows_are_period_doublings(wide_curve.rows)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("where", [0.0, 0.3, 0.6, 1.0], ids=lambda f: f"fraction-{f}")
+def test_wide_curve_points_are_period_doublings_of_the_branch_and_of_the_integration(
+        wide_curve, where):
+    """At a point of the curve: the symmetric branch in apex speed at that fixed height
+    (the one-parameter engine, its stability monitor) has a period doubling at the
+    curve's speed (to PD_AGREEMENT), and the independent integration confirms it."""
+    rows = wide_curve.rows
+    r = rows[round(where * (len(rows) - 1))]
+    height, speed, k = r["second_value"], r["first_value"], r["stiffness"]
+    cfg = load_config(SLIP, [f"apex.height={height!r}", f"apex.speed={speed + 0.004!r}",
+                             f"stiffness.guess={k!r}"])
+    branch = trace(cfg, "apex.speed", speed - 0.004, speed + 0.005, direction="down",
+                   max_points=60)
+    doublings = [p["parameter_value"] for p in branch.specials("period_doubling")]
+    assert doublings, branch.notes
+    assert min(abs(v - speed) for v in doublings) < PD_AGREEMENT, (doublings, speed)
+    assert_period_doubling_confirmed(speed, height, k)
+
+
+@pytest.mark.slow
+def test_boundary_from_a_continue_runs_period_doubling_row(tmp_path):
+    """``--from DIR --row N`` at the second period doubling (0.308325395): the curve
+    starts at the run's row (its neighbour's gait as the start) and passes through it."""
+    run = tmp_path / "branch"
+    proc = run_cli("continue", SLIP, "--parameter", "apex.speed", "--range", "0.30", "0.40",
+                   "--target", "0.335", "--out", run, "--no-progress")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    pds = [r for r in csv_rows(run / "branch.csv") if r["special"] == "period_doubling"]
+    assert len(pds) == 2
+    row = min(pds, key=lambda r: float(r["parameter_value"]))
+    proc = run_cli("boundary", "--from", run, "--row", row["index"], "--kind",
+                   "period_doubling", "--parameters", "apex.height", "--range", "0.9855",
+                   "0.9865", "--no-progress")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "not the row's" not in proc.stdout
+    rows = csv_rows(run / f"boundary-{int(row['index']):04d}" / "curve.csv")
+    assert_rows_are_period_doublings(rows)
+    assert abs(speed_at(rows, PD_HEIGHT) - float(row["parameter_value"])) < PD_AGREEMENT
