@@ -35,10 +35,12 @@ PD_AGREEMENT = 1e-8
 # the full step's Jacobian relative to its largest singular value along this curve:
 # ~1e-4 (measured 1.0e-4 .. 1.1e-4); singular (a fold, a branch point) is below 1e-12
 REGULAR = 1e-6
-# the scipy multiplier nearest -1 at a curve point: central differences with h = 1e-5 of
-# an integration to rtol 1e-12 (truncation ~h^2 = 1e-10, noise ~rtol / h = 1e-7);
-# measured |mu + 1| = 9e-8
-FD_TOL = 1e-5
+# the scipy multiplier nearest -1 at a curve point: central differences with step
+# FD_STEP of an integration to rtol 1e-12: noise ~rtol / h <= 1e-6, truncation C h^2 with
+# C ~ 1e3 at height 0.986 but up to ~2e6 next to the early-apex bound where the curve
+# stops (measured |mu + 1| there: 1.7e-4 with h = 1e-5, 1.9e-6 with h = 1e-6; at 0.986
+# 9e-8 and below 1e-8): the collocation's -1 is the integration's to below FD_TOL
+FD_STEP, FD_TOL = 1e-6, 1e-5
 # speed offset of the crossing check: the multiplier moves by ~16 per unit speed here
 # (measured -0.979 and -1.031 at -+1e-3), far beyond FD_TOL; at 3e-3 above it meets the
 # next real multiplier (-1.5) and leaves the real axis
@@ -53,19 +55,24 @@ def assert_period_doubling_confirmed(speed, height, k):
     """The independent integration: a multiplier -1 at ``(k, speed, height)``, and the
     symmetric gaits at ``speed -+ DV`` (found by fsolve from ``k``) with a real multiplier
     on either side of -1."""
-    assert abs(nearest_minus_one(apex_map_multipliers(k, speed, height)) + 1.0) < FD_TOL
+    mu = apex_map_multipliers(k, speed, height, FD_STEP)
+    assert abs(nearest_minus_one(mu) + 1.0) < FD_TOL, mu
     sides = []
     for v in (speed - DV, speed + DV):
         k_v, a_v = periodic_gait(k, 0.0, v, height, THETA_DEG)
         assert abs(a_v) < 1e-9  # the symmetric gait (apex above the stance foot)
-        mu = nearest_minus_one(apex_map_multipliers(k_v, v, height))
+        mu = nearest_minus_one(apex_map_multipliers(k_v, v, height, FD_STEP))
         assert abs(mu.imag) < FD_TOL, mu
         sides.append(mu.real + 1.0)
     assert sides[0] * sides[1] < 0 and min(map(abs, sides)) > 100 * FD_TOL, sides
 
 
 def assert_rows_are_period_doublings(rows):
+    """Every row of the curve but one at a bound (where the curve stops: there the full
+    step degenerates, see the wide curve's test)."""
     for r in rows:
+        if r["special"] == "bound":
+            continue
         assert r["gait_status"] == "converged", r
         assert float(r["sigma_min_relative"]) < SINGULAR, r  # the twisted matrix
         assert float(r["base_sigma_min_relative"]) > REGULAR, r  # the full step's Ju
@@ -150,9 +157,17 @@ def wide_curve():
 
 @pytest.mark.slow
 def test_every_point_of_the_wide_curve_is_a_period_doubling(wide_curve):
-    assert wide_curve.branch.stop_reasons == ["range", "range"], wide_curve.notes
-    assert len(wide_curve.rows) > 10
-    assert_rows_are_period_doublings(wide_curve.rows)
+    """Over apex heights 0.975-0.995 the curve reaches the upper end; towards low heights
+    (and speeds) it stops where the early-apex margin closes (the COM's vertical speed
+    touches 0 before the apex: the full step's apex event degenerates, its Jacobian and
+    the map rows' become singular there, so the twisted matrix is singular for that
+    reason too and the bound row's multiplier is only near -1)."""
+    rows = wide_curve.rows
+    assert wide_curve.branch.stop_reasons == ["bound", "range"], wide_curve.notes
+    assert rows[0]["special"] == "bound" and rows[0]["margin"] == "early_apex"
+    assert rows[-1]["special"] == "end" and rows[-1]["second_value"] == 0.995
+    assert len(rows) > 10
+    assert_rows_are_period_doublings(rows)
 
 
 @pytest.mark.slow
@@ -162,7 +177,7 @@ def test_wide_curve_points_are_period_doublings_of_the_branch_and_of_the_integra
     """At a point of the curve: the symmetric branch in apex speed at that fixed height
     (the one-parameter engine, its stability monitor) has a period doubling at the
     curve's speed (to PD_AGREEMENT), and the independent integration confirms it."""
-    rows = wide_curve.rows
+    rows = [r for r in wide_curve.rows if r["special"] != "bound"]
     r = rows[round(where * (len(rows) - 1))]
     height, speed, k = r["second_value"], r["first_value"], r["stiffness"]
     cfg = load_config(SLIP, [f"apex.height={height!r}", f"apex.speed={speed + 0.004!r}",
