@@ -41,6 +41,7 @@ from ..branches.parameters import (
 from ..branches.parameters import LAM_TOL as BRANCH_LAM_TOL
 from ..cold_start import repeated_step_guess
 from ..config import Config, ConfigError, from_dict, load_config, to_dict
+from ..lifted_switch import cached_solver
 from ..result import ResultFileError, load_result
 from ..solver import GaitSolver, transcription_structure
 from .figure import curve_figure
@@ -232,7 +233,8 @@ def period_one(problem, point) -> tuple:
     raw = to_dict(problem.config)
     raw["gait"] = {**raw.get("gait", {}), "cycle": "step", "apex_offset_guess": 0.0}
     step_config = from_dict(raw, source=problem.config.source)
-    step = GaitBranchProblem(step_config, problem.parameter, GaitSolver(step_config),
+    # the full step's solver is kept per structure: a region map follows many curves
+    step = GaitBranchProblem(step_config, problem.parameter, cached_solver(step_config),
                              problem.height_fraction)
     config = step.config_at(point.lam)
     guess, half = repeated_step_guess(step.solver, config, step=problem.gait(point.u,
