@@ -209,3 +209,25 @@ def test_boundary_from_a_continue_runs_period_doubling_row(tmp_path):
     rows = csv_rows(run / f"boundary-{int(row['index']):04d}" / "curve.csv")
     assert_rows_are_period_doublings(rows)
     assert abs(speed_at(rows, PD_HEIGHT) - float(row["parameter_value"])) < PD_AGREEMENT
+
+
+@pytest.mark.slow
+def test_the_slip_cop_mu0_curve_is_the_slip_curve_moved_with_the_cop(narrow_curve):
+    """SLIP_COP with mu = 0 and both COP speeds at 0.105 (Table 1's) is SLIP seen from the
+    frame moving with the COP (a Galilean change of frame: the leg forces depend on the
+    COM's position relative to the COP only): its curve of period doublings is the SLIP
+    curve moved by 0.105 in apex speed, the same stiffness at the same height. Compared
+    at the range ends, where both curves land on the same heights."""
+    cop = boundary(load_config("configs/table1_slipcop_mu0.yaml"), "apex.speed",
+                   "apex.height", 0.9855, 0.9865, kind="period_doubling")
+    assert_rows_are_period_doublings(cop.rows)
+    _, rows = narrow_curve
+    ends = {float(r["second_value"]): r for r in rows if r["special"] == "end"}
+    assert len(ends) == 2
+    for r in cop.rows:
+        if r["special"] == "end":
+            slip = ends[r["second_value"]]
+            for speed in (r["cop_speed_apex"], r["cop_speed_touchdown"]):
+                assert speed == pytest.approx(0.105, abs=1e-12)
+            assert abs(r["first_value"] - float(slip["first_value"]) - 0.105) < PD_AGREEMENT
+            assert abs(r["stiffness"] - float(slip["stiffness"])) < 1e-6
