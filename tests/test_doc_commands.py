@@ -82,6 +82,10 @@ SLOW = {
         "slipcop-ocp boundary configs/table1_slip.yaml --parameters apex.speed apex.height "
         "--range 0.975 0.995 --out runs/slip_boundary":
             "5-8 s; tests/test_boundary.py runs the command",
+        "slipcop-ocp boundary configs/table1_slip.yaml --kind period_doubling --parameters "
+        "apex.speed apex.height --range 0.975 0.995 --out runs/slip_pd_curve":
+            "3-5 s; tests/test_boundary_pd.py runs the command (a narrower range) and this "
+            "curve through the Python call (slow)",
     },
     "sweep.md": {
         "slipcop-ocp sweep configs/quick_sweep.yaml --out runs/quick "
