@@ -169,7 +169,7 @@ class CurveProblem:
         self.evaluations = 0
         U = np.asarray(u, float) * base.scale
         self._last = None  # (v, w) of the last linearisation
-        right, left = null_vectors(self._matrix(self._test_values(U, lam1, base.value())))
+        right, left = null_vectors(self._matrix(self._test_values(U, lam1, self.value())))
         self._borders = (left, right)
         self.reset()
 
