@@ -12,15 +12,19 @@ integration (``asymmetric_step``: scipy only, central differences of its apex ma
 multiplier on either side of -1 at speeds ``DV`` below and above it (the crossing).
 """
 
+import casadi as ca
 import numpy as np
 import pytest
+import scipy.sparse as sp
 from asymmetric_step import apex_map_multipliers, periodic_gait
 from conftest import csv_rows, run_cli
 from test_boundary import CURVE_ROW, SINGULAR, THETA_DEG, assert_extended_jacobian_is_the_derivative
 
+from slipcop_ocp.arclength.linalg import det_sign, factorize
 from slipcop_ocp.branches import GaitBranchProblem, trace
 from slipcop_ocp.cli import main
 from slipcop_ocp.codim2.boundary import boundary
+from slipcop_ocp.codim2.twisted import twisted_map_matrix
 from slipcop_ocp.config import load_config
 from slipcop_ocp.schema import typed_row, validate
 from slipcop_ocp.solver import GaitSolver
@@ -121,10 +125,19 @@ def test_a_curve_point_is_a_period_doubling_of_the_independent_integration(narro
                                      float(r["stiffness"]))
 
 
+def log_det(A) -> tuple[int, float]:
+    """``(sign, log |det A|)`` of a sparse matrix by its LU factors."""
+    lu = factorize(sp.csc_matrix(A))
+    return det_sign(lu), float(np.sum(np.log(np.abs(lu.U.diagonal()))))
+
+
 def test_the_period_doubling_system_s_jacobian_is_its_derivative():
     """The extended system of the twisted map matrix at a regular full step (Table 1's
     gait at apex speed 0.335): its Jacobian from CasADi's second derivatives against
-    central differences; the twisted matrix regular there (no multiplier -1)."""
+    central differences; the twisted matrix regular there (no multiplier -1), and its
+    determinant that of the map rows times det(M + I) (the Schur complement; ``M`` the
+    collocated return map the judge reads its multipliers from, by the implicit-function
+    theorem)."""
     cfg = load_config(SLIP, ["gait.cycle=step"])
     solver = GaitSolver(cfg)
     start = solver.solve(cfg)
@@ -135,6 +148,15 @@ def test_the_period_doubling_system_s_jacobian_is_its_derivative():
                                                        "period_doubling")
     data = curve.point_data(np.append(u, cfg.apex.speed), cfg.apex.height)
     assert data["sigma_min"] / data["sigma_max"] > 1e-6
+    tr, w, p = solver.transcription, start.warm_start["x"], solver.parameters(cfg)
+    w_sym, p_sym = ca.SX.sym("w", w.size), ca.SX.sym("p", p.size)
+    T = ca.Function("T", [w_sym, p_sym], [twisted_map_matrix(tr, w_sym, p_sym)])(w, p)
+    n_s = len(tr.scalars)
+    R_W = tr.map_functions[0](w[n_s:], w[:n_s], p)[1]
+    (s_T, d_T), (s_R, d_R) = log_det(T.sparse()), log_det(R_W.sparse())
+    M_plus_I = solver.return_map(cfg, w) + np.eye(3)
+    s_M, d_M = np.linalg.slogdet(M_plus_I)
+    assert s_T == s_R * s_M and abs(d_T - d_R - d_M) < 1e-8, (d_T, d_R, d_M)
 
 
 def test_a_period_doubling_curve_from_a_fold_row_is_refused(tmp_path, capsys):
