@@ -253,3 +253,17 @@ def test_the_slip_cop_mu0_curve_is_the_slip_curve_moved_with_the_cop(narrow_curv
                 assert speed == pytest.approx(0.105, abs=1e-12)
             assert abs(r["first_value"] - float(slip["first_value"]) - 0.105) < PD_AGREEMENT
             assert abs(r["stiffness"] - float(slip["stiffness"])) < 1e-6
+
+
+@pytest.mark.slow
+def test_a_full_step_config_follows_its_own_period_doubling(narrow_curve):
+    """From a full-step config (``gait.cycle: step``) the seed is the full step's own
+    period doubling (its branch traced with the monitor: the same collocation as the
+    curve's), so the curve from the half step passes through it to the location
+    tolerance (1e-9, the engine's; measured 5e-12), closer than through the half step's
+    (PD_AGREEMENT: the discretisation of the closure)."""
+    step = boundary(load_config(SLIP, ["gait.cycle=step"]), "apex.speed", "apex.height",
+                    0.9855, 0.9865, kind="period_doubling")
+    assert_rows_are_period_doublings(step.rows)
+    _, rows = narrow_curve
+    assert abs(speed_at(rows, PD_HEIGHT) - step.seed["first_value"]) < 1e-9
