@@ -171,6 +171,16 @@ def test_a_period_doubling_curve_from_a_fold_row_is_refused(tmp_path, capsys):
     assert "Traceback" not in err and not out.exists()
 
 
+def test_a_period_doubling_curve_of_slip_cop_mu1_is_refused(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["boundary", "configs/table1_slipcop_mu1.yaml", "--kind", "period_doubling",
+                 "--parameters", "apex.speed", "apex.height", "--range", "0.98", "0.99",
+                 "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "key '--kind'" in err and "mu = 1" in err and "Traceback" not in err
+    assert not out.exists()
+
+
 @pytest.fixture(scope="module")
 def wide_curve():
     return boundary(load_config(SLIP), "apex.speed", "apex.height", 0.975, 0.995,

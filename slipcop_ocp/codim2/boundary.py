@@ -360,6 +360,12 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
     source = config.source
     if kind not in KINDS:
         raise ConfigError(source, "--kind", f"unknown kind {kind!r}", " | ".join(KINDS))
+    if (kind == PERIOD_DOUBLING and config.model == "slip_cop" and config.mu != 0
+            and not config.stride):
+        # the curve is the full step's (period_one), square only where xd returns by itself
+        raise ConfigError(source, "--kind", f"period_doubling of SLIP_COP mu = {config.mu}: "
+                          "its full step is not a square system", "fold, or period_doubling "
+                          "with SLIP or SLIP_COP mu = 0 (or unequal legs: a stride)")
     if direction not in ("up", "down"):
         raise ConfigError(source, "--direction", f"unknown direction {direction!r}",
                           "up | down")
