@@ -21,15 +21,17 @@ and the parameters, so ``h = w^T T v`` is differentiated by AD exactly as the fo
 system differentiates ``w^T Ju v`` (:mod:`~slipcop_ocp.codim2.fold`).
 
 Why not the stride: the doubled cycle (``cycle.steps(2)``) has a Z2 pitchfork at a
-period doubling, whose antisymmetric kernel the symmetry-reduced system would need an
-exact lift ``L`` of the step into the stride for. The stride's transcription is not the
-step repeated: its single stance through the middle apex is one segment on ``n3 + n1``
-intervals of one length (:func:`~slipcop_ocp.transcription.segment_intervals`), the
-step's two single stances are two segments of ``n1`` and ``n3`` intervals of their own
-lengths, so a collocated step is a stride of that transcription only up to the
-discretisation error, and ``G2(L(u1)) = 0`` fails beyond rounding. The twisted matrix needs
-no lift and no symmetry: its ``-1`` is the collocated step map's own, of any periodic
-cycle (the full step of a symmetric gait, an asymmetric full step, a stride).
+period doubling, whose antisymmetric kernel makes the plain fold system on the stride's
+Jacobian singular; the symmetry-reduced system would need an exact lift ``L`` of the step
+into the stride. The stride's single stance through the middle apex is one segment on
+``n3 + n1`` intervals of one length (:func:`~slipcop_ocp.transcription.segment_intervals`),
+the step's two single stances two segments of ``n1`` and ``n3`` intervals of their own
+lengths: a collocated step repeated is a collocated stride only where those meshes
+coincide, i.e. with ``n1 = n3`` and equal single-stance durations (the symmetric full
+step has them equal to rounding, an asymmetric full step does not). The twisted matrix
+needs no lift and no symmetry, is of the period-1 system's size (the stride's is twice
+that), and its ``-1`` is the collocated step map's own, on any periodic cycle (the full
+step of a symmetric gait, an asymmetric full step, a stride).
 
 The trivial multiplier ``+1`` of the conservative models (the energy) makes ``M - I``
 singular everywhere, so the same matrix with ``-I`` does not give curves of ``+1``
