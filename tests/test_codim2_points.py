@@ -15,7 +15,7 @@ import pytest
 
 from slipcop_ocp.arclength.corrector import Corrector
 from slipcop_ocp.codim2 import FoldCurveProblem
-from slipcop_ocp.codim2.boundary import branch_problem, first_fold
+from slipcop_ocp.codim2.boundary import branch_problem, first_special
 from slipcop_ocp.codim2.codim2_points import (
     CODIM2,
     KIND_CUSP,
@@ -37,7 +37,7 @@ def fold_curve():
     """The SLIP Table 1 fold in apex speed at height 0.986, on its curve in the height."""
     cfg = load_config(SLIP)
     problem = branch_problem(cfg, "apex.speed")
-    fold = first_fold(problem, "up", (0.30, 0.45))
+    fold = first_special(problem, "up", (0.30, 0.45))
     curve = FoldCurveProblem(problem, "apex.height", fold.u, fold.lam)
     lam2 = curve.value()
     res = Corrector(curve, tol=1e-11).fixed(np.append(fold.u, fold.lam), lam2)

@@ -18,7 +18,7 @@ curve):
 
 Both come from the pieces the extended system evaluates anyway: ``a = h_U . V`` with the
 AD gradient ``h_U`` of ``h = w^T (dG/dU) V`` (:func:`~slipcop_ocp.codim2.fold.
-fold_functions`), and ``G_lam1``. They are offered to the arclength engine as the curve
+curve_functions`), and ``G_lam1``. They are offered to the arclength engine as the curve
 problem's ``events`` (:mod:`slipcop_ocp.arclength.protocol`): where one changes sign
 between two points of the curve, the point is located to the curve's ``lam_tol`` like a
 fold of the curve, and the curve goes on. Each is normalised (``v``, ``w`` unit vectors;
@@ -40,22 +40,14 @@ CODIM2 = {CUSP: KIND_CUSP, FOLD_BRANCH_POINT: KIND_FOLD_BRANCH_POINT}
 
 def fold_coefficients(curve, x, lam2) -> dict:
     """``{"quadratic": a, "transversality": b}`` at a point ``(x, lam2)`` of a curve of
-    folds (normalised as the module docstring says; ``v`` and ``w`` oriented by the
-    curve's borders, so both are continuous along the curve)."""
-    x = np.asarray(x, float)
-    u, lam1 = x[:-1], float(x[-1])
-    scale = curve.base.scale
-    U = u * scale
-    args = curve._vectors(lam1, lam2)
-    _, J, G1, _ = curve.system.evaluate_all(U, *args)
-    ju = J * curve._entry_scale
-    v, w, _ = curve.bordered(ju)
-    nv, nw = np.linalg.norm(v), np.linalg.norm(w)
-    v, w = v / nv, w / nw
-    h_u = np.ravel(curve.second_derivatives(U, *args, w, scale * v)[0])
-    a = float(h_u @ (scale * v)) / max(float(np.max(np.abs(ju))), 1e-300)
-    g1 = np.ravel(G1)
-    b = float(w @ g1) / max(float(np.linalg.norm(g1)), 1e-300)
+    folds (:class:`~slipcop_ocp.codim2.fold.CurveProblem`; normalised as the module
+    docstring says; ``v`` and ``w`` oriented by the curve's borders, so both are
+    continuous along the curve), from one evaluation of its extended system."""
+    q = curve.pieces(x, lam2)
+    nv, nw = np.linalg.norm(q["v"]), np.linalg.norm(q["w"])
+    a = float(q["h_u"] @ q["V"]) / (nw * nv**2) / max(float(np.max(np.abs(q["ju"]))), 1e-300)
+    g1 = q["G_lam1"]
+    b = float(q["w"] @ g1) / nw / max(float(np.linalg.norm(g1)), 1e-300)
     return {KIND_CUSP: a, KIND_FOLD_BRANCH_POINT: b}
 
 
