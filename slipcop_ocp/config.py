@@ -77,6 +77,11 @@ class ApexConfig:
                         "a number > 0", _positive)
     height: float = _key(0.986, "COM height at apex, in units of L0.",
                          "a number in (sin(theta0), 1)")
+    energy: float | None = _key(
+        None, "Fixed apex energy E = xd^2/2 + y of the COM at the apex (units m g L0; the "
+        "stance spring's energy k (1 - y)^2/2 not included): the apex speed follows from "
+        "the height, sqrt(2 (E - y)). Give it instead of apex.speed (exactly one); null: "
+        "the speed is apex.speed.", "null or a number > apex.height", types=(float, type(None)))
 
 
 @dataclass(frozen=True)
@@ -455,8 +460,10 @@ class Config:
     def with_apex(self, speed=None, height=None) -> Config:
         """A copy at another apex speed and/or height (validated like the file)."""
         raw = to_dict(self)
-        if speed is not None:
-            raw["apex"]["speed"] = float(speed)
+        if speed is not None:  # a speed of its own: the energy no longer sets it
+            raw["apex"]["speed"], raw["apex"]["energy"] = float(speed), None
+        elif self.apex.energy is not None:  # the energy sets the speed at the new height
+            del raw["apex"]["speed"]
         if height is not None:
             raw["apex"]["height"] = float(height)
         return from_dict(raw, source=self.source)
@@ -853,10 +860,56 @@ def _validate_sweep(cfg: Config) -> None:
                               "'table2' or a number in (0, 90)")
 
 
+def speed_at_energy(energy: float, height: float) -> float:
+    """The apex speed of a fixed apex energy, ``sqrt(2 (E - y))`` (``apex.energy``); nan
+    where the height leaves no kinetic energy (a corrector's trial point can lie there:
+    the engine then shortens its step)."""
+    kinetic = energy - height
+    return math.sqrt(2.0 * kinetic) if kinetic > 0 else math.nan
+
+
+def apex_energy(config: Config) -> float:
+    """The apex energy ``xd^2/2 + y`` of a config: ``apex.energy``, or that of its apex
+    speed and height."""
+    a = config.apex
+    return a.energy if a.energy is not None else a.speed ** 2 / 2 + a.height
+
+
+def _with_energy_speed(cfg: Config, raw_apex: dict) -> Config:
+    """``cfg`` with the apex speed that its ``apex.energy`` gives (when it is set).
+
+    A file gives one of the two (:func:`_check_one_apex_speed`); a recorded config
+    (``solution.json``, a copy of a config) carries both, and they must agree."""
+    a = cfg.apex
+    if a.energy is None:
+        return cfg
+    if not a.energy > a.height:
+        raise ConfigError(cfg.source, "apex.energy", f"value {a.energy!r} with apex.height "
+                          f"{a.height!r}: no kinetic energy left", "a number > apex.height")
+    speed = speed_at_energy(a.energy, a.height)
+    if "speed" in raw_apex and not math.isclose(raw_apex["speed"], speed, rel_tol=1e-12,
+                                                abs_tol=1e-12):
+        raise ConfigError(cfg.source, "apex.speed", f"value {raw_apex['speed']!r} with "
+                          f"apex.energy {a.energy!r} (the energy gives {speed!r})",
+                          "exactly one of apex.speed and apex.energy")
+    return dataclasses.replace(cfg, apex=dataclasses.replace(a, speed=speed))
+
+
+def _check_one_apex_speed(raw: dict, source) -> None:
+    """A config file sets the apex speed once: by ``apex.speed`` or by ``apex.energy``."""
+    apex = raw.get("apex")
+    if isinstance(apex, dict) and apex.get("energy") is not None and "speed" in apex:
+        raise ConfigError(source, "apex.energy", f"given with apex.speed {apex['speed']!r} "
+                          "(the energy sets the speed)",
+                          "exactly one of apex.speed and apex.energy")
+
+
 def from_dict(raw: dict, source="<dict>") -> Config:
     """Validate a nested dict (as read from YAML) into a :class:`Config`."""
     cfg = _build(Config, raw, source, "")
     cfg = dataclasses.replace(cfg, source=str(source))
+    apex = raw.get("apex") if isinstance(raw, dict) else None
+    cfg = _with_energy_speed(cfg, apex if isinstance(apex, dict) else {})
     _validate(cfg)
     return cfg
 
@@ -1033,6 +1086,7 @@ def load_config(path, overrides=()) -> Config:
     source = str(path)
     if overrides:
         source += " (with --set " + ", ".join(overrides) + ")"
+    _check_one_apex_speed(raw, source)
     return from_dict(raw, source=source)
 
 

@@ -4,10 +4,12 @@ A branch problem's parameter ``lam`` is one config key (config units). This modu
 one place where a key maps onto the conditions of a gait (the apex speed, height and
 touchdown angles, the left stiffness scale, the apex COP speed) and onto their
 lam-derivatives, by the chain rule through the Table 2 relations where the config uses
-them (theta0(v), the COP bounds and an ``apex_speed_fraction`` apex COP speed) and through
-a speed line's height fraction. :meth:`ParameterMap.values` gives both by the names of a
-transcription's parameter and decision vectors, so that a branch problem fills its
-vectors by name, never by position.
+them (theta0(v), the COP bounds and an ``apex_speed_fraction`` apex COP speed), through
+a speed line's height fraction, and through a fixed apex energy (``apex.energy``: the apex
+speed ``sqrt(2 (E - y))`` follows the height and the energy, so ``apex.height`` and
+``apex.energy`` move the speed and whatever Table 2 relation reads it).
+:meth:`ParameterMap.values` gives both by the names of a transcription's parameter and
+decision vectors, so that a branch problem fills its vectors by name, never by position.
 """
 
 from __future__ import annotations
@@ -21,7 +23,9 @@ from ..config import (
     TABLE2,
     Config,
     ConfigError,
+    apex_energy,
     cop_bounds_at,
+    speed_at_energy,
     touchdown_angle_at,
     with_legs,
 )
@@ -31,13 +35,13 @@ from ..walking_domain import touchdown_angle_rad
 SCALE_PARAMETER = "legs.left.stiffness_scale"
 #: the continuation parameters of a step branch (equal legs), config keys
 CONTINUATION_PARAMETERS = ("apex.speed", "apex.height", "touchdown_angle_deg",
-                           "cop.apex_speed")
+                           "cop.apex_speed", "apex.energy")
 #: the continuation parameters of a stride branch (unequal legs, or equal legs with the
 #: unequal-legs rows: the period-2 branches)
 STRIDE_CONTINUATION_PARAMETERS = (SCALE_PARAMETER, "apex.speed", "apex.height")
 # largest arclength step per parameter: lam in degrees moves ~57x faster than in radians
 DS_MAX = {"apex.speed": 0.1, "apex.height": 0.1, "touchdown_angle_deg": 1.0,
-          "cop.apex_speed": 0.1, SCALE_PARAMETER: 0.05}
+          "cop.apex_speed": 0.1, SCALE_PARAMETER: 0.05, "apex.energy": 0.05}
 LAM_TOL = 1e-9  # location tolerance of special points, in the parameter's units
 #: the names of the right leg's touchdown angle in the step's and the stride's parameter
 #: vectors (transcription.PARAMETERS, stride.STRIDE_PARAMETERS)
@@ -52,6 +56,7 @@ def config_value(config: Config, parameter: str) -> float:
     """The value of a continuation parameter in a config (config units)."""
     return float({"apex.speed": lambda: config.apex.speed,
                   "apex.height": lambda: config.apex.height,
+                  "apex.energy": lambda: apex_energy(config),
                   "touchdown_angle_deg": lambda: math.degrees(config.touchdown_angle_rad),
                   "cop.apex_speed": lambda: config.cop.apex_speed,
                   SCALE_PARAMETER: lambda: config.legs.left.stiffness_scale}[parameter]())
@@ -73,10 +78,18 @@ class ParameterMap:
     allowed : tuple of str
         The keys this kind of branch offers.
 
+    Notes
+    -----
+    With ``apex.energy`` set in the config (or as the parameter) the apex speed is
+    ``sqrt(2 (E - y))`` at every lam: ``apex.height`` moves it, ``touchdown_angle_deg``
+    does not, and ``apex.speed`` is refused (a speed at a fixed energy and height is not
+    free).
+
     Raises
     ------
     ConfigError
-        ``parameter`` not in ``allowed`` (the key ``--parameter``).
+        ``parameter`` not in ``allowed`` (the key ``--parameter``), or ``apex.speed`` at a
+        fixed ``apex.energy``.
     """
 
     def __init__(self, config: Config, parameter: str, height_fraction: float | None = None,
@@ -87,6 +100,13 @@ class ParameterMap:
             raise ConfigError(config.source, "--parameter", what, " | ".join(allowed))
         if height_fraction is not None and parameter != "apex.speed":
             raise ValueError("height_fraction needs the parameter apex.speed")
+        if parameter == "apex.speed" and config.apex.energy is not None:
+            raise ConfigError(config.source, "--parameter", "apex.speed with apex.energy "
+                              f"{config.apex.energy!r} set (the energy fixes the speed at "
+                              "each height)", "apex.energy, apex.height, touchdown_angle_deg")
+        # the energy that sets the apex speed (None: the speed is the config's or lam)
+        self.energy = (config.apex.energy if parameter != "apex.energy"
+                       else apex_energy(config))
         self.config, self.parameter, self.allowed = config, parameter, allowed
         self.height_fraction = height_fraction
         self._values = None  # (lam, values(lam)): a corrector step asks twice per lam
@@ -106,16 +126,36 @@ class ParameterMap:
         cfg, lam = self.config, float(lam)
         if self.parameter == "apex.speed":
             return replace(cfg, apex=replace(cfg.apex, speed=lam, height=self._height(lam)))
-        if self.parameter == "apex.height":
-            return replace(cfg, apex=replace(cfg.apex, height=lam))
+        if self.parameter in ("apex.height", "apex.energy"):
+            energy = lam if self.parameter == "apex.energy" else cfg.apex.energy
+            return replace(cfg, apex=replace(cfg.apex, height=self._height(lam),
+                                             speed=self._speed(lam), energy=energy))
         if self.parameter == "touchdown_angle_deg":
             return replace(cfg, touchdown_angle_deg=lam)
         if self.parameter == SCALE_PARAMETER:
             return with_legs(cfg, stiffness_scale=lam)
         return replace(cfg, cop=replace(cfg.cop, apex_speed=lam))
 
+    def _energy(self, lam):
+        return float(lam) if self.parameter == "apex.energy" else self.energy
+
     def _speed(self, lam):
-        return lam if self.parameter == "apex.speed" else self.config.apex.speed
+        if self.parameter == "apex.speed":
+            return lam
+        if self.energy is None:
+            return self.config.apex.speed
+        return speed_at_energy(self._energy(lam), self._height(lam))
+
+    def _d_speed(self, lam) -> float:
+        """d speed / d lam: 1 for the speed itself; at a fixed energy, from
+        speed^2 / 2 = E - y, -1/speed in the height and 1/speed in the energy."""
+        if self.parameter == "apex.speed":
+            return 1.0
+        if self.energy is None:
+            return 0.0
+        sign = {"apex.height": -1.0, "apex.energy": 1.0}.get(self.parameter, 0.0)
+        speed = self._speed(lam)
+        return sign / speed if speed > 0 else math.nan
 
     def _height(self, lam) -> float:
         if self.parameter == "apex.height":
@@ -129,15 +169,14 @@ class ParameterMap:
         """The apex speed, apex height and (right) touchdown angle at lam, and their
         lam-derivatives: ``((speed, height, theta), (d_speed, d_height, d_theta))``."""
         cfg, key = self.config, self.parameter
-        speed = self._speed(lam)
+        speed, d_speed = self._speed(lam), self._d_speed(lam)
         height = self._height(lam)
         if key == "touchdown_angle_deg":
             theta, d_theta = math.radians(lam), math.pi / 180
         else:
             theta = touchdown_angle_at(cfg, speed)
-            d_theta = (dpoly(cfg.walking_domain.touchdown_angle_coeffs, speed)
-                       if key == "apex.speed" and cfg.touchdown_angle_deg == TABLE2 else 0.0)
-        d_speed = float(key == "apex.speed")
+            d_theta = (dpoly(cfg.walking_domain.touchdown_angle_coeffs, speed) * d_speed
+                       if cfg.touchdown_angle_deg == TABLE2 else 0.0)
         d_height = float(key == "apex.height")
         if self.height_fraction is not None:  # y = s + f (1 - s), s = sin(theta0(lam))
             d_height = (1.0 - self.height_fraction) * math.cos(theta) * d_theta
@@ -154,7 +193,7 @@ class ParameterMap:
         if left == TABLE2:
             speed = self._speed(lam)
             coeffs = cfg.walking_domain.touchdown_angle_coeffs
-            d = dpoly(coeffs, speed) if self.parameter == "apex.speed" else 0.0
+            d = dpoly(coeffs, speed) * self._d_speed(lam)
             return touchdown_angle_rad(speed, coeffs), d
         return math.radians(left), 0.0
 
@@ -162,11 +201,11 @@ class ParameterMap:
         """Table 2 (or configured) COP bounds at lam and their lam derivatives."""
         cfg, speed = self.config, self._speed(lam)
         lo, hi = cop_bounds_at(cfg, speed)
-        moving = self.parameter == "apex.speed"
-        dlo = dpoly(cfg.walking_domain.cop_speed_lower_coeffs, speed) \
-            if moving and cfg.cop.lower_bound == TABLE2 else 0.0
-        dhi = dpoly(cfg.walking_domain.cop_speed_upper_coeffs, speed) \
-            if moving and cfg.cop.upper_bound == TABLE2 else 0.0
+        d_speed = self._d_speed(lam)
+        dlo = dpoly(cfg.walking_domain.cop_speed_lower_coeffs, speed) * d_speed \
+            if cfg.cop.lower_bound == TABLE2 else 0.0
+        dhi = dpoly(cfg.walking_domain.cop_speed_upper_coeffs, speed) * d_speed \
+            if cfg.cop.upper_bound == TABLE2 else 0.0
         return lo, hi, dlo, dhi
 
     def cop_speed_apex(self, lam: float) -> tuple[float, float]:

@@ -186,8 +186,10 @@ class BranchProblem(ParameterMap):
         return sp.csc_matrix((J, indices, indptr), shape=(self.n, self.n)), G_lam
 
     def _bounds_config(self, lam) -> Config:
-        # the bounds move with the apex speed only (Table 2); the base config elsewhere
-        return self.config_at(lam) if self.parameter == "apex.speed" else self.config
+        # the bounds move with the apex speed only (Table 2), which a fixed apex energy
+        # moves with the height; the base config elsewhere
+        moving = self.parameter == "apex.speed" or self.energy is not None
+        return self.config_at(lam) if moving else self.config
 
     def admissible(self, u, lam) -> list[tuple[str, float]]:
         """Named margins (``>= 0`` inside): bounds and inequality rows."""
