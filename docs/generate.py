@@ -92,6 +92,7 @@ BUILD_LEVERS = "benchmarks/build_levers.json"
 SYMMETRY = "benchmarks/symmetry_breaking.json"
 BOUNDARY = "benchmarks/boundary.json"
 ATLAS = "benchmarks/atlas.json"
+GEYER = "benchmarks/geyer_map.json"
 CLASSES = ("very slow", "slow", "normal", "fast", "very fast")
 TABLE1_KEYS = {"SLIP": "slip", "SLIP_COP, mu = 0": "slip_cop_mu0",
                "SLIP_COP, mu = 1": "slip_cop_mu1"}
@@ -104,6 +105,7 @@ FINGERPRINTED = {
     SYMMETRY: ("benchmarks/symmetry_breaking.py", ("configs/table1_slip.yaml",)),
     BOUNDARY: ("benchmarks/boundary.py", ("configs/table1_slip.yaml",)),
     ATLAS: ("benchmarks/atlas.py", ("configs/table1_slip.yaml",)),
+    GEYER: ("benchmarks/geyer_map.py", ("configs/geyer_energy.yaml",)),
 }
 PACKAGE = "slipcop_ocp"
 
@@ -796,6 +798,43 @@ def _boundary_verdict(d) -> str:
             "(a grid line's cost over a curve point's).\n")
 
 
+def block_geyer_map(src: Sources) -> str:
+    """The fixed-energy map in (theta0, k) (benchmarks/geyer_map.json)."""
+    d = src.load(GEYER)
+    fold, c = d["fold"], d["probe_counts"]
+    turn = max(fold, key=lambda r: r["second_value"])
+    e_sys = [r["system_energy"] for r in fold]
+    rows = []
+    for ln in d["lines"]:
+        top = max(ln["ends"], key=lambda e: e["height"])
+        bound = min(ln["ends"], key=lambda e: e["height"])
+        kmax = max(ln["extrema"], key=lambda e: e["stiffness"]) if ln["extrema"] else None
+        folds = ", ".join(f"{f['height']:.5f} (k {f['stiffness']:.2f})" for f in ln["folds"])
+        rows.append((f"{ln['theta0_deg']:g}", f"{top['stiffness']:.3f}",
+                     f"{kmax['stiffness']:.3f} at y = {kmax['height']:.5f}" if kmax else "-",
+                     f"{bound['why']} at y = {bound['height']:.5f} (k {bound['stiffness']:.3f})",
+                     folds or "-"))
+    return (f"Measured by `{d['command'].strip()}` ({d['date'][:10]}, {d['cpus']} cores, load "
+            f"{d['load_at_start']:.1f}-{d['load_at_end']:.1f}) at apex energy E = "
+            f"{d['energy']:g} (`{d['config']}`): {d['wall_time_s']:.1f} s in all, the curve of "
+            f"folds {d['fold_time_s']:.1f} s ({len(fold)} points over theta0 "
+            f"{d['angles'][0]:g}-{d['angles'][1]:g} deg, "
+            f"{sum(r['gait_status'] == 'converged' for r in fold)} of them verified gaits; it "
+            f"turns back at theta0 = {turn['second_value']:.3f} deg, apex height "
+            f"{turn['first_value']:.5f}), {len(d['lines'])} lines {d['lines_time_s']:.1f} s, "
+            f"{len(d['probes'])} direct solves {d['probes_time_s']:.1f} s.\n\n"
+            + _table(["theta0 deg", "k at apex height 0.9999", "k maximum (stiffness extremum)",
+                      "upper end of the line", "folds in apex height (upper, lower arm)"], rows)
+            + "\n\nDirect cold solves at apex heights "
+            + ", ".join(f"{y:g}" for y in d["probe_heights"]) + " at every line's angle, from "
+            "the stiffness guesses " + ", ".join(f"{k:g}" for k in d["probe_guesses"])
+            + f": {c.get('on_line', 0)} found a gait on the line of its angle (k within 1e-4 "
+            f"relative of the line's at that height), {c.get('below_lower_fold', 0)} one of "
+            f"the family below the curve's lower arm, {c.get('off_line', 0)} one off both, "
+            f"and {c.get('none', 0)} none. The whole system energy of the fold gaits, "
+            f"E + k (1 - y)^2 / 2, ranges over {min(e_sys):.4f}-{max(e_sys):.4f}.\n")
+
+
 def block_shooting_time(src: Sources) -> str:
     """Shooting and collocation solve times at the Table 1 gaits (benchmarks)."""
     b = src.bench
@@ -1049,6 +1088,7 @@ BLOCKS = {
     "symmetry-breaking": block_symmetry_breaking,
     "boundary-example": block_boundary_example,
     "boundary-benchmark": block_boundary_benchmark,
+    "geyer-map": block_geyer_map,
     "atlas-example": block_atlas_example,
     "atlas-shooting": block_atlas_shooting,
 }

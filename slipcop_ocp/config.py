@@ -73,7 +73,8 @@ def _number_or_table2(v):
 
 @dataclass(frozen=True)
 class ApexConfig:
-    speed: float = _key(0.335, "Forward COM speed at apex, in units of sqrt(g L0).",
+    speed: float = _key(0.335, "Forward COM speed at apex, in units of sqrt(g L0) (follows "
+                        "the height when apex.energy is given instead).",
                         "a number > 0", _positive)
     height: float = _key(0.986, "COM height at apex, in units of L0.",
                          "a number in (sin(theta0), 1)")

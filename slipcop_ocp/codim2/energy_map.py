@@ -100,7 +100,9 @@ def folds_at(fold: BoundaryResult, theta0_deg: float) -> list[tuple[float, float
         lo, hi = sorted((th[i], th[i + 1]))
         if lo <= theta0_deg <= hi and hi > lo:
             t = (theta0_deg - th[i]) / (th[i + 1] - th[i])
-            out.append((y[i] + t * (y[i + 1] - y[i]), k[i] + t * (k[i + 1] - k[i])))
+            at = (y[i] + t * (y[i + 1] - y[i]), k[i] + t * (k[i + 1] - k[i]))
+            if not any(abs(at[0] - o[0]) < 1e-9 for o in out):  # a point of two stretches
+                out.append(at)
     return sorted(out, reverse=True)
 
 
