@@ -30,10 +30,8 @@ and timing are generated from it by ``python docs/generate.py``).
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
 import os
-import platform
 import sys
 import time
 from pathlib import Path
@@ -42,11 +40,11 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from docs_generate import generate_module  # noqa: E402
+from run_record import run_record  # noqa: E402
 
 from slipcop_ocp import load_config  # noqa: E402
 from slipcop_ocp.branches import trace  # noqa: E402
 from slipcop_ocp.codim2.boundary import boundary, branch_problem, first_fold  # noqa: E402
-from slipcop_ocp.result import library_versions, provenance  # noqa: E402
 from slipcop_ocp.solver import GaitSolver  # noqa: E402
 
 CONFIG = ROOT / "configs" / "table1_slip.yaml"
@@ -107,12 +105,7 @@ def main():
     engine_s = curve.seed_time_s + curve.curve_time_s
     trace_s, bare_s = grids["grid_trace"]["time_s"], grids["grid_engine"]["time_s"]
     data = {
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "command": "python benchmarks/boundary.py " + " ".join(sys.argv[1:]),
-        "config": str(CONFIG.relative_to(ROOT)), "machine": platform.machine(),
-        "cpus": os.cpu_count(), "load_at_start": load_start,
-        "load_at_end": os.getloadavg()[0], "library_versions": library_versions(),
-        "git_commit": provenance()["git_commit"], "apex_height_range": [lo, hi],
+        **run_record("boundary.py", CONFIG, load_start), "apex_height_range": [lo, hi],
         "curve_points": len(curve.rows), "curve_time_s": curve_s,
         "curve_times_s": [c[0] for c in curves],
         "curve_seed_time_s": curve.seed_time_s, "curve_follow_time_s": curve.curve_time_s,

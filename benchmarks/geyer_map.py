@@ -25,10 +25,8 @@ example is generated from it by ``python docs/generate.py``) and the figure.
 from __future__ import annotations
 
 import argparse
-import datetime
 import json
 import os
-import platform
 import sys
 import time
 from collections import Counter
@@ -42,11 +40,11 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from docs_generate import generate_module  # noqa: E402
+from run_record import run_record  # noqa: E402
 
 from slipcop_ocp import load_config  # noqa: E402
 from slipcop_ocp.codim2.energy_figure import energy_map_figure  # noqa: E402
 from slipcop_ocp.codim2.energy_map import energy_map, folds_at  # noqa: E402
-from slipcop_ocp.result import library_versions, provenance  # noqa: E402
 
 CONFIG = ROOT / "configs" / "geyer_energy.yaml"
 RESULTS = "benchmarks/geyer_map.json"
@@ -87,12 +85,7 @@ def main():
                            "dk_dlam_bracket": list(e.dk_dlam_bracket)} for e in ln.extrema]}
              for ln in m.lines]
     data = {
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-        "command": "python benchmarks/geyer_map.py " + " ".join(sys.argv[1:]),
-        "config": str(CONFIG.relative_to(ROOT)), "machine": platform.machine(),
-        "cpus": os.cpu_count(), "load_at_start": load_start,
-        "load_at_end": os.getloadavg()[0], "library_versions": library_versions(),
-        "git_commit": provenance()["git_commit"], "energy": m.energy,
+        **run_record("geyer_map.py", CONFIG, load_start), "energy": m.energy,
         "angles": list(ANGLES), "line_angles": list(LINE_ANGLES),
         "probe_heights": list(PROBE_HEIGHTS), "probe_guesses": list(PROBE_GUESSES),
         "wall_time_s": wall, "fold_time_s": m.fold_time_s, "lines_time_s": m.lines_time_s,
