@@ -88,18 +88,19 @@ def main():
         **run_record("geyer_map.py", CONFIG, load_start), "energy": m.energy,
         "angles": list(ANGLES), "line_angles": list(LINE_ANGLES),
         "probe_heights": list(PROBE_HEIGHTS), "probe_guesses": list(PROBE_GUESSES),
-        "wall_time_s": wall, "fold_time_s": m.fold_time_s, "lines_time_s": m.lines_time_s,
-        "probes_time_s": m.probes_time_s, "fold_seed": m.fold.seed,
-        "fold_stop_reasons": m.fold.branch.stop_reasons, "fold": fold, "lines": lines,
+        "wall_time_s": wall, "fold_time_s": m.times_s["fold"],
+        "lines_time_s": m.times_s["lines"], "probes_time_s": m.times_s["probes"],
+        "fold_seed": m.fold.seed, "fold_stop_reasons": m.fold.branch.stop_reasons,
+        "fold": fold, "lines": lines,
         "probes": m.probes, "probe_counts": dict(Counter(p["where"] or "none"
                                                          for p in m.probes)),
         "fingerprint": generate_module().fingerprint(RESULTS, ROOT)}
     args.out.write_text(json.dumps(data, indent=1) + "\n")
     figure = energy_map_figure(m)
     figure.savefig(args.figure, dpi=120)
-    print(f"map in {wall:.2f} s (fold curve {m.fold_time_s:.2f} s, {len(fold)} points; "
-          f"{len(lines)} lines {m.lines_time_s:.2f} s; {len(m.probes)} direct solves "
-          f"{m.probes_time_s:.2f} s: {data['probe_counts']}); wrote {args.out}, "
+    print(f"map in {wall:.2f} s (fold curve {m.times_s['fold']:.2f} s, {len(fold)} points; "
+          f"{len(lines)} lines {m.times_s['lines']:.2f} s; {len(m.probes)} direct solves "
+          f"{m.times_s['probes']:.2f} s: {data['probe_counts']}); wrote {args.out}, "
           f"{args.figure}")
 
 

@@ -78,17 +78,18 @@ class MapLine:
 
 @dataclass
 class EnergyMap:
-    """The pieces of the map (module docstring). ``probes``: one dict per direct solve
-    (``theta0_deg``, ``height``, ``guess``, ``status``, ``stiffness``, ``on_line``)."""
+    """The pieces of the map (module docstring): the apex energy, the base config, the
+    curve of folds, the lines (:class:`MapLine`), the direct solves (one dict each:
+    ``theta0_deg``, ``height``, ``guess``, ``status``, ``stiffness``, ``line_stiffness``,
+    ``where``) and the wall time of each piece (``times_s``: ``fold``, ``lines``,
+    ``probes``)."""
 
     energy: float
     config: Config
     fold: BoundaryResult
     lines: list = field(default_factory=list)
     probes: list = field(default_factory=list)
-    fold_time_s: float = 0.0
-    lines_time_s: float = 0.0
-    probes_time_s: float = 0.0
+    times_s: dict = field(default_factory=dict)
 
 
 def folds_at(fold: BoundaryResult, theta0_deg: float) -> list[tuple[float, float]]:
@@ -196,7 +197,7 @@ def energy_map(config: Config, angles: tuple[float, float], line_angles, *,
     fold = boundary(seed, "apex.height", "touchdown_angle_deg", *angles, direction="down",
                     search=fold_search, max_points=max_points)
     result = EnergyMap(apex_energy(config), config, fold,
-                       fold_time_s=time.perf_counter() - t0)
+                       times_s={"fold": time.perf_counter() - t0})
     solver = fold.problem.base.solver
     t1 = time.perf_counter()
     for theta in line_angles:
@@ -204,13 +205,13 @@ def energy_map(config: Config, angles: tuple[float, float], line_angles, *,
         height, k = (at[0][0] + SEED_OFFSET, at[0][1]) if at else (seed_height, seed_k)
         result.lines.append(map_line(config, theta, height, k, solver, probe_heights))
     t2 = time.perf_counter()
-    result.lines_time_s = t2 - t1
+    result.times_s["lines"] = t2 - t1
     for line in result.lines:
         folds = [y for y, _ in folds_at(fold, line.theta0_deg)]
         for y in probe_heights:
             if y > math.sin(math.radians(line.theta0_deg)):
                 result.probes += probe(config, line, y, probe_guesses, solver, folds)
-    result.probes_time_s = time.perf_counter() - t2
+    result.times_s["probes"] = time.perf_counter() - t2
     return result
 
 
