@@ -73,7 +73,8 @@ def main():
     for r in fold:  # the whole system energy at the fold gait's apex (x = 0: L = y)
         r["system_energy"] = m.energy + r["stiffness"] * (1 - r["first_value"]) ** 2 / 2
     lines = [{"theta0_deg": ln.theta0_deg, "seed_status": ln.seed_status,
-              "points": len(ln.heights), "ends": ln.ends,
+              "points": len(ln.heights), "ends": ln.ends, "specials": ln.specials,
+              "stable_points": int(ln.stable.sum()), "stable_range": ln.stable_range(),
               "folds": [{"height": y, "stiffness": k}
                         for y, k in folds_at(m.fold, ln.theta0_deg)],
               "stiffness_range": [float(ln.stiffness.min()), float(ln.stiffness.max())]

@@ -813,7 +813,7 @@ def block_geyer_map(src: Sources) -> str:
         rows.append((f"{ln['theta0_deg']:g}", f"{top['stiffness']:.3f}",
                      f"{kmax['stiffness']:.3f} at y = {kmax['height']:.5f}" if kmax else "-",
                      f"{bound['why']} at y = {bound['height']:.5f} (k {bound['stiffness']:.3f})",
-                     folds or "-"))
+                     folds or "-", _stable_stretch(ln)))
     return (f"Measured by `{d['command'].strip()}` ({d['date'][:10]}, {d['cpus']} cores, load "
             f"{d['load_at_start']:.1f}-{d['load_at_end']:.1f}) at apex energy E = "
             f"{d['energy']:g} (`{d['config']}`): {d['wall_time_s']:.1f} s in all, the curve of "
@@ -824,7 +824,8 @@ def block_geyer_map(src: Sources) -> str:
             f"{turn['first_value']:.5f}), {len(d['lines'])} lines {d['lines_time_s']:.1f} s, "
             f"{len(d['probes'])} direct solves {d['probes_time_s']:.1f} s.\n\n"
             + _table(["theta0 deg", "k at apex height 0.9999", "k maximum (stiffness extremum)",
-                      "upper end of the line", "folds in apex height (upper, lower arm)"], rows)
+                      "upper end of the line", "folds in apex height (upper, lower arm)",
+                      "stable k (between the line's special points)"], rows)
             + "\n\nDirect cold solves at apex heights "
             + ", ".join(f"{y:g}" for y in d["probe_heights"]) + " at every line's angle, from "
             "the stiffness guesses " + ", ".join(f"{k:g}" for k in d["probe_guesses"])
@@ -833,6 +834,24 @@ def block_geyer_map(src: Sources) -> str:
             f"the family below the curve's lower arm, {c.get('off_line', 0)} one off both, "
             f"and {c.get('none', 0)} none. The whole system energy of the fold gaits, "
             f"E + k (1 - y)^2 / 2, ranges over {min(e_sys):.4f}-{max(e_sys):.4f}.\n")
+
+
+def _stable_stretch(line) -> str:
+    """The stiffness range of a line's stable points and the nearest stability changes
+    (special points of the line other than its fold) below and above it."""
+    if not line["stable_range"]:
+        return "none"
+    lo, hi = line["stable_range"]
+    changes = [s for s in line["specials"] if s["special"] != "fold"]
+    below = max((s for s in changes if s["stiffness"] <= lo + 1e-9),
+                key=lambda s: s["stiffness"], default=None)
+    above = min((s for s in changes if s["stiffness"] >= hi - 1e-9),
+                key=lambda s: s["stiffness"], default=None)
+    name = {"branch_point": "branch point", "period_doubling": "period doubling",
+            "neimark_sacker": "Neimark-Sacker"}
+    ends = [f"{name[s['special']]} {s['kind']} at k {s['stiffness']:.2f}" if s else "-"
+            for s in (below, above)]
+    return f"{lo:.2f}-{hi:.2f} ({ends[0]}; {ends[1]})"
 
 
 def block_shooting_time(src: Sources) -> str:

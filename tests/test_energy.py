@@ -109,7 +109,7 @@ def test_a_fold_at_fixed_energy_is_a_fold_of_the_independent_integration():
 
 
 def test_a_stiffness_maximum_is_where_the_family_folds_in_k():
-    line = map_line(load_config(CONFIG), THETA, 0.98, 19.7)
+    line = map_line(load_config(CONFIG), THETA, 0.98, 19.7, monitored=False)
     (top,) = line.extrema
     assert top.kind == "max" and top.residual_norm < 1e-9
     assert top.stiffness == pytest.approx(line.stiffness.max(), abs=0.05)
@@ -137,6 +137,10 @@ def test_the_map_agrees_with_direct_solves():
         # the line covers k from its highest apex height up to its maximum
         top = line.stiffness[np.argmax(line.heights)]
         assert top < line.extrema[0].stiffness
+        # its stable stretch is bounded by located stability changes of the line
+        lo, hi = line.stable_range()
+        changes = [s["stiffness"] for s in line.specials if s["special"] != "fold"]
+        assert min(changes) <= lo + 1e-9 and max(changes) >= hi - 1e-9, line.theta0_deg
     found = [p for p in m.probes if p["where"]]
     assert found and all(p["where"] in ("on_line", "below_lower_fold") for p in found)
     for p in found:  # each found gait closes in the independent integration

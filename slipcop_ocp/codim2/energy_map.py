@@ -11,11 +11,15 @@ is the image of the gaits over (theta0, apex height) under their stiffness, and
   gaits exist in that plane (:func:`~slipcop_ocp.codim2.boundary.boundary`, the branch in
   the apex height folding, followed through theta0), each point with its stiffness;
 - **lines of fixed theta0**: the one-parameter branch in the apex height through the fold
-  at each of a few angles (the engine of ``continue``, without its stability monitor),
-  which covers the stiffness range of the family at that angle. Its ends are the ends of
-  the map's column at that angle: an admissibility bound (the margins of ``continue``) or
-  the apex height limit 1; its **stiffness extrema** (:mod:`.stiffness_extrema`) are where
-  the family, seen in k, folds (where the map's edge is not a bound);
+  at each of a few angles (``continue``'s problem and engine, with its stability monitor:
+  every point judged, its special points located), which covers the stiffness range of
+  the family at that angle. Its ends are the ends of the map's column at that angle: an
+  admissibility bound (the margins of ``continue``) or the apex height limit 1; its
+  **stiffness extrema** (:mod:`.stiffness_extrema`) are where the family, seen in k,
+  folds (where the map's edge is not a bound); its **stable stretch** (every non-trivial
+  Floquet multiplier inside the unit circle) and the special points that bound it (a +1
+  branch point, a period doubling, a Neimark-Sacker point) give the map of stable gaits
+  that Geyer et al. drew;
 - **direct solves** at a few (theta0, apex height) points from several stiffness guesses:
   every gait they find should lie on the line of its angle (its k on the branch at its
   height), and none below the fold.
@@ -35,6 +39,8 @@ import numpy as np
 
 from .. import arclength
 from ..config import Config, apex_energy
+
+# _Unmonitored: the branch problem without its stability monitor (boundary's seed branch)
 from .boundary import BoundaryResult, _Unmonitored, boundary, branch_problem
 from .stiffness_extrema import StiffnessExtremum, stiffness_extrema
 
@@ -44,6 +50,8 @@ SEED_OFFSET = 2e-3  # a line's cold solve: this far above the fold, at the fold'
 LINE_DS_MAX = 0.05
 LINE_MAX_POINTS = 300
 MATCH = 1e-4  # a direct solve lies on a line when its k is within this of the branch's
+#: the special points of a line that the map records (its ends are recorded as ends)
+SPECIALS = ("fold", "branch_point", "period_doubling", "neimark_sacker")
 
 
 @dataclass
@@ -55,7 +63,12 @@ class MapLine:
     theta0_deg : float
     heights, stiffness : ndarray
         The branch's points in order.
+    stable : ndarray of bool
+        Per point: every non-trivial Floquet multiplier inside the unit circle.
     extrema : list of StiffnessExtremum
+    specials : list of dict
+        The branch's special points but its ends (``special``, ``kind``, ``height``,
+        ``stiffness``): folds, branch points, period doublings, Neimark-Sacker points.
     ends : list of dict
         The two ends: ``height``, ``stiffness``, ``why`` (``bound: <margin>``, ``range``,
         ...), ``verified`` (the judge on the end gait).
@@ -66,9 +79,16 @@ class MapLine:
     theta0_deg: float
     heights: np.ndarray
     stiffness: np.ndarray
+    stable: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))
     extrema: list = field(default_factory=list)
+    specials: list = field(default_factory=list)
     ends: list = field(default_factory=list)
     seed_status: str = ""
+
+    def stable_range(self) -> tuple[float, float] | None:
+        """``(lowest, highest)`` stiffness of the line's stable points, or None."""
+        k = self.stiffness[self.stable]
+        return (float(k.min()), float(k.max())) if k.size else None
 
     def stiffness_at(self, height: float) -> list[float]:
         """The stiffness of the line's gaits at ``height``, a target of the line (the
@@ -108,10 +128,12 @@ def folds_at(fold: BoundaryResult, theta0_deg: float) -> list[tuple[float, float
 
 
 def map_line(config: Config, theta0_deg: float, height: float, k_guess: float,
-             solver=None, targets=()) -> MapLine:
+             solver=None, targets=(), monitored: bool = True) -> MapLine:
     """The line of ``config`` at ``theta0_deg``: a cold solve at ``height`` from
     ``k_guess``, then its branch in the apex height both ways (landing on the heights
-    ``targets`` exactly), its ends and extrema."""
+    ``targets`` exactly), its ends, extrema, and, ``monitored`` (every point judged),
+    its stability and special points; without, ``stable`` is all False and
+    ``specials`` has the folds only (3-10x faster)."""
     cfg = config.with_apex(height=height) if config.apex.height != height else config
     cfg = _at_angle(cfg, theta0_deg, k_guess)
     problem = branch_problem(cfg, "apex.height", solver)
@@ -121,13 +143,18 @@ def map_line(config: Config, theta0_deg: float, height: float, k_guess: float,
     floor = math.sin(math.radians(theta0_deg)) + HEIGHT_FLOOR
     top = min(HEIGHT_TOP, apex_energy(cfg) - 1e-6)
     branch = arclength.continuation_both(
-        _Unmonitored(problem), problem.adopt(start), height, lam_range=(floor, top),
+        problem if monitored else _Unmonitored(problem), problem.adopt(start), height,
+        lam_range=(floor, top),
         ds=0.01, ds_max=LINE_DS_MAX, max_points=LINE_MAX_POINTS, lam_tol=1e-10,
         targets=list(targets))
     pts = branch.points
     line = MapLine(theta0_deg, np.array([p.lam for p in pts]),
                    np.array([problem.stiffness(p.u) for p in pts]),
+                   stable=np.array([bool(p.data.get("stable")) for p in pts], bool),
                    extrema=stiffness_extrema(problem, branch), seed_status="converged")
+    line.specials = [{"special": p.special, "kind": p.data.get("kind"), "height": float(p.lam),
+                      "stiffness": problem.stiffness(p.u)} for p in pts
+                     if p.special in SPECIALS]
     for p, reason in zip((pts[0], pts[-1]), branch.stop_reasons):
         why = f"bound: {p.data.get('margin')}" if p.special == "bound" else reason
         line.ends.append({"height": float(p.lam), "stiffness": problem.stiffness(p.u),
