@@ -31,7 +31,9 @@ never typed in:
   solve at fine grids behind the grid cap; the cap itself is read from
   ``slipcop_ocp/config.py``, ``MAX_COLLOCATION_POINTS``);
 - ``benchmarks/boundary.json``: written by ``python benchmarks/boundary.py`` (the SLIP
-  curve of folds in apex speed and height against a grid of one-parameter runs).
+  curve of folds in apex speed and height against a grid of one-parameter runs);
+- ``benchmarks/geyer_map.json``: written by ``python benchmarks/geyer_map.py`` (the
+  Geyer et al. 2006 style map of SLIP at a fixed apex energy).
 
 So after re-running a source (a new engine, a new machine) one command brings the docs in
 line: ``python docs/generate.py``. The paper sweep's wall time is taken from the benchmark

@@ -82,6 +82,12 @@ def test_bad_energy_input_exits_2_naming_the_key(tmp_path, capsys, argv, key):
     assert not out.exists()
 
 
+def test_the_map_needs_a_fixed_energy():
+    with pytest.raises(ConfigError, match="apex.energy"):
+        energy_map(load_config("configs/table1_slip.yaml"), (70.0, 72.0), (), seed_angle=76.33,
+                   seed_height=0.986, seed_k=28.67)
+
+
 def test_a_solved_gait_at_fixed_energy_records_and_reloads_its_energy(tmp_path):
     out = tmp_path / "gait"
     assert main(["solve", CONFIG, "--out", str(out)]) == 0

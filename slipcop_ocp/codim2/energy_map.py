@@ -38,7 +38,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from .. import arclength
-from ..config import Config, apex_energy
+from ..config import Config, ConfigError, apex_energy
 
 # _Unmonitored: the branch problem without its stability monitor (boundary's seed branch)
 from .boundary import BoundaryResult, _Unmonitored, boundary, branch_problem
@@ -218,7 +218,20 @@ def energy_map(config: Config, angles: tuple[float, float], line_angles, *,
         Heights of the direct solves, at every line's angle, from ``probe_guesses``.
     fold_search : (lo, hi)
         Apex heights searched for the first fold.
+
+    Raises
+    ------
+    ConfigError
+        ``apex.energy`` not set, or a model other than SLIP.
+    BoundaryFailed
+        The seed gait's branch in the apex height has no fold in ``fold_search``.
     """
+    if config.apex.energy is None:
+        raise ConfigError(config.source, "apex.energy", "not set: the map is drawn at a "
+                          "fixed energy", "a number > apex.height (instead of apex.speed)")
+    if config.model != "slip":
+        raise ConfigError(config.source, "model", f"{config.model!r}: the map is of SLIP "
+                          "gaits", "slip")
     t0 = time.perf_counter()
     seed = _at_angle(config.with_apex(height=seed_height), seed_angle, seed_k)
     fold = boundary(seed, "apex.height", "touchdown_angle_deg", *angles, direction="down",
