@@ -34,6 +34,8 @@ never typed in:
   curve of folds in apex speed and height against a grid of one-parameter runs);
 - ``benchmarks/speed_range.json``: written by ``python benchmarks/speed_range.py`` (the
   existence region and speed range of each paper-sweep model from its curve of folds).
+- ``benchmarks/geyer_map.json``: written by ``python benchmarks/geyer_map.py`` (the
+  Geyer et al. 2006 style map of SLIP at a fixed apex energy).
 
 So after re-running a source (a new engine, a new machine) one command brings the docs in
 line: ``python docs/generate.py``. The paper sweep's wall time is taken from the benchmark
@@ -95,6 +97,7 @@ SYMMETRY = "benchmarks/symmetry_breaking.json"
 BOUNDARY = "benchmarks/boundary.json"
 ATLAS = "benchmarks/atlas.json"
 SPEED_RANGE = "benchmarks/speed_range.json"
+GEYER = "benchmarks/geyer_map.json"
 CLASSES = ("very slow", "slow", "normal", "fast", "very fast")
 TABLE1_KEYS = {"SLIP": "slip", "SLIP_COP, mu = 0": "slip_cop_mu0",
                "SLIP_COP, mu = 1": "slip_cop_mu1"}
@@ -108,6 +111,7 @@ FINGERPRINTED = {
     BOUNDARY: ("benchmarks/boundary.py", ("configs/table1_slip.yaml",)),
     ATLAS: ("benchmarks/atlas.py", ("configs/table1_slip.yaml",)),
     SPEED_RANGE: ("benchmarks/speed_range.py", ("configs/paper_sweep.yaml",)),
+    GEYER: ("benchmarks/geyer_map.py", ("configs/geyer_energy.yaml",)),
 }
 PACKAGE = "slipcop_ocp"
 
@@ -877,6 +881,61 @@ def block_speed_range(src: Sources) -> str:
                    else "") + "." for label, r in d["models"].items()
                 if not r.get("failure")) + "\n")
 
+def block_geyer_map(src: Sources) -> str:
+    """The fixed-energy map in (theta0, k) (benchmarks/geyer_map.json)."""
+    d = src.load(GEYER)
+    fold, c = d["fold"], d["probe_counts"]
+    turn = max(fold, key=lambda r: r["second_value"])
+    e_sys = [r["system_energy"] for r in fold]
+    rows = []
+    for ln in d["lines"]:
+        top = max(ln["ends"], key=lambda e: e["height"])
+        bound = min(ln["ends"], key=lambda e: e["height"])
+        kmax = max(ln["extrema"], key=lambda e: e["stiffness"]) if ln["extrema"] else None
+        folds = ", ".join(f"{f['height']:.5f} (k {f['stiffness']:.2f})" for f in ln["folds"])
+        rows.append((f"{ln['theta0_deg']:g}", f"{top['stiffness']:.3f}",
+                     f"{kmax['stiffness']:.3f} at y = {kmax['height']:.5f}" if kmax else "-",
+                     f"{bound['why']} at y = {bound['height']:.5f} (k {bound['stiffness']:.3f})",
+                     folds or "-", _stable_stretch(ln)))
+    return (f"Measured by `{d['command'].strip()}` ({d['date'][:10]}, {d['cpus']} cores, load "
+            f"{d['load_at_start']:.1f}-{d['load_at_end']:.1f}) at apex energy E = "
+            f"{d['energy']:g} (`{d['config']}`): {d['wall_time_s']:.1f} s in all, the curve of "
+            f"folds {d['fold_time_s']:.1f} s ({len(fold)} points over theta0 "
+            f"{d['angles'][0]:g}-{d['angles'][1]:g} deg, "
+            f"{sum(r['gait_status'] == 'converged' for r in fold)} of them verified gaits; it "
+            f"turns back at theta0 = {turn['second_value']:.3f} deg, apex height "
+            f"{turn['first_value']:.5f}), {len(d['lines'])} lines {d['lines_time_s']:.1f} s, "
+            f"{len(d['probes'])} direct solves {d['probes_time_s']:.1f} s.\n\n"
+            + _table(["theta0 deg", "k at apex height 0.9999", "k maximum (stiffness extremum)",
+                      "upper end of the line", "folds in apex height (upper, lower arm)",
+                      "stable k (between the line's special points)"], rows)
+            + "\n\nDirect cold solves at apex heights "
+            + ", ".join(f"{y:g}" for y in d["probe_heights"]) + " at every line's angle, from "
+            "the stiffness guesses " + ", ".join(f"{k:g}" for k in d["probe_guesses"])
+            + f": {c.get('on_line', 0)} found a gait on the line of its angle (k within 1e-4 "
+            f"relative of the line's at that height), {c.get('below_lower_fold', 0)} one of "
+            f"the family below the curve's lower arm, {c.get('off_line', 0)} one off both, "
+            f"and {c.get('none', 0)} none. The whole system energy of the fold gaits, "
+            f"E + k (1 - y)^2 / 2, ranges over {min(e_sys):.4f}-{max(e_sys):.4f}.\n")
+
+
+def _stable_stretch(line) -> str:
+    """The stiffness range of a line's stable points and the nearest stability changes
+    (special points of the line other than its fold) below and above it."""
+    if not line["stable_range"]:
+        return "none"
+    lo, hi = line["stable_range"]
+    changes = [s for s in line["specials"] if s["special"] != "fold"]
+    below = max((s for s in changes if s["stiffness"] <= lo + 1e-9),
+                key=lambda s: s["stiffness"], default=None)
+    above = min((s for s in changes if s["stiffness"] >= hi - 1e-9),
+                key=lambda s: s["stiffness"], default=None)
+    name = {"branch_point": "branch point", "period_doubling": "period doubling",
+            "neimark_sacker": "Neimark-Sacker"}
+    ends = [f"{name[s['special']]} {s['kind']} at k {s['stiffness']:.2f}" if s else "-"
+            for s in (below, above)]
+    return f"{lo:.2f}-{hi:.2f} ({ends[0]}; {ends[1]})"
+
 
 def block_shooting_time(src: Sources) -> str:
     """Shooting and collocation solve times at the Table 1 gaits (benchmarks)."""
@@ -1131,6 +1190,7 @@ BLOCKS = {
     "symmetry-breaking": block_symmetry_breaking,
     "boundary-example": block_boundary_example,
     "boundary-benchmark": block_boundary_benchmark,
+    "geyer-map": block_geyer_map,
     "atlas-example": block_atlas_example,
     "atlas-shooting": block_atlas_shooting,
     "speed-range": block_speed_range,

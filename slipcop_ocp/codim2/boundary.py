@@ -56,7 +56,7 @@ KINDS = (FOLD, PERIOD_DOUBLING)
 #: where the first fold is searched for by default (config units of the first key)
 SEARCH_RANGES = {"apex.speed": (0.01, 3.0), "apex.height": (0.3, 1.5),
                  "touchdown_angle_deg": (30.0, 89.9), "cop.apex_speed": (-2.0, 2.0),
-                 "legs.left.stiffness_scale": (0.2, 5.0)}
+                 "legs.left.stiffness_scale": (0.2, 5.0), "apex.energy": (0.5, 2.0)}
 SEED_MAX_POINTS = 200  # points of the one-parameter branch traced to its first fold
 CURVE_DS = 0.01  # first arclength step along the curve, in (u, lam1, lam2)
 CURVE_DS_MAX = 0.2
@@ -165,7 +165,7 @@ def branch_problem(config: Config, parameter: str, solver: GaitSolver | None = N
     return GaitBranchProblem(config, parameter, solver)
 
 
-class _Unmonitored:
+class Unmonitored:
     """A branch problem without its ``monitor`` (the Floquet multipliers of the judged
     gait at every point): a fold needs the tangent only, and judging every point of the
     branch on the way to it would cost more than the branch itself."""
@@ -208,7 +208,7 @@ def first_special(problem, direction: str = "up", search: tuple[float, float] | 
 
     try:
         branch = arclength.continuation(
-            _Unmonitored(problem) if kind == FOLD else problem, problem.adopt(start), lam0,
+            Unmonitored(problem) if kind == FOLD else problem, problem.adopt(start), lam0,
             lam_range=(lo, hi), direction=+1 if direction == "up" else -1, ds=0.01,
             ds_max=DS_MAX[parameter], max_points=SEED_MAX_POINTS, lam_tol=BRANCH_LAM_TOL,
             progress=stop)
@@ -459,5 +459,6 @@ def curve_row(curve: CurveProblem, i: int, point) -> dict:
 
 
 __all__ = ["BoundaryFailed", "BoundaryResult", "CURVE_COLUMNS", "KINDS", "SEARCH_RANGES",
+           "Unmonitored",
            "boundary", "branch_problem", "curve_row", "first_special", "from_run",
            "period_one", "seed_of"]
