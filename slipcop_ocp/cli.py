@@ -18,9 +18,11 @@ from .cli_branches import (
     _add_atlas_args,
     _add_boundary_args,
     _add_continue_args,
+    _add_regions_args,
     cmd_atlas,
     cmd_boundary,
     cmd_continue,
+    cmd_regions,
 )
 from .cli_common import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK, add_config_args, output_dir
 from .config import (
@@ -301,6 +303,9 @@ COMMANDS = {
                  _add_continue_args),
     "boundary": (cmd_boundary, "follow a curve of folds (the boundary where gaits exist) in "
                  "two parameters (slipcop-ocp help regions)", _add_boundary_args),
+    "regions": (cmd_regions, "map where the gaits of a config's branch exist and are stable "
+                "in two parameters: lines, curves, a checked region table (slipcop-ocp "
+                "help regions)", _add_regions_args),
     "atlas": (cmd_atlas, "a branch and every branch leaving it at branch points and period "
               "doublings, recursively: the gait atlas (slipcop-ocp help atlas)",
               _add_atlas_args),

@@ -326,3 +326,87 @@ def cmd_atlas(args) -> int:
           + ", ".join(str(paths[n]) for n in ("atlas.csv", "specials.csv", "atlas.json",
                                                "atlas.png")))
     return EXIT_OK
+
+
+def _add_regions_args(p):
+    add_config_args(p)
+    p.add_argument("--parameters", nargs="+", required=True, metavar="KEY",
+                   help="P1 P2: the lines' key (a branch in P1 at a few values of P2) and "
+                        "the curves' (slipcop-ocp help regions)")
+    p.add_argument("--range", nargs=4, type=float, metavar=("LO1", "HI1", "LO2", "HI2"),
+                   help="the plane (default: the paper's domain: apex.speed over the "
+                        "speed classes 0.70-2.19 m/s, apex.height from sin(theta0) to 1)")
+    p.add_argument("--lines", type=int, default=None, metavar="N",
+                   help="one-parameter lines across P2's range (default: 4)")
+    p.add_argument("--cells", type=int, nargs=2, default=None, metavar=("N1", "N2"),
+                   help="the reference grid of regions.csv (default: 10 8)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace the map's files in an existing non-empty --out")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+class StageBar:
+    """One bar over a region map's lines and cells (``progress(stage, done, total)`` of
+    :func:`slipcop_ocp.regions.regions`), the curves counted in its postfix; its ETA is
+    tqdm's."""
+
+    def __init__(self, lines, cells, disable=False):
+        self.lines = lines
+        self.bar = tqdm(total=lines + cells, desc="regions", unit="step",
+                        disable=True if disable else None, dynamic_ncols=True)
+
+    def __call__(self, stage, done, total):
+        self.bar.n = done if stage == "lines" else self.lines + (done if stage == "cells"
+                                                                 else 0)
+        self.bar.set_postfix_str(f"{stage} {done}" + (f"/{total}" if total else ""))
+
+    def close(self):
+        self.bar.close()
+
+
+def cmd_regions(args) -> int:
+    from .regions import CELLS, N_LINES, regions
+    from .regions.map import check_ranges
+
+    config = load_config(args.config, args.overrides)
+    if len(args.parameters) != 2:
+        raise ConfigError(config.source, "--parameters", f"got {' '.join(args.parameters)}",
+                          "P1 P2 (two keys)")
+    first, second = args.parameters
+    ranges = None if args.range is None else (tuple(args.range[:2]), tuple(args.range[2:]))
+    ranges = check_ranges(config, first, second, ranges)
+    n_lines = N_LINES if args.lines is None else args.lines
+    cells = CELLS if args.cells is None else tuple(args.cells)
+    for option, values in (("--lines", (n_lines,)), ("--cells", cells)):
+        if min(values) < 1:
+            raise ConfigError(config.source, option, f"got {' '.join(map(str, values))}",
+                              "integers >= 1")
+    out = Path(args.out) if args.out else output_dir(args, config) / "regions"
+    _held_folder(out, args.overwrite, "its region map")
+    writable_dir(out)
+    bar = StageBar(n_lines, cells[0] * cells[1], disable=args.no_progress)
+    try:
+        result = regions(config, first, second, ranges, n_lines=n_lines, cells=cells,
+                         progress=bar)
+    finally:
+        bar.close()
+    for line in result.lines:
+        if not line.ok:
+            print(f"note: line {line.index} ({second}={line.second_value:.6g}): "
+                  f"{line.status}")
+    for c in result.curves:
+        if not c.ok:
+            print(f"note: curve {c.index} ({c.kind} of line {c.line} row {c.row}): "
+                  f"{c.status}")
+    for old in out.glob("curve-*.csv"):
+        old.unlink()
+    paths = result.save(out)
+    write_provenance(out)
+    cells_done = [r for r in result.cells if r["agrees"]]
+    print(f"{sum(ln.ok for ln in result.lines)} of {len(result.lines)} lines, "
+          f"{sum(c.ok for c in result.curves)} of {len(result.curves)} curves, "
+          f"{sum(r['agrees'] == 'yes' for r in cells_done)} of {len(cells_done)} cell "
+          f"centres confirmed by a direct solve; {result.times['wall_s']:.1f} s")
+    print("wrote " + ", ".join(str(p) for p in paths.values())
+          + f" and {out / 'provenance.json'}")
+    return EXIT_OK

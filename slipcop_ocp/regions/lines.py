@@ -20,7 +20,6 @@ import numpy as np
 from ..branches import trace
 from ..codim2.boundary import KINDS, BoundaryFailed, boundary
 from ..codim2.pair import ParameterPair
-from ..config import Config
 
 #: a special point of a line lies on a followed curve if the curve, landed on the line's
 #: value of P2 (a target of the curve), has a point within this of it in P1: the line

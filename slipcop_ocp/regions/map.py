@@ -33,6 +33,7 @@ from .cells import (
     nearest_curve_stiffness,
 )
 from .lines import follow_curves, line_values, trace_lines
+from .table import save_map
 
 N_LINES = 4  # lines across P2's range: enough to meet every fold curve that crosses it
 CELLS = (10, 8)  # the reference grid: cells along P1 and P2
@@ -110,9 +111,8 @@ class RegionMap:
         lines, own = self.paths()
         return classify(v, h, lines, own if curves is None else curves)
 
-    def save(self, directory):
-        """The map's files in ``directory`` (:func:`~.table.save_map`)."""
-        from .table import save_map  # table imports this module's names for its rows
+    def save(self, directory) -> dict:
+        """The map's files in ``directory`` (:func:`~.table.save_map`): ``{name: path}``."""
         return save_map(self, directory)
 
 
