@@ -64,7 +64,7 @@ LAYER_ORDER = (
     # studies: sweeps, the paper's claims and checks, the report, comparisons
     ("studies", ("sweep", "sweep_rows", "table1", "verdicts", "claims", "family_claims",
                  "paper_checks", "human", "invariance", "compare", "asymmetry_study",
-                 "report", "atlas")),
+                 "report", "atlas", "regions")),
     ("cli", ("cli", "cli_common", "cli_branches", "__main__")),
 )
 

@@ -1,0 +1,200 @@
+"""Region maps (issue 19, item 3): ``slipcop-ocp regions`` and :func:`regions`.
+
+A small SLIP map near Table 1 (theta0 = 76.33 deg, the start gait at apex speed 0.365):
+one line, the branch in apex speed at apex height 0.986, whose fold (0.36988542698,
+``tests/test_boundary.py``) is followed as a curve of folds in the apex height; a 4 x 2
+grid of cells over speeds 0.36-0.38 and heights 0.984-0.988, with cells whose count the
+curve sets on both sides of it (gaits gained above the line, lost below). The cells'
+classification is checked against the direct solves
+(the ``agrees`` column, which must be able to say no: a cell classified from a
+deliberately shifted curve) and against an independent integration (scipy only,
+``asymmetric_step``): two symmetric gaits bracketed where two are classified, none near
+the fold's stiffness where none are.
+"""
+
+import json
+import math
+from importlib import resources
+
+import numpy as np
+import pytest
+from asymmetric_step import periodicity
+from conftest import csv_rows, run_cli
+
+from slipcop_ocp.cli import main
+from slipcop_ocp.config import load_config
+from slipcop_ocp.regions import default_range, regions
+from slipcop_ocp.regions.cells import agreement, classify, direct_solve
+from slipcop_ocp.schema import typed_row, validate
+from slipcop_ocp.solver import GaitSolver
+
+REGION_ROW = json.loads(resources.files("slipcop_ocp").joinpath(
+    "schemas", "region_row.schema.json").read_text())
+CURVE_ROW = json.loads(resources.files("slipcop_ocp").joinpath(
+    "schemas", "curve_row.schema.json").read_text())
+SLIP = "configs/table1_slip.yaml"
+THETA_DEG = 76.33
+FOLD_SPEED, FOLD_HEIGHT = 0.36988542698, 0.986  # the Table 1 branch's fold (issue 19)
+START = ["apex.speed=0.365"]
+RANGES = ((0.36, 0.38), (0.984, 0.988))
+SMALL = ["--set", START[0], "--range", "0.36", "0.38", "0.984", "0.988", "--lines", "1",
+         "--cells", "4", "2"]
+
+
+@pytest.fixture(scope="module")
+def small_map():
+    return regions(load_config(SLIP, START), "apex.speed", "apex.height", RANGES,
+                   n_lines=1, cells=(4, 2))
+
+
+def test_the_lines_fold_is_followed_once_through_the_known_fold(small_map):
+    (line,) = small_map.lines
+    assert line.ok and line.second_value == FOLD_HEIGHT  # the centre of the P2 range
+    (curve,) = small_map.curves
+    assert curve.ok and curve.kind == "fold" and curve.gait_side == -1.0
+    assert abs(curve.seed_first - FOLD_SPEED) < 1e-7  # located on the line to 1e-9
+    heights = [r["second_value"] for r in curve.result.rows]
+    assert min(heights) == RANGES[1][0] and max(heights) == RANGES[1][1]
+    assert all(r["gait_status"] == "converged" for r in curve.result.rows)
+
+
+def test_every_cell_agrees_with_its_direct_solve(small_map):
+    cells = small_map.cells
+    assert len(cells) == 8 and all(r["agrees"] == "yes" for r in cells), [
+        (r["first_value"], r["second_value"], r["gaits"], r["solve_status"]) for r in cells]
+    # both sides of the boundary, and cells whose count the curve set: gained, lost
+    assert {r["exists"] for r in cells} == {True, False}
+    assert {r["exists"] for r in cells if r["crossings"] > 0} == {True, False}
+    for r in cells:
+        assert r["exists"] == (r["gaits"] > 0) and r["exists"] == (
+            r["solve_status"] == "converged"), r
+
+
+def test_a_shifted_curve_gives_a_classification_the_direct_solve_refutes(small_map):
+    """The agreement column can say no: a cell whose gaits exist only across the curve
+    (the line has none at its speed) is classified from the curve moved out of the plane
+    (no crossing: the line's count, none), and the direct solve finds a gait there."""
+    lines, curves = small_map.paths()
+    (cell,) = [r for r in small_map.cells if r["crossings"] > 0 and r["exists"]][:1]
+    v, h = cell["first_value"], cell["second_value"]
+    wrong = classify(v, h, lines, [c.shifted(1.0) for c in curves])
+    assert not wrong.exists
+    solver = GaitSolver(small_map.config)
+    config = small_map.config.with_apex(speed=v, height=h)
+    gait = direct_solve(solver, config, cell["guess_stiffness"])
+    assert gait.converged and not agreement(wrong, gait)
+    assert agreement(classify(v, h, lines, curves), gait)
+
+
+def _residual(k, speed, height):
+    """The independent symmetric-gait residual (x - f_l at the next apex from an apex
+    above the foot): zero at a gait, negative between the two gaits of a fold's pair."""
+    return periodicity(k, 0.0, speed, height, THETA_DEG)[0]
+
+
+# steps away from a classified pair's middle stiffness where the residual is sought
+# positive: the pairs near a fold lie within ~1 of each other, those of a line ~20 apart
+WIDTHS = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
+
+
+def test_cells_against_the_independent_integration(small_map):
+    """Where two gaits are classified, the independent residual is negative at the middle
+    of their stiffnesses and positive somewhere below and above it (two gaits, by the
+    intermediate value theorem: the classified stiffnesses are interpolated, so the
+    brackets are sought outward); where none are, it is positive over the nearest fold's
+    stiffness -+ 3 (the fold's pair has not come into being there)."""
+    checked = {0: 0, 2: 0}
+    for r in small_map.cells:
+        v, h = r["first_value"], r["second_value"]
+        ks = [float(k) for k in r["stiffnesses"].split()] if r["stiffnesses"] else []
+        if len(ks) == 2:
+            mid = 0.5 * sum(ks)
+            assert _residual(mid, v, h) < 0, r
+            assert any(_residual(ks[0] - w, v, h) > 0 for w in WIDTHS), r
+            assert any(_residual(ks[1] + w, v, h) > 0 for w in WIDTHS), r
+        elif not ks:
+            k = r["guess_stiffness"]  # the nearest curve point's stiffness
+            assert min(_residual(k + d, v, h) for d in np.arange(-3.0, 3.5, 0.5)) > 0, r
+        checked[len(ks)] = checked.get(len(ks), 0) + 1
+    assert checked[0] >= 2 and checked[2] >= 2, checked
+
+
+def test_regions_command_writes_the_map(tmp_path, small_map):
+    """The command writes the map of :func:`regions` (the same cells as the API's)."""
+    out = tmp_path / "map"
+    proc = run_cli("regions", SLIP, "--parameters", "apex.speed", "apex.height", *SMALL,
+                   "--out", out, "--no-progress")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    for name in ("regions.csv", "lines.csv", "curves.csv", "curve-00.csv",
+                 "provenance.json"):
+        assert (out / name).is_file(), name
+    assert (out / "regions.png").stat().st_size > 20_000
+    rows = csv_rows(out / "regions.csv")
+    assert len(rows) == 8
+    for r, own in zip(rows, small_map.cells):  # the schema (schemas/region_row.schema.json)
+        typed = typed_row(r, REGION_ROW)
+        assert validate(typed, REGION_ROW) == [], r["index"]
+        assert (typed["exists"], typed["gaits"]) == (own["exists"], own["gaits"])
+    for r in csv_rows(out / "curve-00.csv"):  # in the boundary format
+        assert validate(typed_row(r, CURVE_ROW), CURVE_ROW) == [], r["index"]
+    (curve,) = csv_rows(out / "curves.csv")
+    assert curve["status"] == "ok" and curve["kind"] == "fold"
+    folds = [r for r in csv_rows(out / "lines.csv") if r["special"] == "fold"]
+    assert [r["curve"] for r in folds] == ["0"]
+    assert "8 of 8 cell centres confirmed" in proc.stdout
+
+
+def test_default_ranges_are_the_papers_domain():
+    cfg = load_config(SLIP)
+    lo, hi = default_range(cfg, "apex.speed")
+    g_l0 = cfg.physical.gravity_mps2 * cfg.physical.leg_length_m
+    assert (lo * math.sqrt(g_l0), hi * math.sqrt(g_l0)) == pytest.approx((0.70, 2.19))
+    assert default_range(cfg, "apex.height") == pytest.approx(
+        (math.sin(math.radians(THETA_DEG)), 1.0))
+
+
+@pytest.mark.parametrize("argv, key", [
+    (["--parameters", "apex.speed", "apex.speed"], "--parameters"),
+    (["--parameters", "apex.speed", "apex.bogus"], "--parameters"),
+    (["--parameters", "apex.speed"], "--parameters"),
+    (["--parameters", "apex.speed", "apex.height", "--range", "0.40", "0.33", "0.98",
+      "0.99"], "--range"),
+    (["--parameters", "apex.speed", "apex.height", "--range", "0.33", "0.40", "0.99",
+      "0.99"], "--range"),
+    (["--parameters", "apex.speed", "apex.height", "--range", "0.34", "0.40", "0.98",
+      "0.99"], "--range"),
+    (["--parameters", "apex.speed", "touchdown_angle_deg"], "--range"),
+    (["--parameters", "apex.speed", "apex.height", "--cells", "0", "3"], "--cells"),
+    (["--parameters", "apex.speed", "apex.height", "--lines", "0"], "--lines"),
+], ids=["same-key", "unknown-key", "one-key", "range-order-1", "range-empty-2",
+        "start-outside", "no-default-range", "cells", "lines"])
+def test_bad_regions_input_exits_2_naming_the_option(tmp_path, capsys, argv, key):
+    out = tmp_path / "out"
+    assert main(["regions", SLIP, *argv, "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert f"key '{key}'" in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_an_existing_out_is_kept_without_overwrite(tmp_path, capsys):
+    held = tmp_path / "held"
+    held.mkdir()
+    (held / "regions.csv").write_text("x\n")
+    assert main(["regions", SLIP, "--parameters", "apex.speed", "apex.height", *SMALL,
+                 "--out", str(held)]) == 2
+    assert "key '--out'" in capsys.readouterr().err
+    assert (held / "regions.csv").read_text() == "x\n" and len(list(held.iterdir())) == 1
+
+
+@pytest.mark.slow
+def test_the_default_slip_map_confirms_its_cells():
+    """The acceptance map (the default plane of Table 1's SLIP): every line traced, the
+    fold curve followed once, and nearly every cell confirmed by its direct solve (a
+    cell's stability is read from the nearest line: between lines it may differ)."""
+    m = regions(load_config(SLIP), "apex.speed", "apex.height")
+    assert all(ln.ok for ln in m.lines) and [c.kind for c in m.curves] == ["fold"]
+    assert len(m.curves[0].merged) == len(m.lines) - 1  # every line's fold on it
+    agree = [r["agrees"] == "yes" for r in m.cells]
+    assert len(agree) == 80 and np.mean(agree) >= 0.95
+    for r in m.cells:  # existence itself is never contradicted
+        assert r["exists"] == (r["solve_status"] == "converged"), r
