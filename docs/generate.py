@@ -31,7 +31,9 @@ never typed in:
   solve at fine grids behind the grid cap; the cap itself is read from
   ``slipcop_ocp/config.py``, ``MAX_COLLOCATION_POINTS``);
 - ``benchmarks/boundary.json``: written by ``python benchmarks/boundary.py`` (the SLIP
-  curve of folds in apex speed and height against a grid of one-parameter runs).
+  curve of folds in apex speed and height against a grid of one-parameter runs);
+- ``benchmarks/regions.json``: written by ``python benchmarks/regions.py`` (the SLIP
+  speed-height region map, ``slipcop-ocp regions`` timed as a whole process).
 
 So after re-running a source (a new engine, a new machine) one command brings the docs in
 line: ``python docs/generate.py``. The paper sweep's wall time is taken from the benchmark
@@ -91,6 +93,7 @@ GRID_LIMIT = "benchmarks/grid_limit.json"
 BUILD_LEVERS = "benchmarks/build_levers.json"
 SYMMETRY = "benchmarks/symmetry_breaking.json"
 BOUNDARY = "benchmarks/boundary.json"
+REGIONS = "benchmarks/regions.json"
 ATLAS = "benchmarks/atlas.json"
 CLASSES = ("very slow", "slow", "normal", "fast", "very fast")
 TABLE1_KEYS = {"SLIP": "slip", "SLIP_COP, mu = 0": "slip_cop_mu0",
@@ -103,6 +106,7 @@ FINGERPRINTED = {
     FRACTIONS: ("benchmarks/cop_fractions.py", ("configs/paper_sweep.yaml",)),
     SYMMETRY: ("benchmarks/symmetry_breaking.py", ("configs/table1_slip.yaml",)),
     BOUNDARY: ("benchmarks/boundary.py", ("configs/table1_slip.yaml",)),
+    REGIONS: ("benchmarks/regions.py", ("configs/table1_slip.yaml",)),
     ATLAS: ("benchmarks/atlas.py", ("configs/table1_slip.yaml",)),
 }
 PACKAGE = "slipcop_ocp"
@@ -782,6 +786,47 @@ def block_boundary_benchmark(src: Sources) -> str:
             + _boundary_verdict(d))
 
 
+def block_regions_example(src: Sources) -> str:
+    """The SLIP speed-height region map, timed as a whole process (benchmarks/regions.json)."""
+    d = src.load(REGIONS)
+    st = d["stage_times_s"]
+    lines = {}
+    for r in d["lines"]:
+        lines.setdefault(r["line"], []).append(r)
+    rows = []
+    for rs in lines.values():
+        folds = [r for r in rs if r["special"] == "fold"]
+        kinds = sorted({r["special"] for r in rs if r["special"]})
+        rows.append((f"{float(rs[0]['second_value']):.6f}", rs[0]["status"], rs[0]["points"],
+                     ", ".join(f"{float(r['first_value']):.5f} (curve {r['curve']})"
+                               for r in folds) or "none", ", ".join(kinds)))
+    curves = [(c["curve"], c["kind"], f"line {c['line']} row {c['row']}", c["status"],
+               c["points"], c["verified"],
+               f"{float(c['second_min']):.6f}-{float(c['second_max']):.6f}" if c["points"]
+               else "", c["stop_reasons"], c["on_it"] or "none") for c in d["curves"]]
+    wrong = d["cells_disagree"]
+    why = ("" if not wrong else " The disagreeing cells: " + "; ".join(
+        f"speed {float(r['first_value']):.4f}, height {float(r['second_value']):.4f} "
+        f"(classified {r['gaits']} gaits, stable {r['stable'] or 'unknown'}; the direct "
+        f"solve {r['solve_status']}, stable {r['solve_stable'] or '-'})" for r in wrong)
+           + ".")
+    return (f"`{d['regions_command']}` ran in {d['wall_time_s']:.1f} s as a whole process "
+            f"({'under' if d['met'] else 'over'} the {d['target_s']:g} s of issue 19; "
+            f"`{d['command'].strip()}`, {d['date'][:10]}, {d['cpus']} cores, load "
+            f"{d['load_at_start']:.1f} at the start and {d['load_at_end']:.1f} at the end; "
+            f"in the command: lines {st['lines_s']:.1f} s, curves {st['curves_s']:.1f} s, "
+            f"cells {st['cells_s']:.1f} s).\n\nThe lines:\n\n"
+            + _table(["apex height", "status", "points", "folds (apex speed)",
+                      "special points"], rows)
+            + "\n\nThe curves:\n\n"
+            + _table(["curve", "kind", "from", "status", "points", "verified",
+                      "apex heights", "ends", "line points on it"], curves)
+            + f"\n\nThe region table: {d['cells']} cells, {d['cells_exist']} with gaits of "
+            f"the branch, {d['cells_stable']} with a stable one; the direct solve at the "
+            f"centre agrees in {d['cells_agree']} of {d['cells_classified']} cells (on "
+            f"existence alone in {d['cells_existence_agree']}).{why}\n")
+
+
 def _boundary_verdict(d) -> str:
     """Whether the curve meets issue 19's 20x, and what bounds the ratios: with many
     heights they tend to a grid line's cost over a curve point's."""
@@ -1049,6 +1094,7 @@ BLOCKS = {
     "symmetry-breaking": block_symmetry_breaking,
     "boundary-example": block_boundary_example,
     "boundary-benchmark": block_boundary_benchmark,
+    "regions-example": block_regions_example,
     "atlas-example": block_atlas_example,
     "atlas-shooting": block_atlas_shooting,
 }

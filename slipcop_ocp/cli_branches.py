@@ -407,6 +407,7 @@ def cmd_regions(args) -> int:
           f"{sum(c.ok for c in result.curves)} of {len(result.curves)} curves, "
           f"{sum(r['agrees'] == 'yes' for r in cells_done)} of {len(cells_done)} cell "
           f"centres confirmed by a direct solve; {result.times['wall_s']:.1f} s")
+    print("stages: " + " ".join(f"{k}={v:.3f}" for k, v in result.times.items()))
     print("wrote " + ", ".join(str(p) for p in paths.values())
           + f" and {out / 'provenance.json'}")
     return EXIT_OK

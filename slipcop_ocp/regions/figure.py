@@ -12,6 +12,7 @@ import numpy as np
 from ..branches.figure import PARAMETER_LABELS, SPECIAL_MARKERS, _model_text, marker_kind
 from ..paper_figures import shade_speed_classes
 from ..sweep.plan import speed_scale
+from ..walking_domain import SPEED_CLASSES_MPS
 from .cells import classify
 
 SHADE_POINTS = (90, 60)  # the fine grid the shading is classified on
@@ -40,8 +41,10 @@ def region_figure(region):
     ys = np.linspace(lo2, hi2, SHADE_POINTS[1])
     level = _shading(region, xs, ys)
     handles = []
-    if speed:
-        shade_speed_classes(ax)
+    if speed:  # the classes in the plane's speeds (a label outside would upset the layout)
+        shade_speed_classes(ax, [(name, max(lo, lo1 * scale), min(hi, hi1 * scale))
+                                 for name, lo, hi in SPEED_CLASSES_MPS
+                                 if hi > lo1 * scale and lo < hi1 * scale])
     ax.contourf(xs * scale, ys, level, levels=[0.5, 1.5, 2.5],
                 colors=[EXISTS_COLOR, STABLE_COLOR], alpha=0.6, zorder=1)
     handles += [plt.Rectangle((0, 0), 1, 1, color=EXISTS_COLOR, alpha=0.6,
