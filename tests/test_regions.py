@@ -16,15 +16,18 @@ import json
 import math
 from importlib import resources
 
+import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 from asymmetric_step import periodicity
 from conftest import csv_rows, run_cli
 
+from slipcop_ocp.branches import PARAMETER_LABELS, SPECIAL_MARKERS, marker_kind
 from slipcop_ocp.cli import main
 from slipcop_ocp.config import load_config
 from slipcop_ocp.regions import default_range, regions
 from slipcop_ocp.regions.cells import agreement, classify, direct_solve
+from slipcop_ocp.regions.figure import region_figure
 from slipcop_ocp.schema import typed_row, validate
 from slipcop_ocp.solver import GaitSolver
 
@@ -198,3 +201,24 @@ def test_the_default_slip_map_confirms_its_cells():
     assert len(agree) == 80 and np.mean(agree) >= 0.95
     for r in m.cells:  # existence itself is never contradicted
         assert r["exists"] == (r["solve_status"] == "converged"), r
+
+
+def test_the_region_figure_says_what_it_draws(small_map):
+    """Axis labels in words (m/s below, the non-dimensional speed above), one legend
+    naming what is drawn (the shading, the curve by kind, the line's special points by
+    their markers, the cells), the speed class of the plane shaded and named."""
+    fig = region_figure(small_map)
+    ax = fig.axes[0]
+    assert ax.get_xlabel() == "walking speed at apex [m/s]"
+    assert ax.get_ylabel() == PARAMETER_LABELS["apex.height"]
+    texts = [t.get_text() for leg in fig.legends for t in leg.get_texts()]
+    assert len(fig.legends) == 1 and ax.get_legend() is None and len(texts) == len(set(texts))
+    kinds = {marker_kind(r) for r, _ in small_map.lines[0].specials()}
+    assert {SPECIAL_MARKERS[k][2] for k in kinds} <= set(texts)
+    assert {"gaits exist (none known stable)", "a stable gait exists",
+            "curve of folds (existence boundary)",
+            "cell centre: direct solve agrees"} <= set(texts)
+    assert "cell centre: direct solve disagrees" not in texts  # none disagrees here
+    assert [t.get_text() for t in ax.texts] == ["slow"]  # 1.13-1.19 m/s: the slow class
+    assert "theta0 = 76.33 deg" in ax.get_title()
+    plt.close(fig)

@@ -272,7 +272,7 @@ def seed_of(config_path, overrides, from_dir, row, keys, direction, search):
 def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
              kind: str = "fold", direction: str = "up", search=None,
              max_points: int = 200, ds: float = CURVE_DS, ds_max: float = CURVE_DS_MAX,
-             progress=None, solver: GaitSolver | None = None, seed=None,
+             progress=None, solver: GaitSolver | None = None, located=None,
              targets=None) -> BoundaryResult:
     """Follow the curve of folds of ``config``'s branch in ``first`` through ``second``.
 
@@ -292,7 +292,7 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
         Called with every point of the curve.
     solver : GaitSolver, optional
         Reused when its structure fits the config's.
-    seed : arclength.Point, optional
+    located : arclength.Point, optional
         A fold already located on the branch in ``first`` of this config (e.g. a ``fold``
         point of :func:`~slipcop_ocp.branches.trace` at the config's value of
         ``second``): the curve starts there, and no branch is traced to the first fold
@@ -331,7 +331,7 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
         raise ConfigError(source, "--range", f"the start value {second}={lam2:.10g} lies "
                           f"outside [{lo:g}, {hi:g}]", "a range containing the start value")
     problem = branch_problem(config, first, solver)
-    fold = first_fold(problem, direction, search) if seed is None else seed
+    fold = first_fold(problem, direction, search) if located is None else located
     t_seed = time.perf_counter() - t0
     curve = FoldCurveProblem(problem, second, fold.u, fold.lam)
     x0 = np.append(fold.u, fold.lam)

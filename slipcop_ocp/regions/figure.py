@@ -91,8 +91,11 @@ def region_figure(region):
                                                    lambda x: x * scale))
         top.set_xlabel(PARAMETER_LABELS["apex.speed"])
     agree = sum(r["agrees"] == "yes" for r in cells)
-    ax.set_title(f"{_model_text(region.config)}: where the gaits of the config's branch "
-                 f"exist and are stable ({agree} of {len(cells)} cell centres confirmed "
-                 "by a direct solve)", fontsize=10)
+    angle = region.config.touchdown_angle_deg
+    fixed = "" if "touchdown_angle_deg" in (region.first, region.second) or \
+        not isinstance(angle, float) else f", theta0 = {angle:g} deg"
+    ax.set_title(f"{_model_text(region.config)}{fixed}: where the gaits of the config's "
+                 f"branch exist and are stable\n({agree} of {len(cells)} cell centres "
+                 "confirmed by a direct solve at the centre)", fontsize=10)
     fig.legend(handles=handles, loc="outside right center", fontsize=8)
     return fig

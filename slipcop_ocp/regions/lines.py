@@ -151,7 +151,7 @@ def follow_curves(pair: ParameterPair, lines: list[Line], range2, *, solver=None
             try:
                 curve.result = boundary(
                     pair.with_second(line.second_value), pair.first, pair.second, lo, hi,
-                    kind=kind, seed=point, targets=targets, solver=solver,
+                    kind=kind, located=point, targets=targets, solver=solver,
                     max_points=max_points)
             except (BoundaryFailed, ValueError, RuntimeError) as exc:
                 curve.status = f"failed: {exc}"
