@@ -82,6 +82,10 @@ SLOW = {
         "slipcop-ocp boundary configs/table1_slip.yaml --parameters apex.speed apex.height "
         "--range 0.975 0.995 --out runs/slip_boundary":
             "5-8 s; tests/test_boundary.py runs the command",
+        "slipcop-ocp regions configs/table1_slip.yaml --parameters apex.speed apex.height "
+        "--out runs/slip_regions": "the SLIP region map (12-25 s); tests/test_regions.py runs "
+        "the command on a small plane",
+        "python benchmarks/regions.py": "the same map, timed (12-25 s)",
     },
     "sweep.md": {
         "slipcop-ocp sweep configs/quick_sweep.yaml --out runs/quick "
