@@ -18,7 +18,7 @@ SOURCES = ("docs/paper_report/summary.json", "benchmarks/results.json",
            "benchmarks/cop_fraction_study.json", "docs/asymmetry.json",
            "benchmarks/grid_limit.json", "benchmarks/build_levers.json",
            "benchmarks/symmetry_breaking.json", "benchmarks/boundary.json",
-           "benchmarks/atlas.json")
+           "benchmarks/atlas.json", "benchmarks/regions.json")
 
 
 def _run(*args, root=None):
