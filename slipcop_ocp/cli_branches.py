@@ -383,7 +383,6 @@ def cmd_regions(args) -> int:
                               "integers >= 1")
     out = Path(args.out) if args.out else output_dir(args, config) / "regions"
     _held_folder(out, args.overwrite, "its region map")
-    writable_dir(out)
     bar = StageBar(n_lines, cells[0] * cells[1], disable=args.no_progress)
     try:
         result = regions(config, first, second, ranges, n_lines=n_lines, cells=cells,
@@ -398,6 +397,7 @@ def cmd_regions(args) -> int:
         if not c.ok:
             print(f"note: curve {c.index} ({c.kind} of line {c.line} row {c.row}): "
                   f"{c.status}")
+    writable_dir(out)
     for old in out.glob("curve-*.csv"):
         old.unlink()
     paths = result.save(out)

@@ -26,7 +26,7 @@ from slipcop_ocp.branches import PARAMETER_LABELS, SPECIAL_MARKERS, marker_kind
 from slipcop_ocp.cli import main
 from slipcop_ocp.config import load_config
 from slipcop_ocp.regions import default_range, regions
-from slipcop_ocp.regions.cells import agreement, classify, direct_solve
+from slipcop_ocp.regions.cells import CurvePath, LinePath, agreement, classify, direct_solve
 from slipcop_ocp.regions.figure import region_figure
 from slipcop_ocp.schema import typed_row, validate
 from slipcop_ocp.solver import GaitSolver
@@ -169,9 +169,16 @@ def test_default_ranges_are_the_papers_domain():
     (["--parameters", "apex.speed", "touchdown_angle_deg"], "--range"),
     (["--parameters", "apex.speed", "apex.height", "--cells", "0", "3"], "--cells"),
     (["--parameters", "apex.speed", "apex.height", "--lines", "0"], "--lines"),
+    (["--parameters", "cop.apex_speed", "apex.height", "--range", "0", "1", "0.98",
+      "0.99"], "--parameters"),
+    (["--parameters", "apex.speed", "apex.height", "--set", "model=slip_cop", "--set", "mu=0",
+      "--set", "cop.selection=min_stiffness"], "cop.selection"),
 ], ids=["same-key", "unknown-key", "one-key", "range-order-1", "range-empty-2",
-        "start-outside", "no-default-range", "cells", "lines"])
+        "start-outside", "no-default-range", "cells", "lines", "cop-key-of-slip",
+        "not-square"])
 def test_bad_regions_input_exits_2_naming_the_option(tmp_path, capsys, argv, key):
+    """Refused before any line is traced, nothing written (the SLIP_COP selection that
+    is not a square system in P1 once the solver is built, before the lines)."""
     out = tmp_path / "out"
     assert main(["regions", SLIP, *argv, "--out", str(out), "--no-progress"]) == 2
     err = capsys.readouterr().err
@@ -222,3 +229,32 @@ def test_the_region_figure_says_what_it_draws(small_map):
     assert [t.get_text() for t in ax.texts] == ["slow"]  # 1.13-1.19 m/s: the slow class
     assert "theta0 = 76.33 deg" in ax.get_title()
     plt.close(fig)
+
+
+def test_the_classification_counts_across_a_closed_curve_of_folds():
+    """An analytic case (no solve): a branch that is an isola, its gaits inside the unit
+    circle about (0.4, 0.98) (radius 0.01 in both keys), the curve of folds that circle.
+    From one line at height 0.985 (its two folds at 0.4 -+ 0.01 cos 30 deg), every point
+    inside the circle has the isola's two gaits and every point outside none: above and
+    below the line, beside it, across the circle's turns in both keys. (The gait side
+    turned the wrong way, +1, would count the gaits outside.)"""
+    c, h0, r, hj = 0.4, 0.98, 0.01, 0.985
+    t = np.linspace(0.0, 2 * np.pi, 721)
+    x, y = c + r * np.cos(t), h0 + r * np.sin(t)
+    seed = int(np.argmin(np.hypot(x - (c + r * math.cos(math.pi / 6)), y - hj)))
+    curve = CurvePath.seeded("fold", x, y, 40 + 0 * t, seed, -1.0)  # gaits below in P1
+    s = np.linspace(0.0, 2 * np.pi, 361)  # the isola along the line: P1 and stiffness
+    w = r * math.cos(math.pi / 6)
+    line = LinePath(hj, c + w * np.cos(s), 40 + 10 * np.sin(s), (None,) * s.size,
+                    np.ones(s.size, bool))
+    rng = np.random.default_rng(7)
+    seen = {0: 0, 2: 0}
+    for v, h in zip(rng.uniform(c - 1.5 * r, c + 1.5 * r, 400),
+                    rng.uniform(h0 - 1.5 * r, h0 + 1.5 * r, 400)):
+        d = math.hypot(v - c, h - h0) / r
+        if abs(d - 1) < 0.01:
+            continue  # on the circle (within its polygon's distance from it)
+        got = classify(v, h, [line], [curve])
+        assert len(got.gaits) == (2 if d < 1 else 0), (v, h, got)
+        seen[len(got.gaits)] += 1
+    assert min(seen.values()) > 50, seen

@@ -44,17 +44,22 @@ class CurvePath:
     orientation: float
 
     @classmethod
+    def seeded(cls, kind, first, second, stiffness, seed: int, gait_side: float):
+        """The curve through ``(first, second)`` (arrays along it), oriented by the gait
+        side ``s`` of its point ``seed`` on a line (its normal there ``(s, 0)``, the
+        curve's direction there from its neighbours)."""
+        first, second = np.asarray(first, float), np.asarray(second, float)
+        a, b = max(seed - 1, 0), min(seed + 1, len(second) - 1)
+        orientation = float(np.sign(gait_side * -(second[b] - second[a])) or 1.0)
+        return cls(kind, first, second, np.asarray(stiffness, float), orientation)
+
+    @classmethod
     def of(cls, curve) -> CurvePath:
-        """Of a followed :class:`~.lines.Curve`: the orientation from its seed's gait side
-        ``s`` (normal ``(s, 0)``) and the curve's direction at the seed."""
+        """Of a followed :class:`~.lines.Curve` (seeded at its ``start`` row)."""
         rows = curve.result.rows
-        x = np.array([r["first_value"] for r in rows], float)
-        y = np.array([r["second_value"] for r in rows], float)
-        k = np.array([r["stiffness"] for r in rows], float)
-        i = next(i for i, r in enumerate(rows) if r["status"] == "start")
-        a, b = max(i - 1, 0), min(i + 1, len(rows) - 1)
-        dy = y[b] - y[a]
-        return cls(curve.kind, x, y, k, float(np.sign(curve.gait_side * -dy) or 1.0))
+        seed = next(i for i, r in enumerate(rows) if r["status"] == "start")
+        return cls.seeded(curve.kind, *([r[c] for r in rows] for c in (
+            "first_value", "second_value", "stiffness")), seed, curve.gait_side)
 
     def shifted(self, d_first: float) -> CurvePath:
         """The same curve moved by ``d_first`` in P1 (a wrong curve: tests)."""

@@ -18,10 +18,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..branches.parameters import CONTINUATION_PARAMETERS, config_value
+from ..branches.parameters import (
+    CONTINUATION_PARAMETERS,
+    STRIDE_CONTINUATION_PARAMETERS,
+    config_value,
+)
+from ..codim2.boundary import branch_problem
 from ..codim2.pair import ParameterPair
 from ..config import Config, ConfigError
-from ..solver import GaitSolver
 from ..sweep.plan import speed_scale
 from ..walking_domain import SPEED_CLASSES_MPS
 from .cells import (
@@ -60,7 +64,11 @@ def check_ranges(config: Config, first: str, second: str, ranges=None):
     (ConfigError naming ``--parameters`` or ``--range``) for unknown or repeated keys,
     ``LO >= HI``, non-finite ends, or the config's P1 outside its range (the lines start
     at the config's gait)."""
-    ParameterPair(config, first, second, CONTINUATION_PARAMETERS)  # checks the keys
+    ParameterPair(config, first, second, allowed_keys(config))  # checks the keys
+    for key in (first, second):
+        if key == "cop.apex_speed" and config.model != "slip_cop":
+            raise ConfigError(config.source, "--parameters", "cop.apex_speed needs model "
+                              "slip_cop", "apex.speed | apex.height | touchdown_angle_deg")
     if ranges is None:
         ranges = (default_range(config, first), default_range(config, second))
     ranges = tuple((float(lo), float(hi)) for lo, hi in ranges)
@@ -74,6 +82,12 @@ def check_ranges(config: Config, first: str, second: str, ranges=None):
                           f"outside [{lo1:g}, {hi1:g}] (the lines start at its gait)",
                           "a P1 range containing the config's value")
     return ranges
+
+
+def allowed_keys(config: Config) -> tuple:
+    """The keys a plane of this config may have: those of ``continue`` (of a stride's
+    branches for unequal legs)."""
+    return STRIDE_CONTINUATION_PARAMETERS if config.stride else CONTINUATION_PARAMETERS
 
 
 @dataclass
@@ -148,14 +162,23 @@ def regions(config: Config, first: str, second: str, ranges=None, *, n_lines=N_L
     Returns
     -------
     RegionMap
+
+    Raises
+    ------
+    ConfigError
+        Bad keys or ranges (:func:`check_ranges`), ``n_lines`` or ``cells`` below 1, a
+        SLIP_COP ``cop.selection`` that is not a square system in P1.
     """
     ranges = check_ranges(config, first, second, ranges)
     if n_lines < 1 or min(cells) < 1:
         raise ConfigError(config.source, "--lines / --cells", f"got {n_lines}, {cells}",
                           "integers >= 1")
     t0 = time.perf_counter()
-    pair = ParameterPair(config, first, second, CONTINUATION_PARAMETERS)
-    solver = GaitSolver(config)
+    pair = ParameterPair(config, first, second, allowed_keys(config))
+    # a curve needs a square system in P1 (cop.selection of SLIP_COP): refused before
+    # the lines, not as the failure of every curve after them; its solver (a step's, or
+    # a stride's for unequal legs) serves the lines, the curves and the cells
+    solver = branch_problem(config, first).solver
     result = RegionMap(config, first, second, ranges)
     report = progress or (lambda stage, done, total: None)
     values = line_values(*ranges[1], n_lines)
