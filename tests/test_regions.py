@@ -77,16 +77,16 @@ def test_a_shifted_curve_gives_a_classification_the_direct_solve_refutes(small_m
     """The agreement column can say no: a cell whose gaits exist only across the curve
     (the line has none at its speed) is classified from the curve moved out of the plane
     (no crossing: the line's count, none), and the direct solve finds a gait there."""
-    lines, curves = small_map.paths()
+    _, curves = small_map.paths()
     (cell,) = [r for r in small_map.cells if r["crossings"] > 0 and r["exists"]][:1]
     v, h = cell["first_value"], cell["second_value"]
-    wrong = classify(v, h, lines, [c.shifted(1.0) for c in curves])
+    wrong = small_map.classify(v, h, curves=[c.shifted(1.0) for c in curves])
     assert not wrong.exists
     solver = GaitSolver(small_map.config)
     config = small_map.config.with_apex(speed=v, height=h)
     gait = direct_solve(solver, config, cell["guess_stiffness"])
     assert gait.converged and not agreement(wrong, gait)
-    assert agreement(classify(v, h, lines, curves), gait)
+    assert agreement(small_map.classify(v, h), gait)
 
 
 def _residual(k, speed, height):

@@ -136,8 +136,7 @@ def cell_centres(ranges, cells=CELLS):
 
 
 def regions(config: Config, first: str, second: str, ranges=None, *, n_lines=N_LINES,
-            cells=CELLS, max_points=LINE_MAX_POINTS, progress=None,
-            curves=None) -> RegionMap:
+            cells=CELLS, max_points=LINE_MAX_POINTS, progress=None) -> RegionMap:
     """The region map of ``config``'s branch in the plane (``first``, ``second``).
 
     Parameters
@@ -155,9 +154,6 @@ def regions(config: Config, first: str, second: str, ranges=None, *, n_lines=N_L
         Points per direction of a line.
     progress : callable, optional
         ``progress(stage, done, total)`` after each line, curve and cell.
-    curves : list of CurvePath, optional
-        Classify the cells from these curves instead of the followed ones (a check that
-        the agreement column can say no).
 
     Returns
     -------
@@ -189,17 +185,16 @@ def regions(config: Config, first: str, second: str, ranges=None, *, n_lines=N_L
     result.curves = follow_curves(pair, result.lines, ranges[1], solver=solver,
                                   done=lambda c: report("curves", c + 1, None))
     t_curves = time.perf_counter()
-    result.cells = cell_rows(result, pair, solver, cells, curves, report)
+    result.cells = cell_rows(result, pair, solver, cells, report)
     t_end = time.perf_counter()
     result.times = {"lines_s": t_lines - t0, "curves_s": t_curves - t_lines,
                     "cells_s": t_end - t_curves, "wall_s": t_end - t0}
     return result
 
 
-def cell_rows(result: RegionMap, pair, solver, cells, curves, report) -> list[dict]:
+def cell_rows(result: RegionMap, pair, solver, cells, report) -> list[dict]:
     """The rows of ``regions.csv``: every cell centre classified and solved directly."""
-    lines, own = result.paths()
-    curves = own if curves is None else curves
+    lines, curves = result.paths()
     (lo1, hi1), (lo2, hi2) = result.ranges
     xs, ys = cell_centres(result.ranges, cells)
     rows, total = [], len(xs) * len(ys)
