@@ -19,7 +19,7 @@ SOURCES = ("docs/paper_report/summary.json", "benchmarks/results.json",
            "benchmarks/grid_limit.json", "benchmarks/build_levers.json",
            "benchmarks/symmetry_breaking.json", "benchmarks/boundary.json",
            "benchmarks/atlas.json", "benchmarks/speed_range.json",
-           "benchmarks/geyer_map.json")
+           "benchmarks/geyer_map.json", "benchmarks/regions.json")
 
 
 def _run(*args, root=None):

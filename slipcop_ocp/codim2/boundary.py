@@ -324,7 +324,8 @@ def seed_of(config_path, overrides, from_dir, row, keys, direction, search, kind
 def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
              kind: str = FOLD, direction: str = "up", search=None,
              max_points: int = 200, ds: float = CURVE_DS, ds_max: float = CURVE_DS_MAX,
-             progress=None, solver: GaitSolver | None = None) -> BoundaryResult:
+             progress=None, solver: GaitSolver | None = None, located=None,
+             targets=None) -> BoundaryResult:
     """Follow the curve of special points ``kind`` of ``config``'s branch in ``first``
     through ``second``.
 
@@ -347,6 +348,14 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
         Called with every point of the curve.
     solver : GaitSolver, optional
         Reused when its structure fits the config's.
+    located : arclength.Point, optional
+        A special point ``kind`` already located on the branch in ``first`` of this
+        config (e.g. a ``fold`` or ``period_doubling`` point of
+        :func:`~slipcop_ocp.branches.trace` at the config's value of ``second``): the
+        curve starts there, and no branch is traced to it (``direction`` and ``search``
+        are then unused).
+    targets : sequence of float, optional
+        Values of ``second`` the curve lands on exactly each time it crosses them.
 
     Returns
     -------
@@ -385,7 +394,7 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
         raise ConfigError(source, "--range", f"the start value {second}={lam2:.10g} lies "
                           f"outside [{lo:g}, {hi:g}]", "a range containing the start value")
     problem = branch_problem(config, first, solver)
-    point = first_special(problem, direction, search, kind)
+    point = first_special(problem, direction, search, kind) if located is None else located
     base, u = (problem, point.u) if kind == FOLD else period_one(problem, point)
     t_seed = time.perf_counter() - t0
     curve = CurveProblem(base, second, u, point.lam, kind)
@@ -402,7 +411,8 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
 
         halves.append(arclength.continuation(
             curve, x0, lam2, lam_range=(lo, hi), direction=sign, ds=ds, ds_max=ds_max,
-            max_points=max_points, lam_tol=LAM_TOL, branch_points=False, progress=step))
+            max_points=max_points, lam_tol=LAM_TOL, branch_points=False, targets=targets,
+            progress=step))
     branch = arclength.Branch.join(*halves)
     t_curve = time.perf_counter() - t0 - t_seed
     result = BoundaryResult(kind=kind, first=first, second=second, seed=seed, branch=branch,
