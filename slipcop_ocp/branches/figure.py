@@ -41,7 +41,7 @@ SPECIAL_MARKERS = {
     "failed": ("x", "tab:red", "failed"),
     "end": ("|", "gray", "end of range"),
     "cusp": ("P", "tab:brown", "cusp (three gaits meet)"),
-    "fold_branch_point": ("D", "tab:olive", "fold meets a branch point"),
+    "fold_branch_point": ("h", "tab:olive", "fold meets a branch point"),
 }
 BRANCH_KINDS = {"branch": "branch", "switched": "switched branch",
                 "period2": "period-2 branch (equal legs, unequal steps)",
