@@ -122,31 +122,32 @@ def smallest_singular_value(J: sp.spmatrix, iterations: int = 30, rtol: float = 
     return sigma
 
 
-def null_vectors(Ju: sp.spmatrix, iterations: int = 50,
-                 rtol: float = 1e-12) -> tuple[np.ndarray, np.ndarray]:
+def null_vectors(Ju: sp.spmatrix, iterations: int = 50, rtol: float = 1e-12,
+                 k: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """Unit right and left singular vectors of the smallest singular value of ``Ju``, by
     inverse iteration on ``Ju^T Ju`` and ``Ju Ju^T`` with one sparse LU (a dense SVD of a
     gait system costs a second on a loaded machine with a multithreaded BLAS); a dense
-    SVD only if ``Ju`` is exactly singular."""
+    SVD only if ``Ju`` is exactly singular. With ``k > 1``: orthonormal bases (columns)
+    of the right and left singular subspaces of the ``k`` smallest singular values, by the
+    same iteration on ``k`` vectors at once (orthogonalised each step)."""
     Ju = sp.csc_matrix(Ju)
     try:
         lu = factorize(Ju)
     except SingularMatrix:
         U, _, Vt = np.linalg.svd(Ju.toarray())
-        return Vt[-1].copy(), U[:, -1].copy()
+        right, left = Vt[-k:].T.copy(), U[:, -k:].copy()
+        return (right[:, 0], left[:, 0]) if k == 1 else (right, left)
     rng = np.random.default_rng(0)
     out = []
     for first, second in (("T", "N"), ("N", "T")):  # (J^T J)^-1 and (J J^T)^-1
-        v = rng.standard_normal(Ju.shape[0])
-        v /= np.linalg.norm(v)
+        v = np.linalg.qr(rng.standard_normal((Ju.shape[0], k)))[0]
         for _ in range(iterations):
-            w = lu.solve(lu.solve(v, trans=first), trans=second)
-            w /= np.linalg.norm(w)
-            done = np.linalg.norm(w - np.sign(w @ v) * v) <= rtol
+            w = np.linalg.qr(lu.solve(lu.solve(v, trans=first), trans=second))[0]
+            done = np.linalg.norm(w - v @ (v.T @ w)) <= rtol  # the subspace settled
             v = w
             if done:
                 break
-        out.append(v)
+        out.append(v[:, 0] if k == 1 else v)
     return out[0], out[1]
 
 
@@ -170,33 +171,36 @@ def largest_singular_value(J: sp.spmatrix, iterations: int = 200, rtol: float = 
 
 
 class BorderedPattern:
-    """The sparsity of ``[[Ju, G_lam], [row^T]]`` for a fixed pattern of ``Ju``, built once.
+    """The sparsity of ``[[Ju, G_lam], [rows]]`` for a fixed pattern of ``Ju``, built once:
+    ``r`` border columns ``G_lam`` and ``r`` border rows (``r = 1``: a branch's tangent
+    system; ``r = 2``: the two-vector bordering of a Neimark-Sacker curve).
 
-    The last column and row are stored in full (explicit zeros included), so that the
+    The border columns and rows are stored in full (explicit zeros included), so that the
     bordered matrix of every point of a branch has one structure: its values are written
     into one array by precomputed positions, with no sparse-matrix assembly per Newton step.
     """
 
-    def __init__(self, n: int, indptr: np.ndarray, indices: np.ndarray):
-        self.n = n
+    def __init__(self, n: int, indptr: np.ndarray, indices: np.ndarray, r: int = 1):
+        self.n, self.r = n, r
         self.ju_indptr = np.asarray(indptr, dtype=np.int64)
         self.ju_indices = np.asarray(indices, dtype=np.int64)
         nnz = int(self.ju_indptr[-1])
-        indptr_b = np.empty(n + 2, dtype=np.int64)
-        indptr_b[:n + 1] = self.ju_indptr + np.arange(n + 1)
-        indptr_b[n + 1] = indptr_b[n] + n + 1
+        indptr_b = np.empty(n + r + 1, dtype=np.int64)
+        indptr_b[:n + 1] = self.ju_indptr + r * np.arange(n + 1)
+        indptr_b[n + 1:] = indptr_b[n] + (n + r) * np.arange(1, r + 1)
         cols = np.repeat(np.arange(n), np.diff(self.ju_indptr))
-        self._ju_pos = np.arange(nnz) + cols  # each column j < n shifted by j border entries
-        self._row_pos = indptr_b[1:n + 1] - 1  # (n, j): the last entry of column j
+        self._ju_pos = np.arange(nnz) + r * cols  # column j < n shifted by r j border entries
+        # (n + i, j): the last r entries of column j
+        self._row_pos = indptr_b[1:n + 1][None, :] - r + np.arange(r)[:, None]
         indices_b = np.empty(indptr_b[-1], dtype=np.int64)
         indices_b[self._ju_pos] = self.ju_indices
-        indices_b[self._row_pos] = n
-        indices_b[indptr_b[n]:] = np.arange(n + 1)
+        indices_b[self._row_pos] = n + np.arange(r)[:, None]
+        indices_b[indptr_b[n]:] = np.tile(np.arange(n + r), r)
         self.indptr, self.indices = indptr_b, indices_b
         # one matrix object, its values overwritten: splu copies them into its factors
         # (a scipy constructor per Newton step costs as much as the evaluation)
         self._matrix = sp.csc_matrix((np.zeros(indptr_b[-1]), indices_b, indptr_b),
-                                     shape=(n + 1, n + 1))
+                                     shape=(n + r, n + r))
 
     def same(self, indptr: np.ndarray, indices: np.ndarray) -> bool:
         return (indptr.size == self.ju_indptr.size and indices.size == self.ju_indices.size
@@ -204,10 +208,14 @@ class BorderedPattern:
                 and np.array_equal(indices, self.ju_indices))
 
     def matrix(self, ju_data: np.ndarray, G_lam: np.ndarray, row: np.ndarray) -> sp.csc_matrix:
-        """The bordered matrix with these values (``ju_data`` in ``Ju``'s pattern)."""
+        """The bordered matrix with these values (``ju_data`` in ``Ju``'s pattern;
+        ``G_lam`` of shape ``(n,)`` or ``(n, r)``, ``row`` of shape ``(n + 1,)`` or
+        ``(r, n + r)``)."""
+        n, r = self.n, self.r
+        G_lam, row = np.reshape(G_lam, (n, r)), np.reshape(row, (r, n + r))
         data = self._matrix.data
         data[self._ju_pos] = ju_data
-        data[self._row_pos] = row[:self.n]
-        data[self.indptr[self.n]:self.indptr[self.n] + self.n] = G_lam
-        data[-1] = row[self.n]
+        data[self._row_pos] = row[:, :n]
+        # the border columns, each its n entries then the r of the corner block
+        data[self.indptr[n]:] = np.vstack([G_lam, row[:, n:]]).T.ravel()
         return self._matrix

@@ -52,9 +52,11 @@ def section(J_end, n: int):
     return ca.vertcat(*cyc.section_rows([J_end[i, :] for i in range(6)])[:n])
 
 
-def twisted_map_matrix(transcription, w, p):
-    """``T`` (the module docstring) as a sparse CasADi expression of the decision vector
-    ``w`` (scalars first, then ``W``) and the parameters ``p``.
+def map_blocks(transcription, w, p) -> tuple:
+    """``(R_W, R_z, S E_W, S E_z)``: the blocks of the collocated return map ``M = S E_z -
+    S E_W R_W^-1 R_z`` as sparse CasADi expressions of the decision vector ``w`` (scalars
+    first, then ``W``) and the parameters ``p``; ``z`` the start's section
+    (:meth:`~slipcop_ocp.transcription.CycleTranscription.section_columns`).
 
     Raises
     ------
@@ -74,9 +76,16 @@ def twisted_map_matrix(transcription, w, p):
         return ca.horzcat(*[(R_scalars if kind == "s" else R_parameters)[:, j]
                             for kind, j in columns])
 
-    top = ca.horzcat(R_W, at_start(R_s, R_p))
-    bottom = ca.horzcat(section(E_W, n), section(at_start(E_s, E_p), n) + ca.SX.eye(n))
+    return R_W, at_start(R_s, R_p), section(E_W, n), section(at_start(E_s, E_p), n)
+
+
+def twisted_map_matrix(transcription, w, p):
+    """``T`` (the module docstring) as a sparse CasADi expression of the decision vector
+    ``w`` (scalars first, then ``W``) and the parameters ``p`` (:func:`map_blocks`)."""
+    R_W, R_z, SE_W, SE_z = map_blocks(transcription, w, p)
+    top = ca.horzcat(R_W, R_z)
+    bottom = ca.horzcat(SE_W, SE_z + ca.SX.eye(SE_z.size1()))
     return ca.vertcat(top, bottom)
 
 
-__all__ = ["section", "twisted_map_matrix"]
+__all__ = ["map_blocks", "section", "twisted_map_matrix"]
