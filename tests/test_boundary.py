@@ -127,23 +127,24 @@ def test_a_curve_point_is_a_fold_of_the_independent_integration(narrow_curve):
                           float(r["stiffness"]), locate=False)
 
 
-def assert_extended_jacobian_is_the_derivative(base, u, lam1, kind="fold"):
-    """At a regular point ``(u, lam1)`` of ``base`` (the system and its AD Jacobian hold
-    anywhere, not only on the curve): central differences of ``(G, g)`` in ``(u, lam1)``
-    and ``lam2`` against the Jacobian built from CasADi's second derivatives, for
-    ``lam2`` the touchdown angle and the apex height (which enters the last row only
-    through the closure). Returns the curve problem in the apex height."""
+def assert_extended_jacobian_is_the_derivative(base, u, lam1, kind="fold", extra=()):
+    """At a regular point ``(u, lam1[, extra])`` of ``base`` (the system and its AD
+    Jacobian hold anywhere, not only on the curve): central differences of ``(G, g)`` in
+    ``(u, lam1[, extra])`` and ``lam2`` against the Jacobian built from CasADi's second
+    derivatives, for ``lam2`` the touchdown angle and the apex height (which enters the
+    last rows only through the closure). Returns the curve problem in the apex height."""
     h = 1e-6  # central differences: error ~h^2 |F'''| ~ 1e-10 here, rounding ~1e-10
-    x = np.append(u, lam1)
+    x = np.concatenate([u, [lam1], extra])
     for key in ("touchdown_angle_deg", "apex.height"):
-        curve = CurveProblem(base, key, u, lam1, kind)
+        curve = CurveProblem(base, key, u, lam1, kind, extra if len(extra) else None)
         lam2 = curve.value()
         J, F_lam = curve.jacobian(x, lam2)
         d = np.random.default_rng(3).standard_normal(x.size)
         fd = (curve.residual(x + h * d, lam2) - curve.residual(x - h * d, lam2)) / (2 * h)
         scale = np.abs(J @ d).max()
         assert np.abs(fd - J @ d).max() < 1e-7 * scale, key
-        assert abs(fd[-1] - (J @ d)[-1]) < 1e-6 * max(abs(fd[-1]), 1e-3), key  # the g row
+        for i in range(curve.m, curve.n):  # the g rows
+            assert abs(fd[i] - (J @ d)[i]) < 1e-6 * max(abs(fd[i]), 1e-3), (key, i)
         fd2 = (curve.residual(x, lam2 + h) - curve.residual(x, lam2 - h)) / (2 * h)
         assert np.abs(fd2 - F_lam).max() < 1e-7 * max(np.abs(F_lam).max(), 1.0), key
     return curve

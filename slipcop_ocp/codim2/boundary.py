@@ -48,11 +48,11 @@ from ..result import ResultFileError, load_result
 from ..solver import GaitSolver, transcription_structure
 from .codim2_points import KIND_CUSP, KIND_FOLD_BRANCH_POINT, fold_coefficients
 from .figure import curve_figure
-from .fold import FOLD, PERIOD_DOUBLING, CurveProblem
+from .fold import FOLD, NEIMARK_SACKER, PERIOD_DOUBLING, CurveProblem
 from .pair import ParameterPair
 
 #: the special points whose curves can be followed
-KINDS = (FOLD, PERIOD_DOUBLING)
+KINDS = (FOLD, PERIOD_DOUBLING, NEIMARK_SACKER)
 #: where the first fold is searched for by default (config units of the first key)
 SEARCH_RANGES = {"apex.speed": (0.01, 3.0), "apex.height": (0.3, 1.5),
                  "touchdown_angle_deg": (30.0, 89.9), "cop.apex_speed": (-2.0, 2.0),
@@ -65,7 +65,7 @@ CURVE_COLUMNS = ("index", "first", "first_value", "second", "second_value", "sta
                  "special", "kind", "margin", "stiffness", "cop_speed_apex",
                  "cop_speed_touchdown", "apex_offset", "n_segments", "g", "sigma_min",
                  "sigma_min_relative", "base_sigma_min_relative", "tangent_first",
-                 "cusp_coefficient", "transversality", "residual_norm",
+                 "cusp_coefficient", "transversality", "kappa", "residual_norm",
                  "max_floquet_modulus", "multipliers", "multiplier_nearest_minus_one",
                  "gait_status", "periodicity_residual", "iterations", "ds", "note")
 
@@ -364,12 +364,12 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
     source = config.source
     if kind not in KINDS:
         raise ConfigError(source, "--kind", f"unknown kind {kind!r}", " | ".join(KINDS))
-    if (kind == PERIOD_DOUBLING and config.model == "slip_cop" and config.mu != 0
+    if (kind != FOLD and config.model == "slip_cop" and config.mu != 0
             and not config.stride):
         # the curve is the full step's (period_one), square only where xd returns by itself
-        raise ConfigError(source, "--kind", f"period_doubling of SLIP_COP mu = {config.mu}: "
-                          "its full step is not a square system", "fold, or period_doubling "
-                          "with SLIP or SLIP_COP mu = 0 (or unequal legs: a stride)")
+        raise ConfigError(source, "--kind", f"{kind} of SLIP_COP mu = {config.mu}: its full "
+                          "step is not a square system", f"fold, or {kind} with SLIP or "
+                          "SLIP_COP mu = 0 (or unequal legs: a stride)")
     if direction not in ("up", "down"):
         raise ConfigError(source, "--direction", f"unknown direction {direction!r}",
                           "up | down")
@@ -389,8 +389,9 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
     base, u = (problem, point.u) if kind == FOLD else period_one(problem, point)
     t_seed = time.perf_counter() - t0
     curve = CurveProblem(base, second, u, point.lam, kind)
-    x0 = np.append(u, point.lam)
-    seed = {"first_value": point.lam, "second_value": lam2, "stiffness": base.stiffness(u)}
+    x0 = curve.x0
+    seed = {"first_value": point.lam, "second_value": lam2, "stiffness": base.stiffness(u),
+            **({"kappa": float(x0[-1])} if kind == NEIMARK_SACKER else {})}
     halves = []
     for sign in (-1, +1):
         curve.reset()
@@ -417,7 +418,7 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
 def curve_row(curve: CurveProblem, i: int, point) -> dict:
     """The row of a point of a curve (:data:`CURVE_COLUMNS`)."""
     x, lam2 = np.asarray(point.u, float), float(point.lam)
-    u, lam1 = x[:-1], float(x[-1])
+    u, lam1, extra = curve.split(x)
     base = curve.slice(lam2)
     gait = base.gait(u, lam1)
     fold = curve.point_data(x, lam2)
@@ -447,6 +448,7 @@ def curve_row(curve: CurveProblem, i: int, point) -> dict:
         "tangent_first": fold["tangent_lam1"],
         "cusp_coefficient": coefficients[KIND_CUSP],
         "transversality": coefficients[KIND_FOLD_BRANCH_POINT],
+        "kappa": float(extra[0]) if curve.kind == NEIMARK_SACKER else "",
         "residual_norm": fold["residual_norm"],
         "max_floquet_modulus": ("" if nontrivial is None or nontrivial.size == 0
                                 else float(np.max(np.abs(nontrivial)))),

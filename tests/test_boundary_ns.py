@@ -1,0 +1,163 @@
+"""Curves of Neimark-Sacker points in two parameters (issue 19): ``boundary --kind
+neimark_sacker``.
+
+The SLIP symmetric branch of Table 1 (theta0 = 76.33 deg, apex height 0.986) has a
+Neimark-Sacker point in apex speed at 0.368736883 (the one-parameter engine,
+``tests/test_continue.py``), on the high-stiffness gaits (k = 44.2) past the fold: its
+pair of step-map multipliers leaves the unit circle there (the SLIP map is not
+area-preserving: the pair's modulus is 0.92 on the low-stiffness gaits at that speed,
+measured with the scipy map below). The curve in (apex speed, apex height) must pass
+through it, and every point of it must be one: the doubled twisted map matrix ``T2(kappa)``
+of the full step with a two-dimensional near-kernel, ``|kappa| < 1``, and an independent
+integration (``asymmetric_step``: scipy only, central differences of its apex map)
+finding a complex pair of modulus 1 with real part ``kappa`` at the curve point and
+moduli on either side of 1 at speeds ``DV`` below and above it (the crossing).
+"""
+
+import casadi as ca
+import numpy as np
+import pytest
+from asymmetric_step import apex_map_multipliers, periodic_gait
+from conftest import csv_rows, run_cli
+from test_boundary import CURVE_ROW, SINGULAR, THETA_DEG, assert_extended_jacobian_is_the_derivative
+from test_boundary_pd import REGULAR, log_det, speed_at
+
+from slipcop_ocp.branches import GaitBranchProblem
+from slipcop_ocp.codim2.neimark_sacker import neimark_sacker_matrix
+from slipcop_ocp.codim2.twisted import map_blocks
+from slipcop_ocp.config import load_config
+from slipcop_ocp.schema import typed_row, validate
+from slipcop_ocp.solver import GaitSolver
+
+SLIP = "configs/table1_slip.yaml"
+NS_SPEED, NS_HEIGHT = 0.368736883, 0.986  # the Neimark-Sacker point (to 9 digits)
+# The curve's rows lie 4e-5 .. 1.5e-4 apart in height on a nearly straight curve; the
+# cubic through the four nearest corrected rows reproduces the engine's point (the seed)
+# to 1e-12 (measured); the engine locates to LAM_TOL = 1e-9 and NS_SPEED is rounded to
+# 5e-10. Unlike a period doubling, the seed needs no correction (the full step's own
+# pair is the half step's to rounding: g = 4e-13 at the seed, measured).
+NS_AGREEMENT = 1e-8
+# the judged pair's modulus at a curve point: the collocated map's, 1 to 1e-10 measured
+JUDGED_TOL = 1e-8
+# the scipy pair at a curve point: central differences with step FD_STEP of an
+# integration to rtol 1e-12: noise ~rtol / h = 1e-6 at most, truncation C h^2 (measured
+# |mu| - 1 = 8e-10, Re mu - kappa = 3e-9 with h = 1e-6; 4e-8 and 3e-7 with h = 1e-5)
+FD_STEP, FD_TOL = 1e-6, 1e-6
+# speed offset of the crossing check: the modulus moves by ~15 per unit speed here
+# (measured +0.0043 and -0.0049 at -+3e-4 at height 0.9865), far beyond FD_TOL; 1e-3
+# above the curve is past the fold at the low end of the range (no gait there)
+DV = 3e-4
+
+
+def complex_pair(mu):
+    """The complex pair of three multipliers (the energy's +1 the third)."""
+    pair = mu[np.abs(mu.imag) > 1e-9]
+    assert pair.size == 2, mu
+    return pair[0]
+
+
+def assert_neimark_sacker_confirmed(speed, height, k, kappa):
+    """The independent integration: a complex pair of modulus 1 and real part ``kappa``
+    at ``(k, speed, height)``, and the symmetric gaits at ``speed -+ DV`` (found by fsolve
+    from ``k``) with the pair's modulus on either side of 1."""
+    mu = complex_pair(apex_map_multipliers(k, speed, height, FD_STEP))
+    assert abs(abs(mu) - 1.0) < FD_TOL and abs(mu.real - kappa) < FD_TOL, (mu, kappa)
+    sides = []
+    for v in (speed - DV, speed + DV):
+        k_v, a_v = periodic_gait(k, 0.0, v, height, THETA_DEG)
+        assert abs(a_v) < 1e-9  # the symmetric gait (apex above the stance foot)
+        sides.append(abs(complex_pair(apex_map_multipliers(k_v, v, height, FD_STEP))) - 1)
+    assert sides[0] * sides[1] < 0 and min(map(abs, sides)) > 100 * FD_TOL, sides
+
+
+def assert_rows_are_neimark_sacker_points(rows):
+    """Every row: the gait verified, ``T2`` with a two-dimensional near-kernel (its second
+    smallest singular value relative to the largest, ``sigma_min_relative``, below
+    SINGULAR), the full step's ``Ju`` regular, ``|kappa| < 1`` and the judged gait's pair
+    on the unit circle with real part ``kappa``."""
+    for r in rows:
+        assert r["gait_status"] == "converged", r
+        assert float(r["sigma_min_relative"]) < SINGULAR, r
+        assert float(r["base_sigma_min_relative"]) > REGULAR, r
+        kappa = float(r["kappa"])
+        assert abs(kappa) < 1.0, r
+        mu = complex_pair(np.array([complex(m) for m in r["multipliers"].split()]))
+        assert abs(abs(mu) - 1.0) < JUDGED_TOL and abs(mu.real - kappa) < JUDGED_TOL, r
+
+
+@pytest.fixture(scope="module")
+def narrow_curve(tmp_path_factory):
+    """The curve through the Neimark-Sacker point at height 0.986 over [0.9855, 0.9865]."""
+    out = tmp_path_factory.mktemp("boundary_ns") / "curve"
+    proc = run_cli("boundary", SLIP, "--kind", "neimark_sacker", "--parameters",
+                   "apex.speed", "apex.height", "--range", "0.9855", "0.9865", "--out", out,
+                   "--no-progress")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "curve of neimark sackers" in proc.stdout
+    return out, csv_rows(out / "curve.csv")
+
+
+@pytest.mark.slow
+def test_boundary_command_follows_a_curve_of_neimark_sacker_points(narrow_curve):
+    out, rows = narrow_curve
+    assert (out / "curve.png").stat().st_size > 10_000
+    for r in rows:
+        assert validate(typed_row(r, CURVE_ROW), CURVE_ROW) == [], r["index"]
+        assert int(r["n_segments"]) == 3 and abs(float(r["apex_offset"])) < 1e-9  # full step
+    heights = np.array([float(r["second_value"]) for r in rows])
+    assert heights.min() == 0.9855 and heights.max() == 0.9865
+    assert_rows_are_neimark_sacker_points(rows)
+    assert abs(speed_at(rows, NS_HEIGHT) - NS_SPEED) < NS_AGREEMENT
+
+
+@pytest.mark.slow
+def test_a_curve_point_is_a_neimark_sacker_point_of_the_independent_integration(narrow_curve):
+    _, rows = narrow_curve
+    for r in (rows[0], rows[-1]):  # both ends, heights 0.9855 and 0.9865
+        assert_neimark_sacker_confirmed(*(float(r[c]) for c in (
+            "first_value", "second_value", "stiffness", "kappa")))
+
+
+@pytest.mark.slow
+def test_a_curve_from_a_continue_run_s_neimark_sacker_row(tmp_path):
+    run = tmp_path / "run"
+    proc = run_cli("continue", SLIP, "--parameter", "apex.speed", "--range", "0.335",
+                   "0.3688", "--out", run, "--no-progress")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    (row,) = [i for i, r in enumerate(csv_rows(run / "branch.csv"))
+              if r["special"] == "neimark_sacker"]
+    out = tmp_path / "curve"
+    proc = run_cli("boundary", "--from", run, "--row", str(row), "--kind", "neimark_sacker",
+                   "--parameters", "apex.height", "--range", "0.9858", "0.9862", "--out",
+                   out, "--no-progress")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "is not the row's" not in proc.stdout  # the seed is the row's point
+    rows = csv_rows(out / "curve.csv")
+    assert_rows_are_neimark_sacker_points(rows)
+    assert abs(speed_at(rows, NS_HEIGHT) - NS_SPEED) < NS_AGREEMENT
+
+
+def test_the_neimark_sacker_system_s_jacobian_is_its_derivative():
+    """The extended system of ``T2(kappa)`` at a regular full step (Table 1's gait at apex
+    speed 0.335, kappa = 0.7): its Jacobian in ``(u, lam1, kappa)`` from CasADi's second
+    derivatives against central differences; and ``det T2 = det(R_W)^2 prod(mu^2 - 2
+    kappa mu + 1)`` over the judged gait's multipliers ``mu`` (the Schur complement,
+    ``M`` the collocated return map the judge reads them from)."""
+    cfg = load_config(SLIP, ["gait.cycle=step"])
+    solver = GaitSolver(cfg)
+    start = solver.solve(cfg)
+    assert start.converged
+    base = GaitBranchProblem(cfg, "apex.speed", solver)
+    u = base.adopt(start)
+    kappa = 0.7
+    assert_extended_jacobian_is_the_derivative(base, u, cfg.apex.speed, "neimark_sacker",
+                                               [kappa])
+    tr, w, p = solver.transcription, start.warm_start["x"], solver.parameters(cfg)
+    w_sym, p_sym = ca.SX.sym("w", w.size), ca.SX.sym("p", p.size)
+    blocks = ca.Function("T2", [w_sym, p_sym], [
+        map_blocks(tr, w_sym, p_sym)[0], neimark_sacker_matrix(tr, w_sym, p_sym, kappa)])
+    R_W, T2 = (a.sparse() for a in blocks(w, p))
+    M = solver.return_map(cfg, w)
+    (s_T, d_T), (s_R, d_R) = log_det(T2), log_det(R_W)
+    s_M, d_M = np.linalg.slogdet(M @ M - 2 * kappa * M + np.eye(3))
+    assert s_T == s_M and abs(d_T - 2 * d_R - d_M) < 1e-8, (d_T, d_R, d_M)
