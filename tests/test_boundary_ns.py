@@ -121,8 +121,10 @@ def test_a_curve_point_is_a_neimark_sacker_point_of_the_independent_integration(
 @pytest.mark.slow
 def test_a_curve_from_a_continue_run_s_neimark_sacker_row(tmp_path):
     run = tmp_path / "run"
-    proc = run_cli("continue", SLIP, "--parameter", "apex.speed", "--range", "0.335",
-                   "0.3688", "--out", run, "--no-progress")
+    # from the low-stiffness gait at 0.3685 up round the fold (0.3699) and back down
+    # through the Neimark-Sacker point on the high-stiffness gaits
+    proc = run_cli("continue", SLIP, "--set", "apex.speed=0.3685", "--parameter",
+                   "apex.speed", "--range", "0.3685", "0.371", "--out", run, "--no-progress")
     assert proc.returncode == 0, proc.stdout + proc.stderr
     (row,) = [i for i, r in enumerate(csv_rows(run / "branch.csv"))
               if r["special"] == "neimark_sacker"]
@@ -158,6 +160,6 @@ def test_the_neimark_sacker_system_s_jacobian_is_its_derivative():
         map_blocks(tr, w_sym, p_sym)[0], neimark_sacker_matrix(tr, w_sym, p_sym, kappa)])
     R_W, T2 = (a.sparse() for a in blocks(w, p))
     M = solver.return_map(cfg, w)
-    (s_T, d_T), (s_R, d_R) = log_det(T2), log_det(R_W)
+    (s_T, d_T), (_, d_R) = log_det(T2), log_det(R_W)
     s_M, d_M = np.linalg.slogdet(M @ M - 2 * kappa * M + np.eye(3))
     assert s_T == s_M and abs(d_T - 2 * d_R - d_M) < 1e-8, (d_T, d_R, d_M)

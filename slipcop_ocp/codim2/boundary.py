@@ -1,13 +1,14 @@
 """Curves of special points in two parameters: :func:`boundary` (``slipcop-ocp boundary``).
 
-A curve starts at a special point (a fold or a period doubling, :data:`KINDS`) of a
-one-parameter branch: the first one of the branch of the config's gait in the first key
-(:func:`first_special`: the branch is traced, as by ``slipcop-ocp continue``, until one
-is located; a fold needs the tangent only, a period doubling the stability monitor), or
-such a row of a ``continue`` run (:func:`from_run`). From there the curve is followed in
-the second key over a given range, both ways, by the arclength engine on the minimally
-extended system (:class:`~slipcop_ocp.codim2.fold.CurveProblem`). A curve of period
-doublings is that of the full step (:func:`period_one`: the twisted map matrix needs the
+A curve starts at a special point (a fold, a period doubling or a Neimark-Sacker point,
+:data:`KINDS`) of a one-parameter branch: the first one of the branch of the config's
+gait in the first key (:func:`first_special`: the branch is traced, as by ``slipcop-ocp
+continue``, until one is located; a fold needs the tangent only, the others the
+stability monitor), or such a row of a ``continue`` run (:func:`from_run`). From there
+the curve is followed in the second key over a given range, both ways, by the arclength
+engine on the minimally extended system (:class:`~slipcop_ocp.codim2.fold.CurveProblem`).
+A curve of period doublings or Neimark-Sacker points is that of the full step
+(:func:`period_one`: the twisted map matrices need the
 map rows of a periodic cycle, the symmetric half step has none). Each point of the curve
 is a row of ``curve.csv`` (:data:`CURVE_COLUMNS`): both parameters, the gait's unknowns
 (stiffness, COP speeds, the apex offset where it is free, phase durations), the test
@@ -338,8 +339,9 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
         The curve is followed both ways from the seed until ``second`` leaves [lo, hi]
         (or a bound becomes active, or ``max_points`` per direction).
     kind : one of :data:`KINDS`
-        ``"fold"`` or ``"period_doubling"`` (a multiplier -1; followed on the full step,
-        :func:`period_one`).
+        ``"fold"``, ``"period_doubling"`` (a multiplier -1) or ``"neimark_sacker"`` (a
+        pair on the unit circle; ``kappa`` its real part, seeded from the judged
+        multipliers); the last two followed on the full step (:func:`period_one`).
     direction, search : the first special point: direction and range of ``first`` to
         search (:func:`first_special`).
     ds, ds_max : the arclength steps along the curve.

@@ -48,12 +48,12 @@ def neimark_sacker_matrix(transcription, w, p, kappa):
     vector ``w``, the parameters ``p`` and the scalar ``kappa``."""
     R_W, R_z, SE_W, SE_z = map_blocks(transcription, w, p)
     nw, nz = R_W.size2(), R_z.size2()
-    I, O_zz = ca.SX.eye(nz), ca.SX(nz, nz)
+    eye = ca.SX.eye(nz)
     O_w, O_wz, O_zw = ca.SX(R_W.size1(), nw), ca.SX(R_W.size1(), nz), ca.SX(nz, nw)
     return ca.blockcat([[R_W, R_z, O_w, O_wz],
-                        [SE_W, SE_z, O_zw, -I],
+                        [SE_W, SE_z, O_zw, -eye],
                         [O_w, O_wz, R_W, R_z],
-                        [O_zw, I, SE_W, SE_z - 2 * kappa * I]])
+                        [O_zw, eye, SE_W, SE_z - 2 * kappa * eye]])
 
 
 def kappa_of(multipliers, trivial=(1.0,)) -> float:
