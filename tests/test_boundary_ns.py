@@ -19,14 +19,13 @@ import numpy as np
 import pytest
 from asymmetric_step import apex_map_multipliers, periodic_gait
 from conftest import csv_rows, run_cli
-from test_boundary import CURVE_ROW, SINGULAR, THETA_DEG, assert_extended_jacobian_is_the_derivative
-from test_boundary_pd import REGULAR, log_det, speed_at
+from test_boundary import SINGULAR, THETA_DEG, assert_extended_jacobian_is_the_derivative
+from test_boundary_pd import REGULAR, log_det, narrow_full_step_curve, speed_at
 
 from slipcop_ocp.branches import GaitBranchProblem
 from slipcop_ocp.codim2.neimark_sacker import neimark_sacker_matrix
 from slipcop_ocp.codim2.twisted import map_blocks
 from slipcop_ocp.config import load_config
-from slipcop_ocp.schema import typed_row, validate
 from slipcop_ocp.solver import GaitSolver
 
 SLIP = "configs/table1_slip.yaml"
@@ -88,24 +87,12 @@ def assert_rows_are_neimark_sacker_points(rows):
 @pytest.fixture(scope="module")
 def narrow_curve(tmp_path_factory):
     """The curve through the Neimark-Sacker point at height 0.986 over [0.9855, 0.9865]."""
-    out = tmp_path_factory.mktemp("boundary_ns") / "curve"
-    proc = run_cli("boundary", SLIP, "--kind", "neimark_sacker", "--parameters",
-                   "apex.speed", "apex.height", "--range", "0.9855", "0.9865", "--out", out,
-                   "--no-progress")
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert "curve of neimark sackers" in proc.stdout
-    return out, csv_rows(out / "curve.csv")
+    return narrow_full_step_curve(tmp_path_factory, "neimark_sacker")
 
 
 @pytest.mark.slow
 def test_boundary_command_follows_a_curve_of_neimark_sacker_points(narrow_curve):
-    out, rows = narrow_curve
-    assert (out / "curve.png").stat().st_size > 10_000
-    for r in rows:
-        assert validate(typed_row(r, CURVE_ROW), CURVE_ROW) == [], r["index"]
-        assert int(r["n_segments"]) == 3 and abs(float(r["apex_offset"])) < 1e-9  # full step
-    heights = np.array([float(r["second_value"]) for r in rows])
-    assert heights.min() == 0.9855 and heights.max() == 0.9865
+    _, rows = narrow_curve
     assert_rows_are_neimark_sacker_points(rows)
     assert abs(speed_at(rows, NS_HEIGHT) - NS_SPEED) < NS_AGREEMENT
 
