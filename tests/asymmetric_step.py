@@ -103,10 +103,13 @@ def periodicity(k, a, xd0, y0, theta0_deg) -> np.ndarray:
 def periodic_gait(k0, a0, xd0, y0, theta0_deg) -> tuple:
     """``(k, a)`` of the period-1 gait at ``(xd0, y0, theta0_deg)`` that ``fsolve`` finds
     from ``(k0, a0)``, closing ``x - f_l = a`` and ``y = y0`` (``xd`` follows by energy;
-    :func:`periodicity` checks it)."""
-    sol, _, ier, msg = fsolve(lambda v: periodicity(v[0], v[1], xd0, y0, theta0_deg)[:2],
-                              [k0, a0], xtol=1e-13, full_output=True)
-    assert ier == 1, msg
+    :func:`periodicity` checks it). Converged is the residual at the integration's noise
+    (1e-12, as :func:`asymmetric_gait`): ``fsolve`` may report no progress (``ier = 5``)
+    when it sits on the solution, its step below rounding but above ``xtol`` relative
+    (measured: residual 2e-16 with ``ier = 5`` at a period doubling of height 0.9865)."""
+    sol, info, ier, msg = fsolve(lambda v: periodicity(v[0], v[1], xd0, y0, theta0_deg)[:2],
+                                 [k0, a0], xtol=1e-13, full_output=True)
+    assert ier == 1 or np.max(np.abs(info["fvec"])) < 1e-12, msg
     return float(sol[0]), float(sol[1])
 
 
