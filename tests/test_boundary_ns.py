@@ -14,19 +14,20 @@ finding a complex pair of modulus 1 with real part ``kappa`` at the curve point 
 moduli on either side of 1 at speeds ``DV`` below and above it (the crossing).
 """
 
-import casadi as ca
 import numpy as np
 import pytest
 from asymmetric_step import apex_map_multipliers, periodic_gait
 from conftest import csv_rows, run_cli
 from test_boundary import SINGULAR, THETA_DEG, assert_extended_jacobian_is_the_derivative
-from test_boundary_pd import REGULAR, log_det, narrow_full_step_curve, speed_at
+from test_boundary_pd import (
+    REGULAR,
+    map_determinants,
+    narrow_full_step_curve,
+    regular_full_step,
+    speed_at,
+)
 
-from slipcop_ocp.branches import GaitBranchProblem
 from slipcop_ocp.codim2.neimark_sacker import neimark_sacker_matrix
-from slipcop_ocp.codim2.twisted import map_blocks
-from slipcop_ocp.config import load_config
-from slipcop_ocp.solver import GaitSolver
 
 SLIP = "configs/table1_slip.yaml"
 NS_SPEED, NS_HEIGHT = 0.368736883, 0.986  # the Neimark-Sacker point (to 9 digits)
@@ -129,24 +130,13 @@ def test_a_curve_from_a_continue_run_s_neimark_sacker_row(tmp_path):
 def test_the_neimark_sacker_system_s_jacobian_is_its_derivative():
     """The extended system of ``T2(kappa)`` at a regular full step (Table 1's gait at apex
     speed 0.335, kappa = 0.7): its Jacobian in ``(u, lam1, kappa)`` from CasADi's second
-    derivatives against central differences; and ``det T2 = det(R_W)^2 prod(mu^2 - 2
-    kappa mu + 1)`` over the judged gait's multipliers ``mu`` (the Schur complement,
-    ``M`` the collocated return map the judge reads them from)."""
-    cfg = load_config(SLIP, ["gait.cycle=step"])
-    solver = GaitSolver(cfg)
-    start = solver.solve(cfg)
-    assert start.converged
-    base = GaitBranchProblem(cfg, "apex.speed", solver)
-    u = base.adopt(start)
+    derivatives against central differences; and ``det T2 = det(R_W)^2 det(M^2 - 2 kappa
+    M + I)`` (the Schur complement)."""
+    cfg, solver, start, base, u = regular_full_step()
     kappa = 0.7
     assert_extended_jacobian_is_the_derivative(base, u, cfg.apex.speed, "neimark_sacker",
                                                [kappa])
-    tr, w, p = solver.transcription, start.warm_start["x"], solver.parameters(cfg)
-    w_sym, p_sym = ca.SX.sym("w", w.size), ca.SX.sym("p", p.size)
-    blocks = ca.Function("T2", [w_sym, p_sym], [
-        map_blocks(tr, w_sym, p_sym)[0], neimark_sacker_matrix(tr, w_sym, p_sym, kappa)])
-    R_W, T2 = (a.sparse() for a in blocks(w, p))
-    M = solver.return_map(cfg, w)
-    (s_T, d_T), (_, d_R) = log_det(T2), log_det(R_W)
+    (s_T, d_T), (_, d_R), M = map_determinants(
+        cfg, solver, start, lambda tr, w, p: neimark_sacker_matrix(tr, w, p, kappa))
     s_M, d_M = np.linalg.slogdet(M @ M - 2 * kappa * M + np.eye(3))
     assert s_T == s_M and abs(d_T - 2 * d_R - d_M) < 1e-8, (d_T, d_R, d_M)

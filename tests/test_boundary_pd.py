@@ -140,31 +140,43 @@ def log_det(A) -> tuple[int, float]:
     return det_sign(lu), float(np.sum(np.log(np.abs(lu.U.diagonal()))))
 
 
-def test_the_period_doubling_system_s_jacobian_is_its_derivative():
-    """The extended system of the twisted map matrix at a regular full step (Table 1's
-    gait at apex speed 0.335): its Jacobian from CasADi's second derivatives against
-    central differences; the twisted matrix regular there (no multiplier -1), and its
-    determinant that of the map rows times det(M + I) (the Schur complement; ``M`` the
-    collocated return map the judge reads its multipliers from, by the implicit-function
-    theorem)."""
+def regular_full_step():
+    """``(config, solver, gait, branch problem in apex speed, u)`` of Table 1's gait as a
+    full step at apex speed 0.335 (a regular gait: no multiplier -1 or pair on the
+    circle)."""
     cfg = load_config(SLIP, ["gait.cycle=step"])
     solver = GaitSolver(cfg)
     start = solver.solve(cfg)
     assert start.converged
     base = GaitBranchProblem(cfg, "apex.speed", solver)
-    u = base.adopt(start)
+    return cfg, solver, start, base, base.adopt(start)
+
+
+def map_determinants(cfg, solver, start, matrix):
+    """``((sign, log |det|) of matrix(transcription, w, p), log |det R_W|, M)`` at the gait
+    ``start``: ``matrix`` a test matrix's CasADi expression, ``R_W`` the map rows'
+    Jacobian, ``M`` the collocated return map the judge reads its multipliers from (by
+    the implicit-function theorem)."""
+    tr, w, p = solver.transcription, start.warm_start["x"], solver.parameters(cfg)
+    w_sym, p_sym = ca.SX.sym("w", w.size), ca.SX.sym("p", p.size)
+    T = ca.Function("T", [w_sym, p_sym], [matrix(tr, w_sym, p_sym)])(w, p)
+    n_s = len(tr.scalars)
+    R_W = tr.map_functions[0](w[n_s:], w[:n_s], p)[1]
+    return log_det(T.sparse()), log_det(R_W.sparse()), solver.return_map(cfg, w)
+
+
+def test_the_period_doubling_system_s_jacobian_is_its_derivative():
+    """The extended system of the twisted map matrix at a regular full step (Table 1's
+    gait at apex speed 0.335): its Jacobian from CasADi's second derivatives against
+    central differences; the twisted matrix regular there (no multiplier -1), and its
+    determinant that of the map rows times det(M + I) (the Schur complement)."""
+    cfg, solver, start, base, u = regular_full_step()
     curve = assert_extended_jacobian_is_the_derivative(base, u, cfg.apex.speed,
                                                        "period_doubling")
     data = curve.point_data(np.append(u, cfg.apex.speed), cfg.apex.height)
     assert data["sigma_min"] / data["sigma_max"] > 1e-6
-    tr, w, p = solver.transcription, start.warm_start["x"], solver.parameters(cfg)
-    w_sym, p_sym = ca.SX.sym("w", w.size), ca.SX.sym("p", p.size)
-    T = ca.Function("T", [w_sym, p_sym], [twisted_map_matrix(tr, w_sym, p_sym)])(w, p)
-    n_s = len(tr.scalars)
-    R_W = tr.map_functions[0](w[n_s:], w[:n_s], p)[1]
-    (s_T, d_T), (s_R, d_R) = log_det(T.sparse()), log_det(R_W.sparse())
-    M_plus_I = solver.return_map(cfg, w) + np.eye(3)
-    s_M, d_M = np.linalg.slogdet(M_plus_I)
+    (s_T, d_T), (s_R, d_R), M = map_determinants(cfg, solver, start, twisted_map_matrix)
+    s_M, d_M = np.linalg.slogdet(M + np.eye(3))
     assert s_T == s_R * s_M and abs(d_T - d_R - d_M) < 1e-8, (d_T, d_R, d_M)
 
 
