@@ -27,13 +27,15 @@ from test_boundary_pd import (
     speed_at,
 )
 
-from slipcop_ocp.codim2.neimark_sacker import neimark_sacker_matrix
+from slipcop_ocp.codim2.boundary import boundary
+from slipcop_ocp.codim2.neimark_sacker import KAPPA_MAX, neimark_sacker_matrix
+from slipcop_ocp.config import load_config
 
 SLIP = "configs/table1_slip.yaml"
 NS_SPEED, NS_HEIGHT = 0.368736883, 0.986  # the Neimark-Sacker point (to 9 digits)
 # The curve's rows lie 4e-5 .. 1.5e-4 apart in height on a nearly straight curve; the
 # cubic through the four nearest corrected rows reproduces the engine's point (the seed)
-# to 1e-12 (measured); the engine locates to LAM_TOL = 1e-9 and NS_SPEED is rounded to
+# to 1.2e-11 (measured); the engine locates to LAM_TOL = 1e-9 and NS_SPEED is rounded to
 # 5e-10. Unlike a period doubling, the seed needs no correction (the full step's own
 # pair is the half step's to rounding: g = 4e-13 at the seed, measured).
 NS_AGREEMENT = 1e-8
@@ -140,3 +142,29 @@ def test_the_neimark_sacker_system_s_jacobian_is_its_derivative():
         cfg, solver, start, lambda tr, w, p: neimark_sacker_matrix(tr, w, p, kappa))
     s_M, d_M = np.linalg.slogdet(M @ M - 2 * kappa * M + np.eye(3))
     assert s_T == s_M and abs(d_T - 2 * d_R - d_M) < 1e-8, (d_T, d_R, d_M)
+
+
+@pytest.fixture(scope="module")
+def wide_curve():
+    return boundary(load_config(SLIP), "apex.speed", "apex.height", 0.975, 0.995,
+                    kind="neimark_sacker")
+
+
+@pytest.mark.slow
+def test_every_point_of_the_wide_curve_is_a_neimark_sacker_point(wide_curve):
+    """Over apex heights 0.975-0.995 the curve reaches the upper end (kappa through 0 to
+    -0.15 there: the angle past pi/2); towards low heights it stops at the resonance bound
+    (kappa = 0.999 near apex height 0.9819: the pair meets the real axis at +1)."""
+    rows = wide_curve.rows
+    assert wide_curve.branch.stop_reasons == ["bound", "range"], wide_curve.notes
+    assert rows[0]["special"] == "bound" and rows[0]["margin"] == "kappa"
+    assert rows[0]["kappa"] == pytest.approx(KAPPA_MAX, abs=1e-9)
+    assert rows[-1]["special"] == "end" and rows[-1]["second_value"] == 0.995
+    assert min(r["kappa"] for r in rows) < 0 < max(r["kappa"] for r in rows)
+    assert_rows_are_neimark_sacker_points([{k: str(v) for k, v in r.items()} for r in rows])
+    # the independent integration at three heights along it (closer to the resonance the
+    # gait DV above the curve lies past the fold: none there)
+    for height in (0.9845, 0.9895, 0.9945):
+        r = min(rows, key=lambda r: abs(r["second_value"] - height))
+        assert_neimark_sacker_confirmed(r["first_value"], r["second_value"], r["stiffness"],
+                                        r["kappa"])
