@@ -168,3 +168,19 @@ def test_every_point_of_the_wide_curve_is_a_neimark_sacker_point(wide_curve):
         r = min(rows, key=lambda r: abs(r["second_value"] - height))
         assert_neimark_sacker_confirmed(r["first_value"], r["second_value"], r["stiffness"],
                                         r["kappa"])
+
+
+@pytest.mark.slow
+def test_a_full_step_config_follows_the_same_curve(narrow_curve):
+    """From ``gait.cycle: step`` the seed is the full step's own Neimark-Sacker point (its
+    branch traced with the apex offset free) rather than the half step's completed; the
+    curve's corrected points are points of one system, so both curves land on the range
+    ends at the same speed (to the corrector's tolerance; measured 1e-14)."""
+    _, rows = narrow_curve
+    step = boundary(load_config(SLIP, ["gait.cycle=step"]), "apex.speed", "apex.height",
+                    0.9855, 0.9865, kind="neimark_sacker")
+    assert step.branch.stop_reasons == ["range", "range"]
+    for a, b in ((rows[0], step.rows[0]), (rows[-1], step.rows[-1])):
+        assert float(a["second_value"]) == b["second_value"]
+        assert abs(float(a["first_value"]) - b["first_value"]) < 1e-9, (a, b)
+        assert abs(float(a["kappa"]) - b["kappa"]) < 1e-8
