@@ -180,21 +180,23 @@ def test_the_period_doubling_system_s_jacobian_is_its_derivative():
     assert s_T == s_R * s_M and abs(d_T - d_R - d_M) < 1e-8, (d_T, d_R, d_M)
 
 
-def test_a_period_doubling_curve_from_a_fold_row_is_refused(tmp_path, capsys):
+@pytest.mark.parametrize("kind", ["period_doubling", "neimark_sacker"])
+def test_a_full_step_curve_from_a_fold_row_is_refused(tmp_path, capsys, kind):
     (tmp_path / "branch.csv").write_text("index,parameter,parameter_value,special\n"
                                          "0,apex.speed,0.335,\n1,apex.speed,0.36,fold\n")
     out = tmp_path / "out"
-    assert main(["boundary", "--from", str(tmp_path), "--row", "1", "--kind",
-                 "period_doubling", "--parameters", "apex.height", "--range", "0.98",
-                 "0.99", "--out", str(out)]) == 2
+    assert main(["boundary", "--from", str(tmp_path), "--row", "1", "--kind", kind,
+                 "--parameters", "apex.height", "--range", "0.98", "0.99", "--out",
+                 str(out)]) == 2
     err = capsys.readouterr().err
-    assert "key '--row'" in err and "a period_doubling row: (the branch has none)" in err
+    assert "key '--row'" in err and f"a {kind} row: (the branch has none)" in err
     assert "Traceback" not in err and not out.exists()
 
 
-def test_a_period_doubling_curve_of_slip_cop_mu1_is_refused(tmp_path, capsys):
+@pytest.mark.parametrize("kind", ["period_doubling", "neimark_sacker"])
+def test_a_full_step_curve_of_slip_cop_mu1_is_refused(tmp_path, capsys, kind):
     out = tmp_path / "out"
-    assert main(["boundary", "configs/table1_slipcop_mu1.yaml", "--kind", "period_doubling",
+    assert main(["boundary", "configs/table1_slipcop_mu1.yaml", "--kind", kind,
                  "--parameters", "apex.speed", "apex.height", "--range", "0.98", "0.99",
                  "--out", str(out), "--no-progress"]) == 2
     err = capsys.readouterr().err
