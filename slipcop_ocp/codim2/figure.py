@@ -7,6 +7,11 @@ import numpy as np
 
 from ..branches.figure import PARAMETER_LABELS, SPECIAL_MARKERS, STIFFNESS_LABEL, _model_text
 
+#: {kind: (one, many)}: how the figure names a curve's special points
+KIND_NAMES = {"fold": ("fold", "folds"), "period_doubling": ("period doubling",
+                                                             "period doublings"),
+              "neimark_sacker": ("Neimark-Sacker point", "Neimark-Sacker points")}
+
 
 def curve_figure(result):
     """Two panels: the curve in (first key, second key), verified points (the judge
@@ -18,13 +23,13 @@ def curve_figure(result):
     from matplotlib.ticker import MaxNLocator
 
     rows = result.rows
-    what = result.kind.replace("_", " ")
+    what, whats = KIND_NAMES.get(result.kind, (result.kind, result.kind + "s"))
     x, y = result.column("first_value"), result.column("second_value")
     k = result.column("stiffness")
     ok = np.array([r["gait_status"] == "converged" for r in rows], bool)
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(10, 4.4), constrained_layout=True)
     for axis, (a, b) in ((ax, (x, y)), (bx, (y, k))):
-        axis.plot(a, b, "-", color="tab:blue", lw=1.4, label=f"curve of {what}s")
+        axis.plot(a, b, "-", color="tab:blue", lw=1.4, label=f"curve of {whats}")
         axis.plot(a[ok], b[ok], ".", color="tab:blue", ms=4, label="verified gait")
         if (~ok).any():
             axis.plot(a[~ok], b[~ok], "x", color="tab:red", ms=6, label="not verified")
@@ -45,11 +50,11 @@ def curve_figure(result):
     bx.set_xlabel(PARAMETER_LABELS.get(result.second, result.second))
     bx.set_ylabel(STIFFNESS_LABEL + f" at the {what}")
     model = _model_text(result.problem.base.config)
-    ax.set_title(f"{model}: curve of {what}s of the {result.first} branch",
+    ax.set_title(f"{model}: curve of {whats} of the {result.first} branch",
                  fontsize=10)
     bx.set_title("stiffness along the curve", fontsize=10)
     ax.legend(fontsize=8, loc="best")
     return fig
 
 
-__all__ = ["curve_figure"]
+__all__ = ["KIND_NAMES", "curve_figure"]
