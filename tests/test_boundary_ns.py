@@ -93,8 +93,8 @@ def narrow_curve(tmp_path_factory):
     return narrow_full_step_curve(tmp_path_factory, "neimark_sacker")
 
 
-@pytest.mark.slow
 def test_boundary_command_follows_a_curve_of_neimark_sacker_points(narrow_curve):
+    """The end-to-end test of the kind in the default run (~3 s: one seed, 11 points)."""
     _, rows = narrow_curve
     assert_rows_are_neimark_sacker_points(rows)
     assert abs(speed_at(rows, NS_HEIGHT) - NS_SPEED) < NS_AGREEMENT
