@@ -94,26 +94,35 @@ def speed_at(rows, height):
     return float(np.polyval(np.polyfit(y - height, x, 3), 0.0))
 
 
-@pytest.fixture(scope="module")
-def narrow_curve(tmp_path_factory):
-    """The curve through the period doubling at height 0.986 over [0.9855, 0.9865]."""
-    out = tmp_path_factory.mktemp("boundary_pd") / "curve"
-    proc = run_cli("boundary", SLIP, "--kind", "period_doubling", "--parameters",
-                   "apex.speed", "apex.height", "--range", "0.9855", "0.9865", "--out", out,
+def narrow_full_step_curve(tmp_path_factory, kind):
+    """``(out, rows)`` of ``boundary --kind KIND`` of the Table 1 line in (apex speed,
+    apex height) over [0.9855, 0.9865] (the CLI), checked as every such curve: its
+    figure written, its rows of the documented schema and of the full step, both range
+    ends landed on."""
+    out = tmp_path_factory.mktemp(f"boundary_{kind}") / "curve"
+    proc = run_cli("boundary", SLIP, "--kind", kind, "--parameters", "apex.speed",
+                   "apex.height", "--range", "0.9855", "0.9865", "--out", out,
                    "--no-progress")
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert "curve of period doublings" in proc.stdout
-    return out, csv_rows(out / "curve.csv")
-
-
-def test_boundary_command_follows_a_curve_of_period_doublings(narrow_curve):
-    out, rows = narrow_curve
+    assert f"curve of {kind.replace('_', ' ')}s" in proc.stdout
+    rows = csv_rows(out / "curve.csv")
     assert (out / "curve.png").stat().st_size > 10_000
     for r in rows:
         assert validate(typed_row(r, CURVE_ROW), CURVE_ROW) == [], r["index"]
         assert int(r["n_segments"]) == 3 and abs(float(r["apex_offset"])) < 1e-9  # full step
     heights = np.array([float(r["second_value"]) for r in rows])
     assert heights.min() == 0.9855 and heights.max() == 0.9865
+    return out, rows
+
+
+@pytest.fixture(scope="module")
+def narrow_curve(tmp_path_factory):
+    """The curve through the period doubling at height 0.986 over [0.9855, 0.9865]."""
+    return narrow_full_step_curve(tmp_path_factory, "period_doubling")
+
+
+def test_boundary_command_follows_a_curve_of_period_doublings(narrow_curve):
+    _, rows = narrow_curve
     assert_rows_are_period_doublings(rows)
     assert abs(speed_at(rows, PD_HEIGHT) - PD_SPEED) < PD_AGREEMENT
 
@@ -131,49 +140,63 @@ def log_det(A) -> tuple[int, float]:
     return det_sign(lu), float(np.sum(np.log(np.abs(lu.U.diagonal()))))
 
 
-def test_the_period_doubling_system_s_jacobian_is_its_derivative():
-    """The extended system of the twisted map matrix at a regular full step (Table 1's
-    gait at apex speed 0.335): its Jacobian from CasADi's second derivatives against
-    central differences; the twisted matrix regular there (no multiplier -1), and its
-    determinant that of the map rows times det(M + I) (the Schur complement; ``M`` the
-    collocated return map the judge reads its multipliers from, by the implicit-function
-    theorem)."""
+def regular_full_step():
+    """``(config, solver, gait, branch problem in apex speed, u)`` of Table 1's gait as a
+    full step at apex speed 0.335 (a regular gait: no multiplier -1 or pair on the
+    circle)."""
     cfg = load_config(SLIP, ["gait.cycle=step"])
     solver = GaitSolver(cfg)
     start = solver.solve(cfg)
     assert start.converged
     base = GaitBranchProblem(cfg, "apex.speed", solver)
-    u = base.adopt(start)
+    return cfg, solver, start, base, base.adopt(start)
+
+
+def map_determinants(cfg, solver, start, matrix):
+    """``((sign, log |det|) of matrix(transcription, w, p), log |det R_W|, M)`` at the gait
+    ``start``: ``matrix`` a test matrix's CasADi expression, ``R_W`` the map rows'
+    Jacobian, ``M`` the collocated return map the judge reads its multipliers from (by
+    the implicit-function theorem)."""
+    tr, w, p = solver.transcription, start.warm_start["x"], solver.parameters(cfg)
+    w_sym, p_sym = ca.SX.sym("w", w.size), ca.SX.sym("p", p.size)
+    T = ca.Function("T", [w_sym, p_sym], [matrix(tr, w_sym, p_sym)])(w, p)
+    n_s = len(tr.scalars)
+    R_W = tr.map_functions[0](w[n_s:], w[:n_s], p)[1]
+    return log_det(T.sparse()), log_det(R_W.sparse()), solver.return_map(cfg, w)
+
+
+def test_the_period_doubling_system_s_jacobian_is_its_derivative():
+    """The extended system of the twisted map matrix at a regular full step (Table 1's
+    gait at apex speed 0.335): its Jacobian from CasADi's second derivatives against
+    central differences; the twisted matrix regular there (no multiplier -1), and its
+    determinant that of the map rows times det(M + I) (the Schur complement)."""
+    cfg, solver, start, base, u = regular_full_step()
     curve = assert_extended_jacobian_is_the_derivative(base, u, cfg.apex.speed,
                                                        "period_doubling")
     data = curve.point_data(np.append(u, cfg.apex.speed), cfg.apex.height)
     assert data["sigma_min"] / data["sigma_max"] > 1e-6
-    tr, w, p = solver.transcription, start.warm_start["x"], solver.parameters(cfg)
-    w_sym, p_sym = ca.SX.sym("w", w.size), ca.SX.sym("p", p.size)
-    T = ca.Function("T", [w_sym, p_sym], [twisted_map_matrix(tr, w_sym, p_sym)])(w, p)
-    n_s = len(tr.scalars)
-    R_W = tr.map_functions[0](w[n_s:], w[:n_s], p)[1]
-    (s_T, d_T), (s_R, d_R) = log_det(T.sparse()), log_det(R_W.sparse())
-    M_plus_I = solver.return_map(cfg, w) + np.eye(3)
-    s_M, d_M = np.linalg.slogdet(M_plus_I)
+    (s_T, d_T), (s_R, d_R), M = map_determinants(cfg, solver, start, twisted_map_matrix)
+    s_M, d_M = np.linalg.slogdet(M + np.eye(3))
     assert s_T == s_R * s_M and abs(d_T - d_R - d_M) < 1e-8, (d_T, d_R, d_M)
 
 
-def test_a_period_doubling_curve_from_a_fold_row_is_refused(tmp_path, capsys):
+@pytest.mark.parametrize("kind", ["period_doubling", "neimark_sacker"])
+def test_a_full_step_curve_from_a_fold_row_is_refused(tmp_path, capsys, kind):
     (tmp_path / "branch.csv").write_text("index,parameter,parameter_value,special\n"
                                          "0,apex.speed,0.335,\n1,apex.speed,0.36,fold\n")
     out = tmp_path / "out"
-    assert main(["boundary", "--from", str(tmp_path), "--row", "1", "--kind",
-                 "period_doubling", "--parameters", "apex.height", "--range", "0.98",
-                 "0.99", "--out", str(out)]) == 2
+    assert main(["boundary", "--from", str(tmp_path), "--row", "1", "--kind", kind,
+                 "--parameters", "apex.height", "--range", "0.98", "0.99", "--out",
+                 str(out)]) == 2
     err = capsys.readouterr().err
-    assert "key '--row'" in err and "a period_doubling row: (the branch has none)" in err
+    assert "key '--row'" in err and f"a {kind} row: (the branch has none)" in err
     assert "Traceback" not in err and not out.exists()
 
 
-def test_a_period_doubling_curve_of_slip_cop_mu1_is_refused(tmp_path, capsys):
+@pytest.mark.parametrize("kind", ["period_doubling", "neimark_sacker"])
+def test_a_full_step_curve_of_slip_cop_mu1_is_refused(tmp_path, capsys, kind):
     out = tmp_path / "out"
-    assert main(["boundary", "configs/table1_slipcop_mu1.yaml", "--kind", "period_doubling",
+    assert main(["boundary", "configs/table1_slipcop_mu1.yaml", "--kind", kind,
                  "--parameters", "apex.speed", "apex.height", "--range", "0.98", "0.99",
                  "--out", str(out), "--no-progress"]) == 2
     err = capsys.readouterr().err

@@ -53,8 +53,10 @@ def small_map():
 def test_the_lines_fold_is_followed_once_through_the_known_fold(small_map):
     (line,) = small_map.lines
     assert line.ok and line.second_value == FOLD_HEIGHT  # the centre of the P2 range
-    (curve,) = small_map.curves
-    assert curve.ok and curve.kind == "fold" and curve.gait_side == -1.0
+    # one curve of each kind of the line's special points a curve follows (its fold, and
+    # the Neimark-Sacker point the line passes at 0.3687 on its high-stiffness gaits)
+    (curve,) = [c for c in small_map.curves if c.kind == "fold"]
+    assert curve.ok and curve.gait_side == -1.0
     assert abs(curve.seed_first - FOLD_SPEED) < 1e-7  # located on the line to 1e-9
     heights = [r["second_value"] for r in curve.result.rows]
     assert min(heights) == RANGES[1][0] and max(heights) == RANGES[1][1]
@@ -140,10 +142,11 @@ def test_regions_command_writes_the_map(tmp_path, small_map):
         assert (typed["exists"], typed["gaits"]) == (own["exists"], own["gaits"])
     for r in csv_rows(out / "curve-00.csv"):  # in the boundary format
         assert validate(typed_row(r, CURVE_ROW), CURVE_ROW) == [], r["index"]
-    (curve,) = csv_rows(out / "curves.csv")
-    assert curve["status"] == "ok" and curve["kind"] == "fold"
+    curves = csv_rows(out / "curves.csv")
+    assert len(curves) == len(small_map.curves) and all(c["status"] == "ok" for c in curves)
+    (fold,) = [c for c in curves if c["kind"] == "fold"]
     folds = [r for r in csv_rows(out / "lines.csv") if r["special"] == "fold"]
-    assert [r["curve"] for r in folds] == ["0"]
+    assert [r["curve"] for r in folds] == [fold["curve"]]
     assert "8 of 8 cell centres confirmed" in proc.stdout
 
 

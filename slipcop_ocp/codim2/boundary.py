@@ -1,13 +1,14 @@
 """Curves of special points in two parameters: :func:`boundary` (``slipcop-ocp boundary``).
 
-A curve starts at a special point (a fold or a period doubling, :data:`KINDS`) of a
-one-parameter branch: the first one of the branch of the config's gait in the first key
-(:func:`first_special`: the branch is traced, as by ``slipcop-ocp continue``, until one
-is located; a fold needs the tangent only, a period doubling the stability monitor), or
-such a row of a ``continue`` run (:func:`from_run`). From there the curve is followed in
-the second key over a given range, both ways, by the arclength engine on the minimally
-extended system (:class:`~slipcop_ocp.codim2.fold.CurveProblem`). A curve of period
-doublings is that of the full step (:func:`period_one`: the twisted map matrix needs the
+A curve starts at a special point (a fold, a period doubling or a Neimark-Sacker point,
+:data:`KINDS`) of a one-parameter branch: the first one of the branch of the config's
+gait in the first key (:func:`first_special`: the branch is traced, as by ``slipcop-ocp
+continue``, until one is located; a fold needs the tangent only, the others the
+stability monitor), or such a row of a ``continue`` run (:func:`from_run`). From there
+the curve is followed in the second key over a given range, both ways, by the arclength
+engine on the minimally extended system (:class:`~slipcop_ocp.codim2.fold.CurveProblem`).
+A curve of period doublings or Neimark-Sacker points is that of the full step
+(:func:`period_one`: the twisted map matrices need the
 map rows of a periodic cycle, the symmetric half step has none). Each point of the curve
 is a row of ``curve.csv`` (:data:`CURVE_COLUMNS`): both parameters, the gait's unknowns
 (stiffness, COP speeds, the apex offset where it is free, phase durations), the test
@@ -48,11 +49,11 @@ from ..result import ResultFileError, load_result
 from ..solver import GaitSolver, transcription_structure
 from .codim2_points import KIND_CUSP, KIND_FOLD_BRANCH_POINT, fold_coefficients
 from .figure import curve_figure
-from .fold import FOLD, PERIOD_DOUBLING, CurveProblem
+from .fold import FOLD, NEIMARK_SACKER, PERIOD_DOUBLING, CurveProblem
 from .pair import ParameterPair
 
 #: the special points whose curves can be followed
-KINDS = (FOLD, PERIOD_DOUBLING)
+KINDS = (FOLD, PERIOD_DOUBLING, NEIMARK_SACKER)
 #: where the first fold is searched for by default (config units of the first key)
 SEARCH_RANGES = {"apex.speed": (0.01, 3.0), "apex.height": (0.3, 1.5),
                  "touchdown_angle_deg": (30.0, 89.9), "cop.apex_speed": (-2.0, 2.0),
@@ -65,7 +66,7 @@ CURVE_COLUMNS = ("index", "first", "first_value", "second", "second_value", "sta
                  "special", "kind", "margin", "stiffness", "cop_speed_apex",
                  "cop_speed_touchdown", "apex_offset", "n_segments", "g", "sigma_min",
                  "sigma_min_relative", "base_sigma_min_relative", "tangent_first",
-                 "cusp_coefficient", "transversality", "residual_norm",
+                 "cusp_coefficient", "transversality", "kappa", "residual_norm",
                  "max_floquet_modulus", "multipliers", "multiplier_nearest_minus_one",
                  "gait_status", "periodicity_residual", "iterations", "ds", "note")
 
@@ -339,8 +340,9 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
         The curve is followed both ways from the seed until ``second`` leaves [lo, hi]
         (or a bound becomes active, or ``max_points`` per direction).
     kind : one of :data:`KINDS`
-        ``"fold"`` or ``"period_doubling"`` (a multiplier -1; followed on the full step,
-        :func:`period_one`).
+        ``"fold"``, ``"period_doubling"`` (a multiplier -1) or ``"neimark_sacker"`` (a
+        pair on the unit circle; ``kappa`` its real part, seeded from the judged
+        multipliers); the last two followed on the full step (:func:`period_one`).
     direction, search : the first special point: direction and range of ``first`` to
         search (:func:`first_special`).
     ds, ds_max : the arclength steps along the curve.
@@ -373,12 +375,12 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
     source = config.source
     if kind not in KINDS:
         raise ConfigError(source, "--kind", f"unknown kind {kind!r}", " | ".join(KINDS))
-    if (kind == PERIOD_DOUBLING and config.model == "slip_cop" and config.mu != 0
+    if (kind != FOLD and config.model == "slip_cop" and config.mu != 0
             and not config.stride):
         # the curve is the full step's (period_one), square only where xd returns by itself
-        raise ConfigError(source, "--kind", f"period_doubling of SLIP_COP mu = {config.mu}: "
-                          "its full step is not a square system", "fold, or period_doubling "
-                          "with SLIP or SLIP_COP mu = 0 (or unequal legs: a stride)")
+        raise ConfigError(source, "--kind", f"{kind} of SLIP_COP mu = {config.mu}: its full "
+                          "step is not a square system", f"fold, or {kind} with SLIP or "
+                          "SLIP_COP mu = 0 (or unequal legs: a stride)")
     if direction not in ("up", "down"):
         raise ConfigError(source, "--direction", f"unknown direction {direction!r}",
                           "up | down")
@@ -398,8 +400,9 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
     base, u = (problem, point.u) if kind == FOLD else period_one(problem, point)
     t_seed = time.perf_counter() - t0
     curve = CurveProblem(base, second, u, point.lam, kind)
-    x0 = np.append(u, point.lam)
-    seed = {"first_value": point.lam, "second_value": lam2, "stiffness": base.stiffness(u)}
+    x0 = curve.x0
+    seed = {"first_value": point.lam, "second_value": lam2, "stiffness": base.stiffness(u),
+            **({"kappa": float(x0[-1])} if kind == NEIMARK_SACKER else {})}
     halves = []
     for sign in (-1, +1):
         curve.reset()
@@ -427,7 +430,7 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
 def curve_row(curve: CurveProblem, i: int, point) -> dict:
     """The row of a point of a curve (:data:`CURVE_COLUMNS`)."""
     x, lam2 = np.asarray(point.u, float), float(point.lam)
-    u, lam1 = x[:-1], float(x[-1])
+    u, lam1, extra = curve.split(x)
     base = curve.slice(lam2)
     gait = base.gait(u, lam1)
     fold = curve.point_data(x, lam2)
@@ -457,6 +460,7 @@ def curve_row(curve: CurveProblem, i: int, point) -> dict:
         "tangent_first": fold["tangent_lam1"],
         "cusp_coefficient": coefficients[KIND_CUSP],
         "transversality": coefficients[KIND_FOLD_BRANCH_POINT],
+        "kappa": float(extra[0]) if curve.kind == NEIMARK_SACKER else "",
         "residual_norm": fold["residual_norm"],
         "max_floquet_modulus": ("" if nontrivial is None or nontrivial.size == 0
                                 else float(np.max(np.abs(nontrivial)))),
