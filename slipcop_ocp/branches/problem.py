@@ -94,11 +94,14 @@ class BranchProblem(ParameterMap):
         The parameters this kind of branch offers.
     """
 
+    #: the view of the solver (a subclass may offer a reduced square system)
+    system_class = BranchSystem
+
     def __init__(self, config: Config, parameter: str, solver, height_fraction=None,
                  allowed=CONTINUATION_PARAMETERS):
         super().__init__(config, parameter, height_fraction, allowed)
         self.solver = solver
-        view = self.system = BranchSystem(solver)
+        view = self.system = self.system_class(solver)
         tr = self.transcription = solver.transcription
         self.free_index, self.fixed_index = view.free_index, view.fixed_index
         self.n = self.free_index.size

@@ -32,6 +32,7 @@ import numpy as np
 
 from .. import arclength
 from .. import cycle as cyc
+from ..arclength.special import KIND_PLUS
 from ..arclength.state import remove_trivial
 from ..branches import GaitBranchProblem, StrideBranchProblem, write_rows
 from ..branches.columns import duration_columns, durations_row
@@ -48,11 +49,12 @@ from ..result import ResultFileError, load_result
 from ..solver import GaitSolver, transcription_structure
 from .codim2_points import KIND_CUSP, KIND_FOLD_BRANCH_POINT, fold_coefficients
 from .figure import curve_figure
-from .fold import FOLD, PERIOD_DOUBLING, CurveProblem
+from .fold import BRANCH_POINT, FOLD, PERIOD_DOUBLING, CurveProblem
+from .held_step import HeldStepFailed, held_start, located
 from .pair import ParameterPair
 
 #: the special points whose curves can be followed
-KINDS = (FOLD, PERIOD_DOUBLING)
+KINDS = (FOLD, PERIOD_DOUBLING, BRANCH_POINT)
 #: where the first fold is searched for by default (config units of the first key)
 SEARCH_RANGES = {"apex.speed": (0.01, 3.0), "apex.height": (0.3, 1.5),
                  "touchdown_angle_deg": (30.0, 89.9), "cop.apex_speed": (-2.0, 2.0),
@@ -68,6 +70,9 @@ CURVE_COLUMNS = ("index", "first", "first_value", "second", "second_value", "sta
                  "cusp_coefficient", "transversality", "residual_norm",
                  "max_floquet_modulus", "multipliers", "multiplier_nearest_minus_one",
                  "gait_status", "periodicity_residual", "iterations", "ds", "note")
+
+
+_PLUS = {FOLD: "", PERIOD_DOUBLING: "", BRANCH_POINT: " of kind +1"}
 
 
 class BoundaryFailed(RuntimeError):
@@ -203,7 +208,7 @@ def first_special(problem, direction: str = "up", search: tuple[float, float] | 
         raise BoundaryFailed(f"the start gait failed: {start.failure}")
 
     def stop(point):
-        if point.special == kind:
+        if is_special(point.special, point.data.get("kind"), kind):
             raise _Reached(point)
 
     try:
@@ -217,6 +222,13 @@ def first_special(problem, direction: str = "up", search: tuple[float, float] | 
     raise BoundaryFailed(f"the branch in {parameter} ({direction} from {lam0:.10g}) has no "
                          f"{kind} in [{lo:g}, {hi:g}]: it ended ({branch.stop_reason}) "
                          f"after {len(branch.points)} points")
+
+
+def is_special(special, point_kind, kind: str) -> bool:
+    """Whether a point (``special``, its ``kind``) is a seed of a curve of ``kind``: a
+    branch point only of kind ``+1`` (a multiplier through +1 without a fold, where a
+    symmetry can break), not one of the bordered determinant."""
+    return special == kind and (kind != BRANCH_POINT or str(point_kind) == KIND_PLUS)
 
 
 def period_one(problem, point) -> tuple:
@@ -250,6 +262,10 @@ def period_one(problem, point) -> tuple:
     return step, step.adopt(start)
 
 
+def _row_kind(row: dict) -> str:
+    return f"{row.get('special') or 'regular'} {row.get('kind') or ''}".strip()
+
+
 def from_run(directory, row: int, kind: str = FOLD) -> tuple[Config, str, str, float]:
     """The seed of a curve from a ``continue`` run's row of ``kind`` (a fold or a period
     doubling).
@@ -270,11 +286,11 @@ def from_run(directory, row: int, kind: str = FOLD) -> tuple[Config, str, str, f
                           "the --out folder of a slipcop-ocp continue run")
     with open(table, newline="") as fh:
         rows = list(csv.DictReader(fh))
-    folds = [i for i, r in enumerate(rows) if r.get("special") == kind]
+    folds = [i for i, r in enumerate(rows) if is_special(r.get("special"), r.get("kind"), kind)]
     if row not in folds:
-        what = (f"row {row} is a {rows[row]['special'] or 'regular'} row" if 0 <= row < len(rows)
+        what = (f"row {row} is a {_row_kind(rows[row])} row" if 0 <= row < len(rows)
                 else f"row {row} does not exist ({len(rows)} rows)")
-        raise ConfigError(table, "--row", what, f"a {kind} row: " + (
+        raise ConfigError(table, "--row", what, f"a {kind} row{_PLUS[kind]}: " + (
             ", ".join(map(str, folds)) if folds else "(the branch has none)"))
     near = row - 1 if row > 0 else row + 1
     path = Path(directory) / "gaits" / f"{near:04d}"
@@ -364,12 +380,19 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
     source = config.source
     if kind not in KINDS:
         raise ConfigError(source, "--kind", f"unknown kind {kind!r}", " | ".join(KINDS))
-    if (kind == PERIOD_DOUBLING and config.model == "slip_cop" and config.mu != 0
+    if (kind != FOLD and config.model == "slip_cop" and config.mu != 0
             and not config.stride):
         # the curve is the full step's (period_one), square only where xd returns by itself
-        raise ConfigError(source, "--kind", f"period_doubling of SLIP_COP mu = {config.mu}: "
-                          "its full step is not a square system", "fold, or period_doubling "
-                          "with SLIP or SLIP_COP mu = 0 (or unequal legs: a stride)")
+        raise ConfigError(source, "--kind", f"{kind} of SLIP_COP mu = {config.mu}: "
+                          "its full step is not a square system", f"fold, or {kind} "
+                          "with SLIP or SLIP_COP mu = 0" + (" (or unequal legs: a stride)"
+                                                            if kind == PERIOD_DOUBLING else ""))
+    if kind == BRANCH_POINT and (config.stride or config.gait.cycle != "symmetric_step"):
+        # the seed is a +1 of the symmetric half step, the curve that of its held full step
+        raise ConfigError(source, "--kind", "branch_point needs the symmetric half step "
+                          f"(gait.cycle: {config.gait.cycle}"
+                          + (", unequal legs" if config.stride else "") + ")",
+                          "gait.cycle: symmetric_step with equal legs")
     if direction not in ("up", "down"):
         raise ConfigError(source, "--direction", f"unknown direction {direction!r}",
                           "up | down")
@@ -386,10 +409,16 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
                           f"outside [{lo:g}, {hi:g}]", "a range containing the start value")
     problem = branch_problem(config, first, solver)
     point = first_special(problem, direction, search, kind)
-    base, u = (problem, point.u) if kind == FOLD else period_one(problem, point)
+    try:
+        base, u = {FOLD: lambda: (problem, point.u), PERIOD_DOUBLING: lambda: period_one(
+            problem, point), BRANCH_POINT: lambda: held_start(problem, point)}[kind]()
+        curve = CurveProblem(base, second, u, point.lam, kind)
+        x0 = np.append(u, point.lam)
+        if kind == BRANCH_POINT:  # the full step's own symmetry breaking, or a refusal
+            x0 = located(curve, x0, lam2, point.lam)
+    except HeldStepFailed as exc:
+        raise BoundaryFailed(str(exc)) from None
     t_seed = time.perf_counter() - t0
-    curve = CurveProblem(base, second, u, point.lam, kind)
-    x0 = np.append(u, point.lam)
     seed = {"first_value": point.lam, "second_value": lam2, "stiffness": base.stiffness(u)}
     halves = []
     for sign in (-1, +1):

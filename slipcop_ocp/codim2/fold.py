@@ -53,15 +53,17 @@ from ..arclength.linalg import (
     smallest_singular_value,
     solve,
 )
+from ..arclength.special import BRANCH_POINT
 from ..branches.problem import BranchProblem
 from ..newton import DenseOutputs, SparseSystem
 from .codim2_points import fold_events
+from .held_step import held_square, reduction
 from .pair import ParameterPair
 from .twisted import twisted_map_matrix
 
 FOLD, PERIOD_DOUBLING = "fold", "period_doubling"
 #: the special points a curve can follow: the test matrix's kind
-TEST_MATRICES = (FOLD, PERIOD_DOUBLING)
+TEST_MATRICES = (FOLD, PERIOD_DOUBLING, BRANCH_POINT)
 #: {solver: {kind: (system, second, test pattern)}}
 _CURVE_FUNCTIONS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 #: slices (base problems at one lam2) kept per curve: a location or landing revisits a few
@@ -85,23 +87,29 @@ def curve_functions(solver, kind: str = FOLD) -> tuple[SparseSystem, DenseOutput
         tr = solver.transcription
         sq = tr.square  # raises if the structure is not square
         n, m, q = sq.size1_in(0), sq.size1_in(1), sq.size1_in(2)
+        if kind == BRANCH_POINT:  # the held full step (its free variables but a)
+            n = reduction(tr)[1].size
         u, c, p = ca.SX.sym("u", n), ca.SX.sym("c", m), ca.SX.sym("p", q)
         dc1, dp1 = ca.SX.sym("dc1", m), ca.SX.sym("dp1", q)
         dc2, dp2 = ca.SX.sym("dc2", m), ca.SX.sym("dp2", q)
-        G, J, Jc, Jp = sq(u, c, p)
+        if kind == BRANCH_POINT:
+            G, J, Jc, Jp, T = held_square(tr, u, c, p)
+        else:
+            G, J, Jc, Jp = sq(u, c, p)
         G1 = ca.mtimes(Jc, dc1) + ca.mtimes(Jp, dp1)
         G2 = ca.mtimes(Jc, dc2) + ca.mtimes(Jp, dp2)
         inputs = [u, c, p, dc1, dp1, dc2, dp2]
         outputs = [G, J, ca.densify(G1), ca.densify(G2)]
         if kind == FOLD:
             T = J
-        else:
+        elif kind == PERIOD_DOUBLING:
             parts = [None] * tr.layout.size  # the decision vector of (u, c)
             for j, i in enumerate(tr.free_index):
                 parts[i] = u[j]
             for j, i in enumerate(tr.fixed_index):
                 parts[i] = c[j]
             T = twisted_map_matrix(tr, ca.vertcat(*parts), p)
+        if kind != FOLD:
             outputs.append(T)
         system = SparseSystem(ca.Function(f"{kind}_system", inputs, outputs))
         w, v = ca.SX.sym("w", T.size1()), ca.SX.sym("v", T.size2())
@@ -331,5 +339,5 @@ class FoldCurveProblem(CurveProblem):
         super().__init__(base, second, u, lam1, FOLD)
 
 
-__all__ = ["CurveProblem", "FOLD", "FoldCurveProblem", "PERIOD_DOUBLING", "TEST_MATRICES",
-           "curve_functions", "test_matrix_pattern"]
+__all__ = ["BRANCH_POINT", "CurveProblem", "FOLD", "FoldCurveProblem", "PERIOD_DOUBLING",
+           "TEST_MATRICES", "curve_functions", "test_matrix_pattern"]
