@@ -180,10 +180,12 @@ def located(curve, x0, lam2: float, lam1: float) -> np.ndarray:
             break
         indptr, indices = curve.jacobian_pattern
         x -= spsolve(csc_matrix((data, indices, indptr), shape=(x.size,) * 2), F)
+    seed = curve.point_data(x0, lam2)
     raise HeldStepFailed(
         f"the +1 point at {curve.base.parameter}={lam1:.10g} breaks no symmetry: the full "
         "step's Jacobian (apex offset free) is regular along the symmetric branch there "
-        "(its mode is symmetric; no asymmetric branch leaves)")
+        f"(its smallest singular value {seed['sigma_min'] / seed['sigma_max']:.2g} of its "
+        "largest; the mode is symmetric, no asymmetric branch leaves)")
 
 
 __all__ = ["DROPPED", "HELD", "HeldBranchSystem", "HeldStepBranchProblem", "HeldStepFailed",
