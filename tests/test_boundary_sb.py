@@ -36,13 +36,14 @@ SB_SPEED, SB_HEIGHT = 0.362938836, 0.986  # the +1 symmetry breaking (to 9 digit
 # its mirror image); measured 7e-11 apart at 0.986. SB_SPEED is rounded to 5e-10.
 SB_AGREEMENT = 1e-8
 # the held system's Jacobian relative to its largest singular value along this curve:
-# measured 5e-5 .. 1.1e-4 (0.984 .. 0.988); singular (a fold of the symmetric branch) is
-# at the rounding level
+# measured 1.3e-5 .. 1.6e-4 over heights 0.975 .. 0.995 (the least near 0.982, where the
+# third multiplier nears +1 too); singular (a fold of the symmetric branch) is at the
+# rounding level, the full step's Ju on the curve below 1.4e-16
 REGULAR = 1e-6
 # the scipy apex map's multipliers by central differences (step FD_STEP, rtol 1e-12
 # integration): the second +1 measured 2.9e-7 from 1 at height 0.986 with h = 1e-5 and
-# 1e-6 alike (not noise: the rounding of the curve's stiffness in the check), the third
-# multiplier 0.75 (a distinct one, not the +1 pair)
+# 1e-6 alike (not noise: the rounding of the curve's stiffness in the check); the third
+# multiplier is a distinct one (0.75 at 0.986, 0.989 at 0.982, 2.39 at 0.975)
 FD_STEP, FD_TOL = 1e-6, 1e-5
 # the asymmetric gaits of the integration at a fixed apex offset +-DA, +-2 DA: their
 # speeds s(a) = s* + c1 a + c2 a^2 + ..., so the midpoint of s(DA) and s(-DA) is s* +
@@ -51,25 +52,30 @@ FD_STEP, FD_TOL = 1e-6, 1e-5
 DA = 1e-3
 
 
-def asymmetric_speed(a, speed, height, k):
-    """The apex speed of the period-1 gait with apex offset ``a`` (fixed, != 0) at
+def asymmetric_gait(a, height, guess):
+    """``(k, apex speed)`` of the period-1 gait with apex offset ``a`` (fixed, != 0) at
     ``height`` by the independent integration: ``fsolve`` on ``x - f = a``, ``y = y0`` in
-    ``(k, speed)`` from the curve point; its ``xd`` must close by itself (energy)."""
+    ``(k, speed)`` from ``guess``; its ``xd`` must close by itself (energy). Judged by its
+    residual (``fsolve`` may report slow progress at the integration's noise floor)."""
     f = lambda v: periodicity(v[0], a, v[1], height, THETA_DEG)[:2]  # noqa: E731
-    sol, _, ier, msg = fsolve(f, [k, speed], xtol=1e-13, full_output=True)
-    assert ier == 1, msg
-    assert np.abs(periodicity(sol[0], a, sol[1], height, THETA_DEG)).max() < 1e-10
-    return float(sol[1])
+    sol, *_ = fsolve(f, guess, xtol=1e-13, full_output=True)
+    residual = np.abs(periodicity(sol[0], a, sol[1], height, THETA_DEG)).max()
+    assert residual < 1e-10, (a, residual)
+    return sol
 
 
 def assert_symmetry_breaking_confirmed(speed, height, k):
     """The independent integration at a curve point: two multipliers +1 (the energy's and
     the crossing), and the asymmetric gaits crossing the symmetric ones at ``speed``."""
     near_one = np.sort(np.abs(apex_map_multipliers(k, speed, height, FD_STEP) - 1.0))
-    assert near_one[1] < FD_TOL and near_one[2] > 1e3 * FD_TOL, near_one
-    middles = []
+    assert near_one[1] < FD_TOL and near_one[2] > 100 * FD_TOL, near_one
+    middles, point = [], np.array([k, speed])
+    near = {}
     for da in (DA, 2 * DA):
-        up, down = (asymmetric_speed(a, speed, height, k) for a in (da, -da))
+        for a in (da, -da):  # from the curve point, at 2 DA along the secant through DA
+            guess = point if abs(a) == DA else 2 * near[a / 2] - point
+            near[a] = asymmetric_gait(a, height, guess)
+        up, down = near[da][1], near[-da][1]
         assert (up - speed) * (down - speed) < 0, (up, down, speed)  # a changes sign
         middles.append((up + down) / 2)
     assert abs((4 * middles[0] - middles[1]) / 3 - speed) < SB_AGREEMENT, middles

@@ -86,6 +86,10 @@ SLOW = {
         "apex.speed apex.height --range 0.975 0.995 --out runs/slip_pd_curve":
             "3-5 s; tests/test_boundary_pd.py runs the command (a narrower range) and this "
             "curve through the Python call (slow)",
+        "slipcop-ocp boundary configs/table1_slip.yaml --kind branch_point --parameters "
+        "apex.speed apex.height --range 0.975 0.995 --out runs/slip_sb_curve":
+            "3-4 s; tests/test_boundary_sb.py runs the command (a narrower range) and this "
+            "curve through the Python call (slow)",
     },
     "sweep.md": {
         "slipcop-ocp sweep configs/quick_sweep.yaml --out runs/quick "

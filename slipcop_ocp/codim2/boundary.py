@@ -1,6 +1,7 @@
 """Curves of special points in two parameters: :func:`boundary` (``slipcop-ocp boundary``).
 
-A curve starts at a special point (a fold or a period doubling, :data:`KINDS`) of a
+A curve starts at a special point (a fold, a period doubling or a +1 symmetry-breaking
+branch point, :data:`KINDS`) of a
 one-parameter branch: the first one of the branch of the config's gait in the first key
 (:func:`first_special`: the branch is traced, as by ``slipcop-ocp continue``, until one
 is located; a fold needs the tangent only, a period doubling the stability monitor), or
@@ -8,7 +9,10 @@ such a row of a ``continue`` run (:func:`from_run`). From there the curve is fol
 the second key over a given range, both ways, by the arclength engine on the minimally
 extended system (:class:`~slipcop_ocp.codim2.fold.CurveProblem`). A curve of period
 doublings is that of the full step (:func:`period_one`: the twisted map matrix needs the
-map rows of a periodic cycle, the symmetric half step has none). Each point of the curve
+map rows of a periodic cycle, the symmetric half step has none); one of symmetry
+breakings that of the held full step (:func:`~slipcop_ocp.codim2.held_step.held_start`;
+a +1 whose mode is symmetric breaks no symmetry and is refused, :class:`BoundaryFailed`).
+Each point of the curve
 is a row of ``curve.csv`` (:data:`CURVE_COLUMNS`): both parameters, the gait's unknowns
 (stiffness, COP speeds, the apex offset where it is free, phase durations), the test
 function ``g``, the smallest singular value of the test matrix (``Ju`` for a fold, the
@@ -267,8 +271,8 @@ def _row_kind(row: dict) -> str:
 
 
 def from_run(directory, row: int, kind: str = FOLD) -> tuple[Config, str, str, float]:
-    """The seed of a curve from a ``continue`` run's row of ``kind`` (a fold or a period
-    doubling).
+    """The seed of a curve from a ``continue`` run's row of ``kind`` (a fold, a period
+    doubling or a branch point of kind +1).
 
     Returns ``(config, first key, direction, value)``: the config of the gait of the row
     before the special point (the row after it for row 0), its stiffness as the guess,
@@ -354,8 +358,9 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
         The curve is followed both ways from the seed until ``second`` leaves [lo, hi]
         (or a bound becomes active, or ``max_points`` per direction).
     kind : one of :data:`KINDS`
-        ``"fold"`` or ``"period_doubling"`` (a multiplier -1; followed on the full step,
-        :func:`period_one`).
+        ``"fold"``, ``"period_doubling"`` (a multiplier -1; followed on the full step,
+        :func:`period_one`) or ``"branch_point"`` (a +1 symmetry breaking of the symmetric
+        half step; followed on the held full step, :mod:`~slipcop_ocp.codim2.held_step`).
     direction, search : the first special point: direction and range of ``first`` to
         search (:func:`first_special`).
     ds, ds_max : the arclength steps along the curve.
@@ -374,7 +379,8 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
         Unknown kind, keys or direction, ``lo >= hi``, the config's value of ``second``
         outside [lo, hi].
     BoundaryFailed
-        No special point to start from.
+        No special point to start from (for a branch point also: the held full step did
+        not correct, or the +1 point breaks no symmetry).
     """
     t0 = time.perf_counter()
     source = config.source

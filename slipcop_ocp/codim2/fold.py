@@ -6,7 +6,10 @@ A fold of the branch of ``G(u, lam1) = 0`` (the square collocation system of any
 is a point where ``Ju = dG/du`` is singular while ``[Ju, G_lam1]`` keeps full rank; a
 period doubling one where the twisted map matrix ``T(u, lam1)`` of the same cycle is
 singular (:mod:`~slipcop_ocp.codim2.twisted`: a multiplier -1 of its collocated return
-map). Both are "a test matrix ``T`` singular", the fold's ``T`` being ``Ju`` itself. With a
+map), a +1 symmetry breaking one where the full step's Jacobian is singular while the
+symmetry-reduced (held) full step stays regular (:mod:`~slipcop_ocp.codim2.held_step`:
+``G`` is then the held step's, ``T`` the full step's ``Ju`` at the embedded point). All
+are "a test matrix ``T`` singular", the fold's ``T`` being ``Ju`` itself. With a
 second parameter ``lam2`` such points form a curve, the solutions ``x = (u, lam1)`` of
 (Govaerts 2000, the limit-point and period-doubling continuation of AUTO and MatCont)
 
@@ -77,7 +80,10 @@ def curve_functions(solver, kind: str = FOLD) -> tuple[SparseSystem, DenseOutput
     ``system``: ``(U, c, p, dc1, dp1, dc2, dp2) -> (G, dG/dU, G_lam1, G_lam2[, T])`` with
     ``G_lam_i = dG/dc dc_i + dG/dp dp_i`` (into buffers, :class:`SparseSystem`), and for a
     period doubling the twisted map matrix ``T`` (:func:`~slipcop_ocp.codim2.twisted.
-    twisted_map_matrix`; a fold's test matrix is ``dG/dU`` itself); ``second``: ``(U, c,
+    twisted_map_matrix`; a fold's test matrix is ``dG/dU`` itself); for a branch point
+    ``G`` is the held full step's and ``T`` the full step's Jacobian at the embedded point
+    (:func:`~slipcop_ocp.codim2.held_step.held_square`, ``U`` the held variables);
+    ``second``: ``(U, c,
     p, dc1, dp1, dc2, dp2, w, V) -> (d h/dU, d h/dlam1, d h/dlam2)`` of ``h = w^T T V``,
     by AD. ``U`` are the unscaled free variables. Built once per solver and kind (every
     curve of a structure shares them).
@@ -139,7 +145,8 @@ class CurveProblem:
     base : BranchProblem
         The branch problem whose special points are followed (its parameter is
         ``lam1``); for a period doubling, of a periodic cycle (the full step of a
-        symmetric gait, not its half step).
+        symmetric gait, not its half step); for a branch point, the held full step
+        (:class:`~slipcop_ocp.codim2.held_step.HeldStepBranchProblem`).
     second : str
         The second key ``lam2`` (one of the keys ``base`` offers).
     u, lam1 : the special point (approximately) at the base config's value of

@@ -10,18 +10,19 @@ system on the full step is singular at such a point too; the symmetry-reduced sy
 not:
 
 - **the held step** ``G_held(u) = 0``: the full step's equations with the apex offset held
-  at 0 (a constant, not an unknown) and its ``x - f`` closure row ``periodic.x_minus_f``
-  left out (the same reduction as the cold start's held-offset stage,
-  :meth:`~slipcop_ocp.transcription.CycleTranscription.held`, with the ``x - f`` row in
-  place of ``y``). Square, and regular on the symmetric gaits at a symmetry breaking:
-  ``Ju_full = [J_rest, J_a]`` has rank ``n - 1`` with its kernel ``v`` not in ``a = 0``,
-  so ``J_rest`` (the held columns) has full column rank and its one left null vector is
-  ``Ju_full``'s, ``w``; dropping a row ``r`` leaves a regular square matrix iff ``w_r !=
-  0``. ``w`` is antisymmetric like ``v`` and the ``x - f`` closure is the antisymmetric
-  closure row (the ``y`` row, which the cold start drops, is symmetric: ``w_y = 0`` here,
-  so dropping it would leave a singular system). The dropped row holds by itself at a
-  symmetric gait (its apex offset returns to 0), so the held step's roots near the
-  symmetric branch are its gaits, full-step roots.
+  at 0 (a constant, not an unknown) and its ``y = y0`` closure row ``periodic.y`` left
+  out (the reduction of the cold start's held-offset stage, :meth:`~slipcop_ocp.
+  transcription.CycleTranscription.held`). Square, and regular on the symmetric gaits at a
+  symmetry breaking: ``Ju_full = [J_rest, J_a]`` has rank ``n - 1`` with its kernel ``v``
+  not in ``a = 0``, so ``J_rest`` (the held columns) has full column rank and its one left
+  null vector is ``Ju_full``'s, ``w``; dropping a row ``r`` leaves a regular square matrix
+  iff ``w_r != 0``. Which closure row that is was measured: at the SLIP Table 1 point
+  (apex speed 0.362939, height 0.986) ``w`` is 0.69 on the ``y`` row and 6e-13 on the
+  ``x - f`` row (the direction missing from ``Ju_full``'s range is the height's return,
+  not the offset's), so dropping ``x - f`` leaves a singular system (relative smallest
+  singular value 6e-17, against 8e-5 without ``y``). The dropped row holds by itself at
+  a symmetric gait (its apex height returns), so the held step's roots near the symmetric
+  branch are its gaits, full-step roots.
 - **the test matrix** ``T = Ju_full(E(u))``: the full step's own Jacobian at the exact
   embedding ``E(u)`` (the same decision vector with ``a = 0`` inserted; linear, so the
   second derivatives of ``h = w^T T V`` in ``u`` are CasADi's AD through ``E``).
@@ -119,6 +120,12 @@ class HeldBranchSystem(BranchSystem):
         _, columns, _ = reduction(self.transcription)
         self.free_index = self.free_index[columns]
 
+    def newton(self, u0, c, p):
+        """Newton on the held step at fixed conditions from ``u0`` (unscaled)."""
+        zeros = (np.zeros(c.size), np.zeros(p.size))  # dc, dp: no G_lam needed
+        return self._system.newton(u0, c, p, *zeros, tol=NEWTON_TOLERANCE,
+                                   max_iter=NEWTON_MAX_ITER)
+
 
 class HeldStepBranchProblem(GaitBranchProblem):
     """The branch of symmetric gaits on the held step of a full-step ``config``
@@ -148,11 +155,8 @@ def held_start(problem, point) -> tuple:
     if guess is None:
         raise HeldStepFailed(f"the half step's gait at {problem.parameter}={point.lam:.10g} "
                              f"does not complete to a full step: {half.failure}")
-    p, _ = held.parameters(point.lam)
-    c, _ = held.fixed(point.lam)
-    zeros = (np.zeros(c.size), np.zeros(p.size))
-    res = held.system._system.newton(np.asarray(guess, float)[held.free_index], c, p, *zeros,
-                                     tol=NEWTON_TOLERANCE, max_iter=NEWTON_MAX_ITER)
+    res = held.system.newton(np.asarray(guess, float)[held.free_index],
+                             held.fixed(point.lam)[0], held.parameters(point.lam)[0])
     if not res.converged:
         raise HeldStepFailed(f"the held full step at {problem.parameter}={point.lam:.10g} did "
                              f"not correct ({res.status})")

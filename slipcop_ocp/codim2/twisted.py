@@ -36,7 +36,8 @@ step of a symmetric gait, an asymmetric full step, a stride).
 The trivial multiplier ``+1`` of the conservative models (the energy) makes ``M - I``
 singular everywhere, so the same matrix with ``-I`` does not give curves of ``+1``
 points; a ``+1`` symmetry breaking is a fold-like singularity of the full step's own
-Jacobian at a Z2 pitchfork and needs the symmetry-reduced system (not built).
+Jacobian at a Z2 pitchfork and needs the symmetry-reduced system
+(:mod:`~slipcop_ocp.codim2.held_step`).
 """
 
 from __future__ import annotations
