@@ -94,26 +94,34 @@ def speed_at(rows, height):
     return float(np.polyval(np.polyfit(y - height, x, 3), 0.0))
 
 
-@pytest.fixture(scope="module")
-def narrow_curve(tmp_path_factory):
-    """The curve through the period doubling at height 0.986 over [0.9855, 0.9865]."""
-    out = tmp_path_factory.mktemp("boundary_pd") / "curve"
-    proc = run_cli("boundary", SLIP, "--kind", "period_doubling", "--parameters",
-                   "apex.speed", "apex.height", "--range", "0.9855", "0.9865", "--out", out,
-                   "--no-progress")
+def full_step_curve(folder, kind: str):
+    """``(out, rows)`` of ``boundary --kind KIND`` of the Table 1 line in (apex speed,
+    apex height) over [0.9855, 0.9865] (through height 0.986), by the command; checked:
+    the figure, every row of the documented schema and of a full step (the apex offset
+    0: a symmetric gait of it), both ends of the range landed on."""
+    out = folder / "curve"
+    proc = run_cli("boundary", SLIP, "--kind", kind, "--parameters", "apex.speed",
+                   "apex.height", "--range", "0.9855", "0.9865", "--out", out, "--no-progress")
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert "curve of period doublings" in proc.stdout
-    return out, csv_rows(out / "curve.csv")
-
-
-def test_boundary_command_follows_a_curve_of_period_doublings(narrow_curve):
-    out, rows = narrow_curve
+    assert f"curve of {kind.replace('_', ' ')}s" in proc.stdout
+    rows = csv_rows(out / "curve.csv")
     assert (out / "curve.png").stat().st_size > 10_000
     for r in rows:
         assert validate(typed_row(r, CURVE_ROW), CURVE_ROW) == [], r["index"]
         assert int(r["n_segments"]) == 3 and abs(float(r["apex_offset"])) < 1e-9  # full step
     heights = np.array([float(r["second_value"]) for r in rows])
     assert heights.min() == 0.9855 and heights.max() == 0.9865
+    return out, rows
+
+
+@pytest.fixture(scope="module")
+def narrow_curve(tmp_path_factory):
+    """The curve through the period doubling at height 0.986 over [0.9855, 0.9865]."""
+    return full_step_curve(tmp_path_factory.mktemp("boundary_pd"), "period_doubling")
+
+
+def test_boundary_command_follows_a_curve_of_period_doublings(narrow_curve):
+    _, rows = narrow_curve
     assert_rows_are_period_doublings(rows)
     assert abs(speed_at(rows, PD_HEIGHT) - PD_SPEED) < PD_AGREEMENT
 

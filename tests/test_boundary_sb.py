@@ -19,14 +19,13 @@ import pytest
 from asymmetric_step import apex_map_multipliers, periodicity
 from conftest import csv_rows, run_cli
 from scipy.optimize import fsolve
-from test_boundary import CURVE_ROW, SINGULAR, THETA_DEG, assert_extended_jacobian_is_the_derivative
-from test_boundary_pd import speed_at
+from test_boundary import SINGULAR, THETA_DEG, assert_extended_jacobian_is_the_derivative
+from test_boundary_pd import full_step_curve, speed_at
 
 from slipcop_ocp.cli import main
 from slipcop_ocp.codim2.boundary import BoundaryFailed, boundary
 from slipcop_ocp.codim2.held_step import HeldStepBranchProblem
 from slipcop_ocp.config import load_config
-from slipcop_ocp.schema import typed_row, validate
 from slipcop_ocp.solver import GaitSolver
 
 SLIP = "configs/table1_slip.yaml"
@@ -93,23 +92,11 @@ def assert_rows_are_symmetry_breakings(rows):
 @pytest.fixture(scope="module")
 def narrow_curve(tmp_path_factory):
     """The curve through the symmetry breaking at height 0.986 over [0.9855, 0.9865]."""
-    out = tmp_path_factory.mktemp("boundary_sb") / "curve"
-    proc = run_cli("boundary", SLIP, "--kind", "branch_point", "--parameters",
-                   "apex.speed", "apex.height", "--range", "0.9855", "0.9865", "--out", out,
-                   "--no-progress")
-    assert proc.returncode == 0, proc.stdout + proc.stderr
-    assert "curve of branch points" in proc.stdout
-    return out, csv_rows(out / "curve.csv")
+    return full_step_curve(tmp_path_factory.mktemp("boundary_sb"), "branch_point")
 
 
 def test_boundary_command_follows_a_curve_of_symmetry_breakings(narrow_curve):
-    out, rows = narrow_curve
-    assert (out / "curve.png").stat().st_size > 10_000
-    for r in rows:
-        assert validate(typed_row(r, CURVE_ROW), CURVE_ROW) == [], r["index"]
-        assert int(r["n_segments"]) == 3  # the full step
-    heights = np.array([float(r["second_value"]) for r in rows])
-    assert heights.min() == 0.9855 and heights.max() == 0.9865
+    _, rows = narrow_curve
     assert_rows_are_symmetry_breakings(rows)
     assert abs(speed_at(rows, SB_HEIGHT) - SB_SPEED) < SB_AGREEMENT
 
