@@ -49,6 +49,10 @@ FD_STEP, FD_TOL = 1e-6, 1e-5
 # c2 DA^2 (measured c2 = 0.667 at 0.986: 6.7e-7, 2.7e-6 at 2 DA) and the Richardson
 # extrapolation (4 m(DA) - m(2 DA)) / 3 is s* to O(DA^4): measured 5e-11 from the curve
 DA = 1e-3
+# the slope of the asymmetric branch (the curve's, from the bifurcation equation) against
+# the central difference (s(DA) - s(-DA)) / (2 DA) of the integration: O(DA^2) relative
+# (measured 2.5e-5 at 0.9855, 6e-6 at 0.995, 2.2e-4 at 0.975)
+SLOPE_TOL = 1e-3
 
 
 def asymmetric_gait(a, height, guess):
@@ -63,9 +67,10 @@ def asymmetric_gait(a, height, guess):
     return sol
 
 
-def assert_symmetry_breaking_confirmed(speed, height, k):
+def assert_symmetry_breaking_confirmed(speed, height, k, slope):
     """The independent integration at a curve point: two multipliers +1 (the energy's and
-    the crossing), and the asymmetric gaits crossing the symmetric ones at ``speed``."""
+    the crossing), and the asymmetric gaits crossing the symmetric ones at ``speed``, on
+    the sides the curve's ``asymmetric_slope`` says (``a > 0`` at ``speed + slope a``)."""
     near_one = np.sort(np.abs(apex_map_multipliers(k, speed, height, FD_STEP) - 1.0))
     assert near_one[1] < FD_TOL and near_one[2] > 100 * FD_TOL, near_one
     middles, point = [], np.array([k, speed])
@@ -76,7 +81,10 @@ def assert_symmetry_breaking_confirmed(speed, height, k):
             near[a] = asymmetric_gait(a, height, guess)
         up, down = near[da][1], near[-da][1]
         assert (up - speed) * (down - speed) < 0, (up, down, speed)  # a changes sign
+        assert np.sign(up - speed) == np.sign(slope), (up, speed, slope)
         middles.append((up + down) / 2)
+        if da == DA:
+            assert abs((up - down) / (2 * da) / slope - 1) < SLOPE_TOL, (up, down, slope)
     assert abs((4 * middles[0] - middles[1]) / 3 - speed) < SB_AGREEMENT, middles
 
 
@@ -130,8 +138,8 @@ def test_a_branch_point_curve_from_a_branch_point_not_of_kind_plus_one_is_refuse
 def test_a_curve_point_is_a_symmetry_breaking_of_the_independent_integration(narrow_curve):
     _, rows = narrow_curve
     for r in (rows[0], rows[-1]):  # the two ends, heights 0.9855 and 0.9865
-        assert_symmetry_breaking_confirmed(float(r["first_value"]), float(r["second_value"]),
-                                           float(r["stiffness"]))
+        assert_symmetry_breaking_confirmed(*(float(r[name]) for name in (
+            "first_value", "second_value", "stiffness", "asymmetric_slope")))
 
 
 @pytest.mark.slow
@@ -180,7 +188,7 @@ def test_every_point_of_the_wide_curve_is_a_symmetry_breaking(wide_curve):
     for where in (0.0, 0.5, 1.0):
         r = rows[round(where * (len(rows) - 1))]
         assert_symmetry_breaking_confirmed(r["first_value"], r["second_value"],
-                                           r["stiffness"])
+                                           r["stiffness"], r["asymmetric_slope"])
 
 
 @pytest.mark.slow

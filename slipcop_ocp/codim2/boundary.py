@@ -18,7 +18,9 @@ is a row of ``curve.csv`` (:data:`CURVE_COLUMNS`): both parameters, the gait's u
 function ``g``, the smallest singular value of the test matrix (``Ju`` for a fold, the
 twisted map matrix for a period doubling; absolute and relative to the largest), that of
 ``Ju`` relative (regular at a period doubling), the base branch's tangent in the first
-key (0 at a fold), on a curve of folds the two codimension-2 test functions
+key (0 at a fold), on a curve of symmetry breakings the slope of the asymmetric branch
+(:func:`~slipcop_ocp.codim2.held_step.asymmetric_slope`), on a curve of folds the two
+codimension-2 test functions
 (:mod:`~slipcop_ocp.codim2.codim2_points`: a sign change of either is a ``cusp`` or a
 ``fold_branch_point`` row, located), the Floquet multipliers (and the one nearest -1)
 and the judge's verdict of the re-simulated gait.
@@ -54,7 +56,7 @@ from ..solver import GaitSolver, transcription_structure
 from .codim2_points import KIND_CUSP, KIND_FOLD_BRANCH_POINT, fold_coefficients
 from .figure import curve_figure
 from .fold import BRANCH_POINT, FOLD, PERIOD_DOUBLING, CurveProblem
-from .held_step import HeldStepFailed, held_start, located
+from .held_step import HeldStepFailed, asymmetric_slope, held_start, located
 from .pair import ParameterPair
 
 #: the special points whose curves can be followed
@@ -71,7 +73,7 @@ CURVE_COLUMNS = ("index", "first", "first_value", "second", "second_value", "sta
                  "special", "kind", "margin", "stiffness", "cop_speed_apex",
                  "cop_speed_touchdown", "apex_offset", "n_segments", "g", "sigma_min",
                  "sigma_min_relative", "base_sigma_min_relative", "tangent_first",
-                 "cusp_coefficient", "transversality", "residual_norm",
+                 "cusp_coefficient", "transversality", "asymmetric_slope", "residual_norm",
                  "max_floquet_modulus", "multipliers", "multiplier_nearest_minus_one",
                  "gait_status", "periodicity_residual", "iterations", "ds", "note")
 
@@ -482,6 +484,8 @@ def curve_row(curve: CurveProblem, i: int, point) -> dict:
         "tangent_first": fold["tangent_lam1"],
         "cusp_coefficient": coefficients[KIND_CUSP],
         "transversality": coefficients[KIND_FOLD_BRANCH_POINT],
+        "asymmetric_slope": (asymmetric_slope(curve, x, lam2) if curve.kind == BRANCH_POINT
+                             else ""),
         "residual_norm": fold["residual_norm"],
         "max_floquet_modulus": ("" if nontrivial is None or nontrivial.size == 0
                                 else float(np.max(np.abs(nontrivial)))),

@@ -58,6 +58,7 @@ DROPPED = "periodic.y"  # the closure row left out (it follows at a symmetric ga
 #: half step's +1 point (the two share the mesh: measured 2e-10 in the speed)
 SEED_TOL, SEED_MAX_ITER = 1e-6, 12
 _HELD_SYSTEMS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_OFFSET_DERIVATIVES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
 class HeldStepFailed(RuntimeError):
@@ -135,6 +136,53 @@ class HeldStepBranchProblem(GaitBranchProblem):
     system_class = HeldBranchSystem
 
 
+def offset_derivative(solver) -> ca.Function:
+    """``(U_full, c, p, w, v) -> d(w^T Ju_full v)/da``: the derivative of the test
+    function's ``h`` in the held apex offset (the one direction the curve's own second
+    derivatives, in the held variables, do not give); by AD, built once per solver."""
+    if solver not in _OFFSET_DERIVATIVES:
+        tr = solver.transcription
+        n, m, q = (tr.square.size1_in(i) for i in range(3))
+        U, c, p = ca.SX.sym("U", n), ca.SX.sym("c", m), ca.SX.sym("p", q)
+        w, v = ca.SX.sym("w", n), ca.SX.sym("v", n)
+        _, J, _, _ = tr.square(U, c, p)
+        h = ca.dot(w, ca.mtimes(J, v))
+        _OFFSET_DERIVATIVES[solver] = ca.Function(
+            "offset_derivative", [U, c, p, w, v], [ca.gradient(h, U)[reduction(tr)[2]]])
+    return _OFFSET_DERIVATIVES[solver]
+
+
+def asymmetric_slope(curve, x, lam2: float) -> float:
+    """``d lam1 / d a`` of the asymmetric branch through the symmetry breaking ``(x,
+    lam2)`` of a curve (kind ``branch_point``): the asymmetric gaits of apex offset ``a``
+    lie at ``lam1 + slope a`` (to first order), those with ``a > 0`` on the side of the
+    slope's sign.
+
+    The full step's branch directions at its branch point are ``alpha (v, 0) + beta t``
+    (``v`` the kernel of ``Ju_full``, ``t = (du/dlam1, 1)`` the symmetric branch's tangent
+    from the held step); the algebraic bifurcation equation ``alpha^2 A + 2 alpha beta B =
+    0`` (its ``beta^2`` term vanishes: the symmetric branch is a branch) with ``A = w^T
+    G_uu[v, v]`` and ``B = d(w^T Ju_full v)/dlam1`` along the symmetric branch gives the
+    asymmetric one, ``alpha / beta = -2 B / A``: ``slope = beta / (alpha v_a) = -A / (2 B
+    v_a)``. ``A`` and ``B`` are the AD derivatives of ``h = w^T Ju_full(E(u)) v`` (the
+    curve's :meth:`~slipcop_ocp.codim2.fold.CurveProblem.pieces`, and
+    :func:`offset_derivative` for the offset's part of ``A``); Kuznetsov, *Elements of
+    Applied Bifurcation Theory*, 3rd ed., sec. 10.2 (branch switching).
+    """
+    q = curve.pieces(x, lam2)
+    base, (_, _, a) = curve.base, reduction(curve.base.transcription)
+    u, lam1 = np.asarray(x[:-1], float), float(x[-1])
+    c, p = curve._vectors(lam1, lam2)[:2]
+    U = u * base.scale
+    V = q["V"]
+    h_a = float(offset_derivative(base.solver)(np.insert(U, a, 0.0), c, p, q["w"], V))
+    A = float(q["h_u"] @ np.delete(V, a)) + h_a * V[a]
+    indptr, indices = base.jacobian_pattern
+    du = spsolve(csc_matrix((q["ju"], indices, indptr), shape=(base.n,) * 2), -q["G_lam1"])
+    B = float(q["h_u"] @ (base.scale * du)) + q["h_1"]
+    return -A / (2.0 * B * V[a])
+
+
 def held_start(problem, point) -> tuple:
     """``(held problem, u)`` at ``point`` (a +1 branch point) of a half-step branch
     ``problem``: the half step's gait completed to its full step
@@ -193,5 +241,5 @@ def located(curve, x0, lam2: float, lam1: float) -> np.ndarray:
 
 
 __all__ = ["DROPPED", "HELD", "HeldBranchSystem", "HeldStepBranchProblem", "HeldStepFailed",
-           "embedding", "held_branch_system", "held_square", "held_start", "located",
-           "reduction"]
+           "asymmetric_slope", "embedding", "held_branch_system", "held_square", "held_start",
+           "located", "offset_derivative", "reduction"]
