@@ -261,10 +261,16 @@ def test_the_slip_cop_mu0_curve_is_the_slip_curve_moved_with_the_cop(narrow_curv
     cop = boundary(load_config("configs/table1_slipcop_mu0.yaml"), "apex.speed",
                    "apex.height", 0.9855, 0.9865, kind="period_doubling")
     assert_rows_are_period_doublings(cop.rows)
-    _, rows = narrow_curve
+    assert_moved_with_the_cop(cop.rows, narrow_curve[1])
+
+
+def assert_moved_with_the_cop(cop_rows, rows):
+    """The SLIP_COP mu = 0 curve's ends (``cop_rows``, of a ``BoundaryResult``) are the
+    SLIP curve's (``rows`` of its ``curve.csv``) moved by the COP speed 0.105 in apex
+    speed, with the same stiffness (to the curves' location, far below PD_AGREEMENT)."""
     ends = {float(r["second_value"]): r for r in rows if r["special"] == "end"}
     assert len(ends) == 2
-    for r in cop.rows:
+    for r in cop_rows:
         if r["special"] == "end":
             slip = ends[r["second_value"]]
             for speed in (r["cop_speed_apex"], r["cop_speed_touchdown"]):

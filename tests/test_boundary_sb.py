@@ -20,7 +20,7 @@ from asymmetric_step import apex_map_multipliers, periodicity
 from conftest import csv_rows, run_cli
 from scipy.optimize import fsolve
 from test_boundary import SINGULAR, THETA_DEG, assert_extended_jacobian_is_the_derivative
-from test_boundary_pd import full_step_curve, speed_at
+from test_boundary_pd import assert_moved_with_the_cop, full_step_curve, speed_at
 
 from slipcop_ocp.cli import main
 from slipcop_ocp.codim2.boundary import BoundaryFailed, boundary
@@ -140,6 +140,22 @@ def test_a_curve_point_is_a_symmetry_breaking_of_the_independent_integration(nar
     for r in (rows[0], rows[-1]):  # the two ends, heights 0.9855 and 0.9865
         assert_symmetry_breaking_confirmed(*(float(r[name]) for name in (
             "first_value", "second_value", "stiffness", "asymmetric_slope")))
+
+
+@pytest.mark.slow
+def test_the_slip_cop_mu0_curve_is_the_slip_curve_moved_with_the_cop(narrow_curve):
+    """SLIP_COP with mu = 0 and both COP speeds at 0.105 (Table 1's) is SLIP seen from the
+    frame moving with the COP (a Galilean change of frame): its curve of symmetry
+    breakings is the SLIP curve moved by 0.105 in apex speed, with the same stiffness and
+    the same slope of the asymmetric branch (the apex offset is relative to the COP)."""
+    cop = boundary(load_config("configs/table1_slipcop_mu0.yaml"), "apex.speed",
+                   "apex.height", 0.9855, 0.9865, kind="branch_point")
+    assert_rows_are_symmetry_breakings(cop.rows)
+    assert_moved_with_the_cop(cop.rows, narrow_curve[1])
+    slopes = {float(r["second_value"]): float(r["asymmetric_slope"]) for r in narrow_curve[1]}
+    for r in cop.rows:
+        if r["special"] == "end":
+            assert abs(r["asymmetric_slope"] / slopes[r["second_value"]] - 1) < 1e-8, r
 
 
 @pytest.mark.slow
