@@ -187,11 +187,14 @@ def _add_boundary_args(p):
                    "in P1 (or --from)")
     p.add_argument("--from", dest="from_dir", metavar="DIR",
                    help="start at a row of --kind of the continue run in DIR instead")
-    p.add_argument("--row", type=int, metavar="N", help="with --from: the row (a fold or "
-                   "period_doubling row, as --kind)")
+    p.add_argument("--row", type=int, metavar="N", help="with --from: the row (a row of "
+                   "--kind: fold, period_doubling, neimark_sacker, or branch_point of kind "
+                   "+1)")
     p.add_argument("--kind", default="fold", help="the special point followed: fold (the "
-                   "default) | period_doubling (a Floquet multiplier -1; followed on the "
-                   "full step)")
+                   "default) | period_doubling (a Floquet multiplier -1) | neimark_sacker "
+                   "(a pair on the unit circle), both followed on the full step | "
+                   "branch_point (a +1 symmetry breaking of the symmetric half step, "
+                   "followed on the held full step)")
     p.add_argument("--parameters", nargs="+", required=True, metavar="KEY",
                    help="P1 P2: the branch's key (whose special point is followed) and the "
                         "curve's; with --from only P2 (P1 is the run's parameter)")

@@ -90,6 +90,10 @@ SLOW = {
         "--out runs/slip_regions": "the SLIP region map (12-25 s); tests/test_regions.py runs "
         "the command on a small plane",
         "python benchmarks/regions.py": "the same map, timed (12-25 s)",
+        "slipcop-ocp boundary configs/table1_slip.yaml --kind branch_point --parameters "
+        "apex.speed apex.height --range 0.975 0.995 --out runs/slip_sb_curve":
+            "3-4 s; tests/test_boundary_sb.py runs the command (a narrower range) and this "
+            "curve through the Python call (slow)",
     },
     "sweep.md": {
         "slipcop-ocp sweep configs/quick_sweep.yaml --out runs/quick "

@@ -1,21 +1,26 @@
 """Curves of special points in two parameters: :func:`boundary` (``slipcop-ocp boundary``).
 
-A curve starts at a special point (a fold, a period doubling or a Neimark-Sacker point,
-:data:`KINDS`) of a one-parameter branch: the first one of the branch of the config's
-gait in the first key (:func:`first_special`: the branch is traced, as by ``slipcop-ocp
-continue``, until one is located; a fold needs the tangent only, the others the
-stability monitor), or such a row of a ``continue`` run (:func:`from_run`). From there
-the curve is followed in the second key over a given range, both ways, by the arclength
-engine on the minimally extended system (:class:`~slipcop_ocp.codim2.fold.CurveProblem`).
-A curve of period doublings or Neimark-Sacker points is that of the full step
-(:func:`period_one`: the twisted map matrices need the
-map rows of a periodic cycle, the symmetric half step has none). Each point of the curve
+A curve starts at a special point (a fold, a period doubling, a Neimark-Sacker point or a
++1 symmetry-breaking branch point, :data:`KINDS`) of a one-parameter branch: the first one
+of the branch of the config's gait in the first key (:func:`first_special`: the branch is
+traced, as by ``slipcop-ocp continue``, until one is located; a fold needs the tangent
+only, the others the stability monitor), or such a row of a ``continue`` run
+(:func:`from_run`). From there the curve is followed in the second key over a given
+range, both ways, by the arclength engine on the minimally extended system
+(:class:`~slipcop_ocp.codim2.fold.CurveProblem`). A curve of period doublings or
+Neimark-Sacker points is that of the full step (:func:`period_one`: the twisted map
+matrices need the map rows of a periodic cycle, the symmetric half step has none); one of
+symmetry breakings that of the held full step (:func:`~slipcop_ocp.codim2.held_step.
+held_start`; a +1 whose mode is symmetric breaks no symmetry and is refused,
+:class:`BoundaryFailed`). Each point of the curve
 is a row of ``curve.csv`` (:data:`CURVE_COLUMNS`): both parameters, the gait's unknowns
 (stiffness, COP speeds, the apex offset where it is free, phase durations), the test
 function ``g``, the smallest singular value of the test matrix (``Ju`` for a fold, the
 twisted map matrix for a period doubling; absolute and relative to the largest), that of
 ``Ju`` relative (regular at a period doubling), the base branch's tangent in the first
-key (0 at a fold), on a curve of folds the two codimension-2 test functions
+key (0 at a fold), on a curve of symmetry breakings the slope of the asymmetric branch
+(:func:`~slipcop_ocp.codim2.held_step.asymmetric_slope`), on a curve of folds the two
+codimension-2 test functions
 (:mod:`~slipcop_ocp.codim2.codim2_points`: a sign change of either is a ``cusp`` or a
 ``fold_branch_point`` row, located), the Floquet multipliers (and the one nearest -1)
 and the judge's verdict of the re-simulated gait.
@@ -33,6 +38,7 @@ import numpy as np
 
 from .. import arclength
 from .. import cycle as cyc
+from ..arclength.special import KIND_PLUS
 from ..arclength.state import remove_trivial
 from ..branches import GaitBranchProblem, StrideBranchProblem, write_rows
 from ..branches.columns import duration_columns, durations_row
@@ -49,11 +55,13 @@ from ..result import ResultFileError, load_result
 from ..solver import GaitSolver, transcription_structure
 from .codim2_points import KIND_CUSP, KIND_FOLD_BRANCH_POINT, fold_coefficients
 from .figure import curve_figure
-from .fold import FOLD, NEIMARK_SACKER, PERIOD_DOUBLING, CurveProblem
+from .fold import BRANCH_POINT, FOLD, NEIMARK_SACKER, PERIOD_DOUBLING, CurveProblem
+from .held_step import HeldStepFailed, asymmetric_slope, held_start
+from .held_step import located as held_located
 from .pair import ParameterPair
 
 #: the special points whose curves can be followed
-KINDS = (FOLD, PERIOD_DOUBLING, NEIMARK_SACKER)
+KINDS = (FOLD, PERIOD_DOUBLING, NEIMARK_SACKER, BRANCH_POINT)
 #: where the first fold is searched for by default (config units of the first key)
 SEARCH_RANGES = {"apex.speed": (0.01, 3.0), "apex.height": (0.3, 1.5),
                  "touchdown_angle_deg": (30.0, 89.9), "cop.apex_speed": (-2.0, 2.0),
@@ -66,9 +74,13 @@ CURVE_COLUMNS = ("index", "first", "first_value", "second", "second_value", "sta
                  "special", "kind", "margin", "stiffness", "cop_speed_apex",
                  "cop_speed_touchdown", "apex_offset", "n_segments", "g", "sigma_min",
                  "sigma_min_relative", "base_sigma_min_relative", "tangent_first",
-                 "cusp_coefficient", "transversality", "kappa", "residual_norm",
+                 "cusp_coefficient", "transversality", "kappa", "asymmetric_slope",
+                 "residual_norm",
                  "max_floquet_modulus", "multipliers", "multiplier_nearest_minus_one",
                  "gait_status", "periodicity_residual", "iterations", "ds", "note")
+
+
+_PLUS = {FOLD: "", PERIOD_DOUBLING: "", NEIMARK_SACKER: "", BRANCH_POINT: " of kind +1"}
 
 
 class BoundaryFailed(RuntimeError):
@@ -204,7 +216,7 @@ def first_special(problem, direction: str = "up", search: tuple[float, float] | 
         raise BoundaryFailed(f"the start gait failed: {start.failure}")
 
     def stop(point):
-        if point.special == kind:
+        if is_special(point.special, point.data.get("kind"), kind):
             raise _Reached(point)
 
     try:
@@ -218,6 +230,13 @@ def first_special(problem, direction: str = "up", search: tuple[float, float] | 
     raise BoundaryFailed(f"the branch in {parameter} ({direction} from {lam0:.10g}) has no "
                          f"{kind} in [{lo:g}, {hi:g}]: it ended ({branch.stop_reason}) "
                          f"after {len(branch.points)} points")
+
+
+def is_special(special, point_kind, kind: str) -> bool:
+    """Whether a point (``special``, its ``kind``) is a seed of a curve of ``kind``: a
+    branch point only of kind ``+1`` (a multiplier through +1 without a fold, where a
+    symmetry can break), not one of the bordered determinant."""
+    return special == kind and (kind != BRANCH_POINT or str(point_kind) == KIND_PLUS)
 
 
 def period_one(problem, point) -> tuple:
@@ -251,9 +270,13 @@ def period_one(problem, point) -> tuple:
     return step, step.adopt(start)
 
 
+def _row_kind(row: dict) -> str:
+    return f"{row.get('special') or 'regular'} {row.get('kind') or ''}".strip()
+
+
 def from_run(directory, row: int, kind: str = FOLD) -> tuple[Config, str, str, float]:
-    """The seed of a curve from a ``continue`` run's row of ``kind`` (a fold or a period
-    doubling).
+    """The seed of a curve from a ``continue`` run's row of ``kind`` (a fold, a period
+    doubling or a branch point of kind +1).
 
     Returns ``(config, first key, direction, value)``: the config of the gait of the row
     before the special point (the row after it for row 0), its stiffness as the guess,
@@ -271,11 +294,11 @@ def from_run(directory, row: int, kind: str = FOLD) -> tuple[Config, str, str, f
                           "the --out folder of a slipcop-ocp continue run")
     with open(table, newline="") as fh:
         rows = list(csv.DictReader(fh))
-    folds = [i for i, r in enumerate(rows) if r.get("special") == kind]
+    folds = [i for i, r in enumerate(rows) if is_special(r.get("special"), r.get("kind"), kind)]
     if row not in folds:
-        what = (f"row {row} is a {rows[row]['special'] or 'regular'} row" if 0 <= row < len(rows)
+        what = (f"row {row} is a {_row_kind(rows[row])} row" if 0 <= row < len(rows)
                 else f"row {row} does not exist ({len(rows)} rows)")
-        raise ConfigError(table, "--row", what, f"a {kind} row: " + (
+        raise ConfigError(table, "--row", what, f"a {kind} row{_PLUS[kind]}: " + (
             ", ".join(map(str, folds)) if folds else "(the branch has none)"))
     near = row - 1 if row > 0 else row + 1
     path = Path(directory) / "gaits" / f"{near:04d}"
@@ -340,9 +363,11 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
         The curve is followed both ways from the seed until ``second`` leaves [lo, hi]
         (or a bound becomes active, or ``max_points`` per direction).
     kind : one of :data:`KINDS`
-        ``"fold"``, ``"period_doubling"`` (a multiplier -1) or ``"neimark_sacker"`` (a
+        ``"fold"``, ``"period_doubling"`` (a multiplier -1), ``"neimark_sacker"`` (a
         pair on the unit circle; ``kappa`` its real part, seeded from the judged
-        multipliers); the last two followed on the full step (:func:`period_one`).
+        multipliers), the last two followed on the full step (:func:`period_one`), or
+        ``"branch_point"`` (a +1 symmetry breaking of the symmetric half step; followed
+        on the held full step, :mod:`~slipcop_ocp.codim2.held_step`).
     direction, search : the first special point: direction and range of ``first`` to
         search (:func:`first_special`).
     ds, ds_max : the arclength steps along the curve.
@@ -369,7 +394,8 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
         Unknown kind, keys or direction, ``lo >= hi``, the config's value of ``second``
         outside [lo, hi].
     BoundaryFailed
-        No special point to start from.
+        No special point to start from (for a branch point also: the held full step did
+        not correct, or the +1 point breaks no symmetry).
     """
     t0 = time.perf_counter()
     source = config.source
@@ -378,9 +404,16 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
     if (kind != FOLD and config.model == "slip_cop" and config.mu != 0
             and not config.stride):
         # the curve is the full step's (period_one), square only where xd returns by itself
-        raise ConfigError(source, "--kind", f"{kind} of SLIP_COP mu = {config.mu}: its full "
-                          "step is not a square system", f"fold, or {kind} with SLIP or "
-                          "SLIP_COP mu = 0 (or unequal legs: a stride)")
+        raise ConfigError(source, "--kind", f"{kind} of SLIP_COP mu = {config.mu}: "
+                          "its full step is not a square system", f"fold, or {kind} "
+                          "with SLIP or SLIP_COP mu = 0" + (" (or unequal legs: a stride)"
+                                                            if kind == PERIOD_DOUBLING else ""))
+    if kind == BRANCH_POINT and (config.stride or config.gait.cycle != "symmetric_step"):
+        # the seed is a +1 of the symmetric half step, the curve that of its held full step
+        raise ConfigError(source, "--kind", "branch_point needs the symmetric half step "
+                          f"(gait.cycle: {config.gait.cycle}"
+                          + (", unequal legs" if config.stride else "") + ")",
+                          "gait.cycle: symmetric_step with equal legs")
     if direction not in ("up", "down"):
         raise ConfigError(source, "--direction", f"unknown direction {direction!r}",
                           "up | down")
@@ -397,10 +430,18 @@ def boundary(config: Config, first: str, second: str, lo: float, hi: float, *,
                           f"outside [{lo:g}, {hi:g}]", "a range containing the start value")
     problem = branch_problem(config, first, solver)
     point = first_special(problem, direction, search, kind) if located is None else located
-    base, u = (problem, point.u) if kind == FOLD else period_one(problem, point)
+    try:
+        base, u = {FOLD: lambda: (problem, point.u),
+                   PERIOD_DOUBLING: lambda: period_one(problem, point),
+                   NEIMARK_SACKER: lambda: period_one(problem, point),
+                   BRANCH_POINT: lambda: held_start(problem, point)}[kind]()
+        curve = CurveProblem(base, second, u, point.lam, kind)
+        x0 = curve.x0
+        if kind == BRANCH_POINT:  # the full step's own symmetry breaking, or a refusal
+            x0 = held_located(curve, x0, lam2, point.lam)
+    except HeldStepFailed as exc:
+        raise BoundaryFailed(str(exc)) from None
     t_seed = time.perf_counter() - t0
-    curve = CurveProblem(base, second, u, point.lam, kind)
-    x0 = curve.x0
     seed = {"first_value": point.lam, "second_value": lam2, "stiffness": base.stiffness(u),
             **({"kappa": float(x0[-1])} if kind == NEIMARK_SACKER else {})}
     halves = []
@@ -461,6 +502,8 @@ def curve_row(curve: CurveProblem, i: int, point) -> dict:
         "cusp_coefficient": coefficients[KIND_CUSP],
         "transversality": coefficients[KIND_FOLD_BRANCH_POINT],
         "kappa": float(extra[0]) if curve.kind == NEIMARK_SACKER else "",
+        "asymmetric_slope": (asymmetric_slope(curve, x, lam2) if curve.kind == BRANCH_POINT
+                             else ""),
         "residual_norm": fold["residual_norm"],
         "max_floquet_modulus": ("" if nontrivial is None or nontrivial.size == 0
                                 else float(np.max(np.abs(nontrivial)))),

@@ -6,7 +6,10 @@ A fold of the branch of ``G(u, lam1) = 0`` (the square collocation system of any
 is a point where ``Ju = dG/du`` is singular while ``[Ju, G_lam1]`` keeps full rank; a
 period doubling one where the twisted map matrix ``T(u, lam1)`` of the same cycle is
 singular (:mod:`~slipcop_ocp.codim2.twisted`: a multiplier -1 of its collocated return
-map). Both are "a test matrix ``T`` singular", the fold's ``T`` being ``Ju`` itself. With a
+map), a +1 symmetry breaking one where the full step's Jacobian is singular while the
+symmetry-reduced (held) full step stays regular (:mod:`~slipcop_ocp.codim2.held_step`:
+``G`` is then the held step's, ``T`` the full step's ``Ju`` at the embedded point). All
+are "a test matrix ``T`` singular", the fold's ``T`` being ``Ju`` itself. With a
 second parameter ``lam2`` such points form a curve, the solutions ``x = (u, lam1)`` of
 (Govaerts 2000, the limit-point and period-doubling continuation of AUTO and MatCont)
 
@@ -60,20 +63,23 @@ from ..arclength.linalg import (
     smallest_singular_value,
     solve,
 )
+from ..arclength.special import BRANCH_POINT
 from ..branches.problem import BranchProblem
 from ..newton import DenseOutputs, SparseSystem
 from .codim2_points import fold_events
+from .held_step import held_square, reduction
 from .neimark_sacker import kappa_margin, kappa_of, neimark_sacker_matrix
 from .pair import ParameterPair
 from .twisted import twisted_map_matrix
 
 FOLD, PERIOD_DOUBLING, NEIMARK_SACKER = "fold", "period_doubling", "neimark_sacker"
 #: the special points a curve can follow: the test matrix's kind
-TEST_MATRICES = (FOLD, PERIOD_DOUBLING, NEIMARK_SACKER)
+TEST_MATRICES = (FOLD, PERIOD_DOUBLING, NEIMARK_SACKER, BRANCH_POINT)
 #: {kind: (k, extra)}: the dimension of the test matrix's kernel at the special point (the
 #: bordering vectors each side) and the unknowns besides (u, lam1) (a Neimark-Sacker
 #: point's kappa)
-BORDERING = {FOLD: (1, 0), PERIOD_DOUBLING: (1, 0), NEIMARK_SACKER: (2, 1)}
+BORDERING = {FOLD: (1, 0), PERIOD_DOUBLING: (1, 0), NEIMARK_SACKER: (2, 1),
+             BRANCH_POINT: (1, 0)}
 #: the entries (i, j) of the k x k block g that are the curve's equations: with a
 #: two-dimensional kernel two of the four (Govaerts 2000), the diagonal ones
 EQUATIONS = {1: ((0, 0),), 2: ((0, 0), (1, 1))}
@@ -92,7 +98,10 @@ def curve_functions(solver, kind: str = FOLD) -> tuple[SparseSystem, DenseOutput
     for a period doubling the twisted map matrix ``T`` (:func:`~slipcop_ocp.codim2.
     twisted.twisted_map_matrix`; a fold's test matrix is ``dG/dU`` itself), for a
     Neimark-Sacker point ``T2(kappa)`` (:func:`~slipcop_ocp.codim2.neimark_sacker.
-    neimark_sacker_matrix`, ``e = (kappa,)`` the extra unknowns); ``second``: ``(U, c,
+    neimark_sacker_matrix`, ``e = (kappa,)`` the extra unknowns); for a branch point
+    ``G`` is the held full step's and ``T`` the full step's Jacobian at the embedded point
+    (:func:`~slipcop_ocp.codim2.held_step.held_square`, ``U`` the held variables);
+    ``second``: ``(U, c,
     p, dc1, dp1, dc2, dp2[, e], w, V) -> (d h/dU, d h/dlam1, d h/dlam2[, d h/de])`` of
     ``h = w^T T V``, by AD. ``U`` are the unscaled free variables. Built once per solver
     and kind (every curve of a structure shares them).
@@ -102,10 +111,15 @@ def curve_functions(solver, kind: str = FOLD) -> tuple[SparseSystem, DenseOutput
         tr = solver.transcription
         sq = tr.square  # raises if the structure is not square
         n, m, q = sq.size1_in(0), sq.size1_in(1), sq.size1_in(2)
+        if kind == BRANCH_POINT:  # the held full step (its free variables but a)
+            n = reduction(tr)[1].size
         u, c, p = ca.SX.sym("u", n), ca.SX.sym("c", m), ca.SX.sym("p", q)
         dc1, dp1 = ca.SX.sym("dc1", m), ca.SX.sym("dp1", q)
         dc2, dp2 = ca.SX.sym("dc2", m), ca.SX.sym("dp2", q)
-        G, J, Jc, Jp = sq(u, c, p)
+        if kind == BRANCH_POINT:
+            G, J, Jc, Jp, T = held_square(tr, u, c, p)
+        else:
+            G, J, Jc, Jp = sq(u, c, p)
         G1 = ca.mtimes(Jc, dc1) + ca.mtimes(Jp, dp1)
         G2 = ca.mtimes(Jc, dc2) + ca.mtimes(Jp, dp2)
         e = ca.SX.sym("e", BORDERING[kind][1])
@@ -113,7 +127,7 @@ def curve_functions(solver, kind: str = FOLD) -> tuple[SparseSystem, DenseOutput
         outputs = [G, J, ca.densify(G1), ca.densify(G2)]
         if kind == FOLD:
             T = J
-        else:
+        elif kind in (PERIOD_DOUBLING, NEIMARK_SACKER):
             parts = [None] * tr.layout.size  # the decision vector of (u, c)
             for j, i in enumerate(tr.free_index):
                 parts[i] = u[j]
@@ -121,6 +135,7 @@ def curve_functions(solver, kind: str = FOLD) -> tuple[SparseSystem, DenseOutput
                 parts[i] = c[j]
             T = (twisted_map_matrix(tr, ca.vertcat(*parts), p) if kind == PERIOD_DOUBLING
                  else neimark_sacker_matrix(tr, ca.vertcat(*parts), p, e[0]))
+        if kind != FOLD:
             outputs.append(T)
         system = SparseSystem(ca.Function(f"{kind}_system", inputs, outputs))
         w, v = ca.SX.sym("w", T.size1()), ca.SX.sym("v", T.size2())
@@ -151,7 +166,8 @@ class CurveProblem:
     base : BranchProblem
         The branch problem whose special points are followed (its parameter is
         ``lam1``); for a period doubling or a Neimark-Sacker point, of a periodic cycle
-        (the full step of a symmetric gait, not its half step).
+        (the full step of a symmetric gait, not its half step); for a branch point, the
+        held full step (:class:`~slipcop_ocp.codim2.held_step.HeldStepBranchProblem`).
     second : str
         The second key ``lam2`` (one of the keys ``base`` offers).
     u, lam1 : the special point (approximately) at the base config's value of
@@ -426,6 +442,6 @@ class FoldCurveProblem(CurveProblem):
         super().__init__(base, second, u, lam1, FOLD)
 
 
-__all__ = ["BORDERING", "CurveProblem", "EQUATIONS", "FOLD", "FoldCurveProblem",
-           "NEIMARK_SACKER", "PERIOD_DOUBLING", "TEST_MATRICES", "curve_functions",
-           "second_smallest_singular_value", "test_matrix_pattern"]
+__all__ = ["BORDERING", "BRANCH_POINT", "CurveProblem", "EQUATIONS", "FOLD",
+           "FoldCurveProblem", "NEIMARK_SACKER", "PERIOD_DOUBLING", "TEST_MATRICES",
+           "curve_functions", "second_smallest_singular_value", "test_matrix_pattern"]
