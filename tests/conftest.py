@@ -1,5 +1,7 @@
+import contextlib
 import csv
 import dataclasses
+import io
 import os
 import subprocess
 import sys
@@ -8,6 +10,8 @@ from pathlib import Path
 import pytest
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+from slipcop_ocp.cli import main  # noqa: E402  (after the backend is chosen)
+
 TESTS = Path(__file__).parent
 ROOT = TESTS.parent
 CONFIGS = ROOT / "configs"
@@ -54,6 +58,28 @@ def run_cli(*args, cwd=None, timeout=600):
     """Run ``slipcop-ocp`` (as ``python -m slipcop_ocp``) and capture its output."""
     return subprocess.run([sys.executable, "-m", "slipcop_ocp", *map(str, args)], cwd=cwd,
                           capture_output=True, text=True, timeout=timeout)
+
+
+def run_main(*args, cwd=None):
+    """``slipcop-ocp ARGS`` in this process (:func:`slipcop_ocp.cli.main`, the code the
+    command runs), for the refusals of bad input: the exit code (argparse's ``SystemExit``
+    included) and what it printed, as :func:`run_cli` returns them, without the 1.5 s of a
+    new interpreter and its imports. An exception that escapes ``main`` fails the test
+    (where the command would print a traceback). The end-to-end tests of each command use
+    :func:`run_cli`."""
+    out, err = io.StringIO(), io.StringIO()
+    old = os.getcwd()
+    try:
+        if cwd is not None:
+            os.chdir(cwd)
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = main([str(a) for a in args])
+            except SystemExit as exc:
+                code = exc.code if isinstance(exc.code, int) else 1
+    finally:
+        os.chdir(old)
+    return subprocess.CompletedProcess(list(args), code, out.getvalue(), err.getvalue())
 
 
 def csv_rows(path) -> list:

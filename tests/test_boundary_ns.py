@@ -93,6 +93,7 @@ def narrow_curve(tmp_path_factory):
     return narrow_full_step_curve(tmp_path_factory, "neimark_sacker")
 
 
+@pytest.mark.slow  # 3-4 s; the command's own test is test_boundary.py's
 def test_boundary_command_follows_a_curve_of_neimark_sacker_points(narrow_curve):
     """The end-to-end test of the kind in the default run (~3 s: one seed, 11 points)."""
     _, rows = narrow_curve

@@ -103,6 +103,7 @@ def narrow_curve(tmp_path_factory):
     return narrow_full_step_curve(tmp_path_factory, "branch_point")
 
 
+@pytest.mark.slow  # 3-4 s; the command's own test is test_boundary.py's
 def test_boundary_command_follows_a_curve_of_symmetry_breakings(narrow_curve):
     _, rows = narrow_curve
     assert_rows_are_symmetry_breakings(rows)
@@ -158,7 +159,6 @@ def test_the_slip_cop_mu0_curve_is_the_slip_curve_moved_with_the_cop(narrow_curv
             assert abs(r["asymmetric_slope"] / slopes[r["second_value"]] - 1) < 1e-8, r
 
 
-@pytest.mark.slow
 def test_the_symmetry_breaking_system_s_jacobian_is_its_derivative():
     """The extended system on the held full step at a regular symmetric gait (Table 1's,
     apex speed 0.335): its Jacobian from CasADi's second derivatives (through the

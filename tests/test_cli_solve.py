@@ -6,7 +6,7 @@ import os
 import stat
 
 import pytest
-from conftest import ROOT, TABLE1, run_cli
+from conftest import ROOT, TABLE1, run_cli, run_main
 
 REQUIRED = ["model", "mu", "method", "status", "solver_status", "iterations", "solve_time_s",
             "apex_speed", "apex_height", "touchdown_angle_rad", "stiffness", "cop_speed_apex",
@@ -152,17 +152,17 @@ def test_compare_and_sweep_out_naming_a_file_is_bad_input(tmp_path):
     afile = tmp_path / "afile"
     afile.write_text("x")
     example = ROOT / "examples" / "shooting_baseline_results.csv"
-    r = run_cli("compare", example, example, "--out", afile, cwd=tmp_path)
+    r = run_main("compare", example, example, "--out", afile, cwd=tmp_path)
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
     assert "not a folder" in r.stderr
-    r = run_cli("sweep", ROOT / "configs" / "quick_sweep.yaml", "--out", afile, cwd=tmp_path)
+    r = run_main("sweep", ROOT / "configs" / "quick_sweep.yaml", "--out", afile, cwd=tmp_path)
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
     assert afile.read_text() == "x"
     (tmp_path / "sw").mkdir()
     # one row: a table without rows is refused before --out is looked at (issue 22)
     (tmp_path / "sw" / "sweep.csv").write_text("row_id,status,model,apex_speed\n"
                                                "r1,converged,slip,0.335\n")
-    r = run_cli("report", tmp_path / "sw", "--out", afile, cwd=tmp_path)
+    r = run_main("report", tmp_path / "sw", "--out", afile, cwd=tmp_path)
     assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
     assert "not a folder" in r.stderr and afile.read_text() == "x"
 

@@ -6,7 +6,7 @@ import json
 import math
 
 import pytest
-from conftest import ROOT, run_cli
+from conftest import ROOT, run_cli, run_main
 
 from slipcop_ocp.compare import MINIMAL_COLUMNS, compare, format_table, load_records
 from slipcop_ocp.config import ConfigError
@@ -118,7 +118,7 @@ def test_coexisting_gaits_pair_by_nearest_stiffness(tmp_path, table1_gaits):
 def test_cli_compare_refuses_bad_tables(tmp_path, content, key):
     bad = tmp_path / "bad.csv"
     bad.write_text(content)
-    r = run_cli("compare", bad, EXAMPLE, "--out", tmp_path / "out", cwd=tmp_path)
+    r = run_main("compare", bad, EXAMPLE, "--out", tmp_path / "out", cwd=tmp_path)
     assert r.returncode == 2
     assert key in r.stderr
     assert not (tmp_path / "out").exists()

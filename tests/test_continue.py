@@ -17,7 +17,7 @@ from importlib import resources
 import numpy as np
 import pytest
 from asymmetric_step import apex_map_multipliers
-from conftest import TABLE1, run_cli
+from conftest import TABLE1, run_cli, run_main
 
 from slipcop_ocp import load_config
 from slipcop_ocp.arclength.special import is_multiplier_crossing
@@ -152,7 +152,7 @@ def test_cli_continue_writes_the_branch(tmp_path):
      "unknown method"),
 ], ids=["unknown-key", "lo-above-hi", "start-outside", "unknown-method"])
 def test_cli_continue_bad_input_exits_2(tmp_path, args, message):
-    proc = run_cli("continue", TABLE1["slip"], *args, "--out", tmp_path / "x")
+    proc = run_main("continue", TABLE1["slip"], *args, "--out", tmp_path / "x")
     assert proc.returncode == 2, proc.stderr
     assert message in proc.stderr and "Traceback" not in proc.stderr
 

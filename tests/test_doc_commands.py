@@ -90,6 +90,9 @@ SLOW = {
         "--out runs/slip_regions": "the SLIP region map (12-25 s); tests/test_regions.py runs "
         "the command on a small plane",
         "python benchmarks/regions.py": "the same map, timed (12-25 s)",
+        "slipcop-ocp boundary configs/table1_slip.yaml --kind neimark_sacker --parameters "
+        "apex.speed apex.height --range 0.9855 0.9865 --out runs/slip_ns_curve":
+            "3-4 s; tests/test_boundary_ns.py runs the same command",
         "slipcop-ocp boundary configs/table1_slip.yaml --kind branch_point --parameters "
         "apex.speed apex.height --range 0.975 0.995 --out runs/slip_sb_curve":
             "3-4 s; tests/test_boundary_sb.py runs the command (a narrower range) and this "

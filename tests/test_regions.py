@@ -38,25 +38,29 @@ CURVE_ROW = json.loads(resources.files("slipcop_ocp").joinpath(
 SLIP = "configs/table1_slip.yaml"
 THETA_DEG = 76.33
 FOLD_SPEED, FOLD_HEIGHT = 0.36988542698, 0.986  # the Table 1 branch's fold (issue 19)
-START = ["apex.speed=0.365"]
-RANGES = ((0.36, 0.38), (0.984, 0.988))
-SMALL = ["--set", START[0], "--range", "0.36", "0.38", "0.984", "0.988", "--lines", "1",
-         "--cells", "4", "2"]
+# a small plane across the fold: the fold speed is 0.3675 at height 0.985, 0.36989 at
+# 0.986 (the line) and 0.3730 at 0.987 (docs/regions.md), so the cell centres (speeds
+# 0.3698 + 0.002 j, heights 0.985 and 0.987) lie 9e-5 or more from it, on both sides and
+# both ways across it (gained at 0.3718 and 0.987, lost at 0.3698 and 0.985); above
+# 0.3688 the line's high-stiffness gaits pass no other special point (its Neimark-Sacker
+# point is at 0.36874), so one curve is followed
+START = ["apex.speed=0.3695"]
+RANGES = ((0.3688, 0.3788), (0.984, 0.988))
+SMALL = ["--set", START[0], "--range", "0.3688", "0.3788", "0.984", "0.988", "--lines", "1",
+         "--cells", "5", "2"]
 
 
 @pytest.fixture(scope="module")
 def small_map():
     return regions(load_config(SLIP, START), "apex.speed", "apex.height", RANGES,
-                   n_lines=1, cells=(4, 2))
+                   n_lines=1, cells=(5, 2))
 
 
 def test_the_lines_fold_is_followed_once_through_the_known_fold(small_map):
     (line,) = small_map.lines
     assert line.ok and line.second_value == FOLD_HEIGHT  # the centre of the P2 range
-    # one curve of each kind of the line's special points a curve follows (its fold, and
-    # the Neimark-Sacker point the line passes at 0.3687 on its high-stiffness gaits)
-    (curve,) = [c for c in small_map.curves if c.kind == "fold"]
-    assert curve.ok and curve.gait_side == -1.0
+    (curve,) = small_map.curves
+    assert curve.ok and curve.kind == "fold" and curve.gait_side == -1.0
     assert abs(curve.seed_first - FOLD_SPEED) < 1e-7  # located on the line to 1e-9
     heights = [r["second_value"] for r in curve.result.rows]
     assert min(heights) == RANGES[1][0] and max(heights) == RANGES[1][1]
@@ -65,7 +69,7 @@ def test_the_lines_fold_is_followed_once_through_the_known_fold(small_map):
 
 def test_every_cell_agrees_with_its_direct_solve(small_map):
     cells = small_map.cells
-    assert len(cells) == 8 and all(r["agrees"] == "yes" for r in cells), [
+    assert len(cells) == 10 and all(r["agrees"] == "yes" for r in cells), [
         (r["first_value"], r["second_value"], r["gaits"], r["solve_status"]) for r in cells]
     # both sides of the boundary, and cells whose count the curve set: gained, lost
     assert {r["exists"] for r in cells} == {True, False}
@@ -135,7 +139,7 @@ def test_regions_command_writes_the_map(tmp_path, small_map):
         assert (out / name).is_file(), name
     assert (out / "regions.png").stat().st_size > 20_000
     rows = csv_rows(out / "regions.csv")
-    assert len(rows) == 8
+    assert len(rows) == 10
     for r, own in zip(rows, small_map.cells):  # the schema (schemas/region_row.schema.json)
         typed = typed_row(r, REGION_ROW)
         assert validate(typed, REGION_ROW) == [], r["index"]
@@ -147,7 +151,7 @@ def test_regions_command_writes_the_map(tmp_path, small_map):
     (fold,) = [c for c in curves if c["kind"] == "fold"]
     folds = [r for r in csv_rows(out / "lines.csv") if r["special"] == "fold"]
     assert [r["curve"] for r in folds] == [fold["curve"]]
-    assert "8 of 8 cell centres confirmed" in proc.stdout
+    assert "10 of 10 cell centres confirmed" in proc.stdout
 
 
 def test_default_ranges_are_the_papers_domain():

@@ -8,7 +8,7 @@ import math
 import matplotlib.figure
 import numpy as np
 import pytest
-from conftest import CONFIGS, ROOT, run_cli
+from conftest import CONFIGS, ROOT, run_cli, run_main
 
 from slipcop_ocp.compare import compare, plot_comparison
 from slipcop_ocp.config import ConfigError
@@ -256,7 +256,7 @@ def test_compare_figure_marks_exact_zeros_instead_of_plotting_them(table1_gaits,
 
 def test_report_of_a_missing_folder_is_bad_input(tmp_path):
     out = tmp_path / "rep"
-    run = run_cli("report", str(tmp_path / "nope"), "--out", str(out), cwd=tmp_path)
+    run = run_main("report", str(tmp_path / "nope"), "--out", str(out), cwd=tmp_path)
     assert run.returncode == 2, run.stderr
     assert "SWEEP_DIR" in run.stderr
     assert not out.exists()

@@ -13,7 +13,7 @@ import casadi as ca
 import numpy as np
 import pytest
 import reference_step
-from conftest import TABLE1, run_cli
+from conftest import TABLE1, run_cli, run_main
 from scipy.integrate import solve_ivp
 
 from slipcop_ocp import ShootingSolver, load_config, shoot
@@ -367,7 +367,7 @@ def test_cli_shoot_writes_the_same_files(tmp_path):
 
 def test_cli_shoot_refuses_bad_input_and_writes_nothing(tmp_path):
     out = tmp_path / "bad"
-    r = run_cli("shoot", TABLE1["slip"], "--set", "shooting.rtol=-1", "--out", out, cwd=tmp_path)
+    r = run_main("shoot", TABLE1["slip"], "--set", "shooting.rtol=-1", "--out", out, cwd=tmp_path)
     assert r.returncode == 2
     assert "shooting.rtol" in r.stderr
     assert not out.exists()

@@ -14,7 +14,7 @@ import json
 import numpy as np
 import pytest
 import yaml
-from conftest import ROOT, TABLE1, csv_rows, run_cli
+from conftest import ROOT, TABLE1, csv_rows, run_cli, run_main
 
 from slipcop_ocp import load_config
 from slipcop_ocp.leg_asymmetry import LEG_METRICS, ZERO
@@ -123,7 +123,7 @@ def test_what_a_stride_cannot_do_is_bad_input(tmp_path, command, sets, key):
     out = tmp_path / "out"
     args = (["--set", *sets] if command == "sweep" else
             ["--set", "legs.left.stiffness_scale=0.8", *sets])
-    proc = run_cli(command, path if command == "sweep" else TABLE1["slip"], *args,
+    proc = run_main(command, path if command == "sweep" else TABLE1["slip"], *args,
                    "--out", out)
     assert proc.returncode == 2, proc.stdout + proc.stderr
     assert key in proc.stderr and "allowed" in proc.stderr and "Traceback" not in proc.stderr

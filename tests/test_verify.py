@@ -6,7 +6,7 @@ from dataclasses import replace
 import asymmetric_step
 import numpy as np
 import pytest
-from conftest import TABLE1, run_cli
+from conftest import TABLE1, run_cli, run_main
 
 from slipcop_ocp.config import VerificationConfig
 from slipcop_ocp.problem import conditions_of
@@ -59,7 +59,7 @@ def test_verify_a_folder_reports_each_result(saved, tmp_path):
 
 
 def test_verify_missing_path_is_bad_input(tmp_path):
-    r = run_cli("verify", tmp_path / "nothing", cwd=tmp_path)
+    r = run_main("verify", tmp_path / "nothing", cwd=tmp_path)
     assert r.returncode == 2
     assert "no solution.json" in r.stderr
 
