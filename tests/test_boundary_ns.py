@@ -95,7 +95,7 @@ def narrow_curve(tmp_path_factory):
 
 @pytest.mark.slow  # 3-4 s; the command's own test is test_boundary.py's
 def test_boundary_command_follows_a_curve_of_neimark_sacker_points(narrow_curve):
-    """The end-to-end test of the kind in the default run (~3 s: one seed, 11 points)."""
+    """The kind end to end through the command (~3 s: one seed, 11 points)."""
     _, rows = narrow_curve
     assert_rows_are_neimark_sacker_points(rows)
     assert abs(speed_at(rows, NS_HEIGHT) - NS_SPEED) < NS_AGREEMENT
