@@ -69,7 +69,7 @@ def engine_timings(config: Config, builds: int, cold: int, steps: int, repeats: 
         solver = GaitSolver(config)
         build.append(time.perf_counter() - t0)
     t0 = time.perf_counter()
-    solver.step_map  # noqa: B018 -- built on first use; timed here
+    solver.cycle_map  # noqa: B018 -- built on first use; timed here
     step_map_build = time.perf_counter() - t0
     t0 = time.perf_counter()
     solver.newton_system  # noqa: B018
@@ -87,9 +87,8 @@ def engine_timings(config: Config, builds: int, cold: int, steps: int, repeats: 
     last = next((s["result"] for s in reversed(col) if s["converged"]), first)
     w, p = last.warm_start["x"], solver.parameters(last_config(config, last))
     parts = {
-        "completion_and_return_map_s": _timed(lambda: solver._full_step(
-            w, p, last.stiffness, last.cop_speed_apex, last.cop_speed_touchdown,
-            last_config(config, last))[3](), repeats),
+        # _complete, not the cached _full_step: every repeat completes the step again
+        "completion_and_return_map_s": _timed(lambda: solver._complete(w, p)[3](), repeats),
         "verification_s": _timed(lambda: verify(last), repeats),
         "metrics_s": _timed(lambda: gait_metrics(last), repeats),
     }

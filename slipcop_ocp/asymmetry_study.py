@@ -184,7 +184,10 @@ def study_summary(results) -> dict:
     for label, res in results.items():
         regular = [r for r in res.rows if r.get("max_floquet_modulus") not in (None, "")]
         mods = [float(r["max_floquet_modulus"]) for r in regular]
-        out[label] = {"first": row(res.rows[0]), "last": row(res.rows[-1]),
+        # a switch that found no other branch has no rows: reported with its notes
+        out[label] = {"first": row(res.rows[0]) if res.rows else None,
+                      "last": row(res.rows[-1]) if res.rows else None,
+                      "ok": bool(res.ok),
                       "specials": [row(r) for r in res.rows if r["special"]],
                       "points": len(res.rows),
                       "max_floquet_modulus_range": [min(mods), max(mods)] if mods else None,
