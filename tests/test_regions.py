@@ -206,11 +206,15 @@ def test_an_existing_out_is_kept_without_overwrite(tmp_path, capsys):
 @pytest.mark.slow
 def test_the_default_slip_map_confirms_its_cells():
     """The acceptance map (the default plane of Table 1's SLIP): every line traced, the
-    fold curve followed once, and nearly every cell confirmed by its direct solve (a
+    fold curve followed once (the other kinds' curves each followed or failed with a
+    reason), and nearly every cell confirmed by its direct solve (a
     cell's stability is read from the nearest line: between lines it may differ)."""
     m = regions(load_config(SLIP), "apex.speed", "apex.height")
-    assert all(ln.ok for ln in m.lines) and [c.kind for c in m.curves] == ["fold"]
-    assert len(m.curves[0].merged) == len(m.lines) - 1  # every line's fold on it
+    assert all(ln.ok for ln in m.lines)
+    (fold,) = [c for c in m.curves if c.kind == "fold"]
+    assert len(fold.merged) == len(m.lines) - 1  # every line's fold on it
+    # the curves of the stability changes: each followed, or failed with its reason
+    assert all(c.ok or c.status.startswith("failed: ") for c in m.curves)
     agree = [r["agrees"] == "yes" for r in m.cells]
     assert len(agree) == 80 and np.mean(agree) >= 0.95
     for r in m.cells:  # existence itself is never contradicted

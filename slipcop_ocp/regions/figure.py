@@ -18,7 +18,9 @@ from .cells import classify
 SHADE_POINTS = (90, 60)  # the fine grid the shading is classified on
 EXISTS_COLOR, STABLE_COLOR = "#9ecae1", "#31a354"
 CURVE_STYLES = {"fold": ("tab:blue", "-", "curve of folds (existence boundary)"),
-                "period_doubling": ("tab:purple", "--", "curve of period doublings")}
+                "period_doubling": ("tab:purple", "--", "curve of period doublings (-1)"),
+                "neimark_sacker": ("tab:brown", "-.", "curve of Neimark-Sacker points"),
+                "branch_point": ("tab:olive", ":", "curve of +1 symmetry breakings")}
 
 
 def _shading(region, xs, ys):
