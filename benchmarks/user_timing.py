@@ -93,7 +93,7 @@ cfg = load_config("configs/paper_sweep.yaml", ["sweep.families=false"])
 t1 = time.perf_counter()
 for entry in plan_entries(cfg):
     solver = solver_for(entry.method, from_dict(entry.seed))
-    solver.step_map, branch_system(solver)
+    solver.cycle_map, branch_system(solver)
 t_build = time.perf_counter() - t1
 t2 = time.perf_counter()
 summary = sweep(cfg, sys.argv[1], jobs=1)
