@@ -78,6 +78,7 @@ import argparse
 import ast
 import difflib
 import hashlib
+import importlib.util
 import json
 import re
 import sys
@@ -744,8 +745,16 @@ def block_cop_fractions(src: Sources) -> str:
 
 
 def _code_constant(root: Path, rel: str, name: str):
-    """A module-level constant of a source file, read from its syntax tree (no import)."""
-    for node in ast.parse((Path(root) / rel).read_text()).body:
+    """A module-level constant of a source file, read from its syntax tree (no import);
+    the file of the checkout at ``root``, else that of the package Python finds (a
+    folder holding the docs and results without the package's sources)."""
+    path = Path(root) / rel
+    if not path.is_file():
+        spec = importlib.util.find_spec(rel.split("/")[0])
+        if spec is None or spec.origin is None:
+            raise SourceError(f"{rel}: not in {root}, and the package is not importable")
+        path = Path(spec.origin).parent.joinpath(*rel.split("/")[1:])
+    for node in ast.parse(path.read_text()).body:
         if isinstance(node, ast.Assign) and any(getattr(t, "id", None) == name
                                                 for t in node.targets):
             return ast.literal_eval(node.value)
