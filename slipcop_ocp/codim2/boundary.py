@@ -48,15 +48,14 @@ from ..branches.parameters import (
     STRIDE_CONTINUATION_PARAMETERS,
 )
 from ..branches.parameters import LAM_TOL as BRANCH_LAM_TOL
-from ..cold_start import repeated_step_guess
-from ..config import Config, ConfigError, from_dict, load_config, to_dict
-from ..lifted_switch import cached_solver
+from ..config import Config, ConfigError, from_dict, load_config
+from ..lifted_switch import NotOffered
 from ..result import ResultFileError, load_result
 from ..solver import GaitSolver, transcription_structure
 from .codim2_points import KIND_CUSP, KIND_FOLD_BRANCH_POINT, fold_coefficients
 from .figure import curve_figure
 from .fold import BRANCH_POINT, FOLD, NEIMARK_SACKER, PERIOD_DOUBLING, CurveProblem
-from .held_step import HeldStepFailed, asymmetric_slope, held_start
+from .held_step import HeldStepFailed, asymmetric_slope, completed_step, held_start
 from .held_step import located as held_located
 from .pair import ParameterPair
 
@@ -244,25 +243,20 @@ def period_one(problem, point) -> tuple:
     of ``problem``'s branch: ``problem`` itself for a periodic cycle (a full step, a
     stride); for the symmetric half step, the full step of the same config and parameter
     (``gait.cycle: step``, apex offset free), its gait the half step's at ``point``
-    completed and corrected by Newton (:func:`~slipcop_ocp.cold_start.repeated_step_guess`:
-    the same gait, the full step's collocation).
+    completed (:func:`~slipcop_ocp.codim2.held_step.completed_step`: the same gait, the
+    full step's collocation) and corrected.
 
     Raises
     ------
     BoundaryFailed
-        The full step did not correct.
+        The full step refuses the config, or did not correct.
     """
     if problem.transcription.structure.periodic:
         return problem, point.u
-    raw = to_dict(problem.config)
-    raw["gait"] = {**raw.get("gait", {}), "cycle": "step", "apex_offset_guess": 0.0}
-    step_config = from_dict(raw, source=problem.config.source)
-    # the full step's solver is kept per structure: a region map follows many curves
-    step = GaitBranchProblem(step_config, problem.parameter, cached_solver(step_config),
-                             problem.height_fraction)
-    config = step.config_at(point.lam)
-    guess, half = repeated_step_guess(step.solver, config, step=problem.gait(point.u,
-                                                                              point.lam))
+    try:
+        step, config, guess, half = completed_step(problem, point)
+    except NotOffered as exc:
+        raise BoundaryFailed(str(exc)) from None
     start = step.solver.solve(config, warm_start={"x": guess}) if guess is not None else half
     if not start.converged:
         raise BoundaryFailed(f"the full step of the period doubling at {problem.parameter}="

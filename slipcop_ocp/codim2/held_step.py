@@ -49,7 +49,7 @@ from ..branches.system import BranchSystem
 from ..cold_start import repeated_step_guess
 from ..lifted_switch import cached_solver
 from ..newton import NEWTON_MAX_ITER, NEWTON_TOLERANCE, SparseSystem
-from ..symmetry_breaking import full_step_config
+from ..symmetry_breaking import NotOffered, full_step_config
 
 HELD = "apex_offset"  # the scalar held at 0 (a = x - f at the start apex)
 DROPPED = "periodic.y"  # the closure row left out (it follows at a symmetric gait)
@@ -183,23 +183,43 @@ def asymmetric_slope(curve, x, lam2: float) -> float:
     return -A / (2.0 * B * V[a])
 
 
+def completed_step(problem, point, problem_class=GaitBranchProblem) -> tuple:
+    """``(full-step problem, config, guess, half-step gait)`` at ``point`` of a half-step
+    branch ``problem``: a ``problem_class`` of the config's full step (``gait.cycle:
+    step`` from apex offset 0, its solver kept per structure: a region map follows many
+    curves), the config at ``point`` and the half step's gait there completed to the full
+    step (:func:`~slipcop_ocp.cold_start.repeated_step_guess`; ``guess`` None if it does
+    not complete). The start of every curve followed on the full step.
+
+    Raises
+    ------
+    NotOffered
+        The full step refuses the config (:func:`~slipcop_ocp.symmetry_breaking.
+        full_step_config`).
+    """
+    step_config = full_step_config(problem.config)
+    step = problem_class(step_config, problem.parameter, cached_solver(step_config),
+                         problem.height_fraction)
+    config = step.config_at(point.lam)
+    guess, half = repeated_step_guess(step.solver, config,
+                                      step=problem.gait(point.u, point.lam))
+    return step, config, guess, half
+
+
 def held_start(problem, point) -> tuple:
     """``(held problem, u)`` at ``point`` (a +1 branch point) of a half-step branch
-    ``problem``: the half step's gait completed to its full step
-    (:func:`~slipcop_ocp.cold_start.repeated_step_guess`, an exact root at apex offset 0)
-    and corrected by Newton on the held step.
+    ``problem``: the half step's gait completed to its full step (:func:`completed_step`,
+    an exact root at apex offset 0) and corrected by Newton on the held step.
 
     Raises
     ------
     HeldStepFailed
-        The held step did not correct.
+        The full step refuses the config, or the held step did not correct.
     """
-    step_config = full_step_config(problem.config)
-    held = HeldStepBranchProblem(step_config, problem.parameter, cached_solver(step_config),
-                                 problem.height_fraction)
-    config = held.config_at(point.lam)
-    guess, half = repeated_step_guess(held.solver, config,
-                                      step=problem.gait(point.u, point.lam))
+    try:
+        held, config, guess, half = completed_step(problem, point, HeldStepBranchProblem)
+    except NotOffered as exc:
+        raise HeldStepFailed(str(exc)) from None
     if guess is None:
         raise HeldStepFailed(f"the half step's gait at {problem.parameter}={point.lam:.10g} "
                              f"does not complete to a full step: {half.failure}")
