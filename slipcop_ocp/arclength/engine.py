@@ -62,6 +62,8 @@ def _point(cfg: _Settings, state: State, *, ds, iterations, status, special=None
             "margins": dict(state.margins), "det_sign": state.det_sign}
     if state.multipliers is not None:
         base["multipliers"] = state.multipliers
+    if state.events:  # the problem's own test functions, by the special point they locate
+        base["events"] = {special: value for (special, _), value in state.events.items()}
     base.update(data)
     return Point(u=state.u, lam=state.lam, tangent=state.t, ds=float(ds), iterations=iterations,
                  status=status, special=special, target=target, data=base)

@@ -52,7 +52,7 @@ from ..config import Config, ConfigError, from_dict, load_config
 from ..lifted_switch import NotOffered
 from ..result import ResultFileError, load_result
 from ..solver import GaitSolver, transcription_structure
-from .codim2_points import KIND_CUSP, KIND_FOLD_BRANCH_POINT, fold_coefficients
+from .codim2_points import CUSP, FOLD_BRANCH_POINT
 from .figure import curve_figure
 from .fold import BRANCH_POINT, FOLD, NEIMARK_SACKER, PERIOD_DOUBLING, CurveProblem
 from .held_step import HeldStepFailed, asymmetric_slope, completed_step, held_start
@@ -469,8 +469,11 @@ def curve_row(curve: CurveProblem, i: int, point) -> dict:
     base = curve.slice(lam2)
     gait = base.gait(u, lam1)
     fold = curve.point_data(x, lam2)
-    coefficients = (fold_coefficients(curve, x, lam2) if curve.kind == "fold"
-                    else dict.fromkeys((KIND_CUSP, KIND_FOLD_BRANCH_POINT), ""))
+    # the codimension-2 tests as the engine evaluated them at the point (a curve of folds);
+    # a point it did not evaluate (a failed end) has them evaluated here
+    events = point.data.get("events")
+    if events is None:
+        events = {special: value for special, _, value in curve.events(x, lam2)}
     mu = (np.array([complex(re, im) for re, im in gait.floquet_multipliers])
           if gait.floquet_multipliers is not None else None)
     nontrivial = None if mu is None else remove_trivial(mu, curve.trivial_multipliers)
@@ -493,8 +496,8 @@ def curve_row(curve: CurveProblem, i: int, point) -> dict:
         "sigma_min_relative": fold["sigma_min"] / fold["sigma_max"],
         "base_sigma_min_relative": fold["base_sigma_min_relative"],
         "tangent_first": fold["tangent_lam1"],
-        "cusp_coefficient": coefficients[KIND_CUSP],
-        "transversality": coefficients[KIND_FOLD_BRANCH_POINT],
+        "cusp_coefficient": events.get(CUSP, ""),
+        "transversality": events.get(FOLD_BRANCH_POINT, ""),
         "kappa": float(extra[0]) if curve.kind == NEIMARK_SACKER else "",
         "asymmetric_slope": (asymmetric_slope(curve, x, lam2) if curve.kind == BRANCH_POINT
                              else ""),
