@@ -41,6 +41,7 @@ from .claims import PAPER_SPEED_RANGE
 from .codim2.boundary import BoundaryFailed, boundary
 from .config import Config, ConfigError, entry_config, touchdown_angle_at
 from .paper_figures import shade_speed_classes
+from .regions.cells import vertical_crossings
 from .sweep.plan import speed_scale
 from .walking_domain import SPEED_CLASSES_MPS, speed_class
 
@@ -85,15 +86,12 @@ def gait_side(points, seed: int) -> float:
 
 def crossings(points, side: float, v: float) -> list[tuple[float, bool]]:
     """``[(height, gaits above)]`` where the curve (polyline of ``(v, y)``) crosses the
-    speed ``v``, lowest first."""
-    out = []
-    for (v0, y0), (v1, y1) in zip(points[:-1], points[1:]):
-        if v0 == v1 or not min(v0, v1) <= v < max(v0, v1):
-            continue
-        y = y0 + (v - v0) / (v1 - v0) * (y1 - y0)
-        # the gaits' normal side * (dy, -dx): its height component is -side * dx
-        out.append((y, -side * (v1 - v0) > 0))
-    return sorted(out)
+    speed ``v``, lowest first (:func:`~slipcop_ocp.regions.cells.vertical_crossings`:
+    the gaits' normal ``side * (dy, -dx)`` is its ``orientation * (-dy, dx)`` with
+    ``orientation = -side``)."""
+    speeds, heights = zip(*points)
+    return [(y, gain_up > 0) for y, gain_up, _, _ in vertical_crossings(speeds, heights,
+                                                                          -side, v)]
 
 
 def column(points, side: float, v: float, low: float, high: float = 1.0):

@@ -31,6 +31,24 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 
+def vertical_crossings(first, second, orientation: float, v: float) -> list[tuple]:
+    """``[(P2 value, gain_up, segment m, fraction s)]``, lowest first: where the line
+    ``P1 = v`` crosses the polyline ``(first, second)`` whose gait side has the normal
+    ``orientation * (-dy, dx)`` at a segment of direction ``(dx, dy)`` (segments whose P1
+    interval holds ``v``, its upper end excluded); ``gain_up`` is +1 where moving up in
+    P2 enters the gait side, -1 where it leaves it."""
+    out = []
+    for m in range(len(first) - 1):
+        dx = first[m + 1] - first[m]
+        if dx == 0 or not min(first[m], first[m + 1]) <= v < max(first[m], first[m + 1]):
+            continue
+        s = (v - first[m]) / dx
+        # the normal's P2 component is orientation * dx
+        out.append((second[m] + s * (second[m + 1] - second[m]),
+                    1 if orientation * dx > 0 else -1, m, s))
+    return sorted(out)
+
+
 @dataclass(frozen=True)
 class CurvePath:
     """A followed curve as plain arrays (``first``, ``second``, ``stiffness`` along it)
@@ -69,21 +87,14 @@ class CurvePath:
         """``[(gain, stiffness)]`` where the segment from ``(v, h0)`` to ``(v, h1)`` crosses
         the curve (``h0`` excluded, ``h1`` included): ``gain`` +1 entering its gait side,
         -1 leaving it."""
-        x, y, out = self.first, self.second, []
         lo, hi = min(h0, h1), max(h0, h1)
-        up = 1.0 if h1 > h0 else -1.0
-        for m in range(len(x) - 1):
-            dx = x[m + 1] - x[m]
-            if dx == 0 or not min(x[m], x[m + 1]) <= v < max(x[m], x[m + 1]):
-                continue
-            s = (v - x[m]) / dx
-            yc = y[m] + s * (y[m + 1] - y[m])
-            if not (lo <= yc <= hi) or yc == h0:
-                continue
-            # the normal's P2 component is orientation * dx; moving by `up` in P2
-            gain = 1 if up * self.orientation * dx > 0 else -1
-            out.append((gain, float(self.stiffness[m] + s * (self.stiffness[m + 1]
-                                                                 - self.stiffness[m]))))
+        up = 1 if h1 > h0 else -1
+        k, out = self.stiffness, []
+        for yc, gain_up, m, s in sorted(vertical_crossings(self.first, self.second,
+                                                           self.orientation, v),
+                                        key=lambda c: (c[2], c[3])):  # along the curve
+            if lo <= yc <= hi and yc != h0:
+                out.append((up * gain_up, float(k[m] + s * (k[m + 1] - k[m]))))
         return out
 
 
